@@ -1,0 +1,1 @@
+//! Statistics: summaries, Wilcoxon signed-rank test, ordinary least squares (§5.3).

@@ -1,0 +1,1 @@
+//! Simulated 2D ultrasound measurements of a 3D model (§4.3.5).
