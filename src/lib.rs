@@ -8,6 +8,7 @@
 //! (+ proximal).
 
 pub mod fem;
+pub mod inputs;
 pub mod flow;
 pub mod mesh;
 pub mod stats;

@@ -1,0 +1,4 @@
+//! Benchmark placeholder; filled in by its module owner.
+fn main() {
+    divan::main();
+}
