@@ -10,6 +10,7 @@
 pub mod fem;
 pub mod inputs;
 pub mod flow;
+pub mod geometry;
 pub mod mesh;
 pub mod stats;
 pub mod tract;
