@@ -15,3 +15,16 @@ pub mod mesh;
 pub mod stats;
 pub mod tract;
 pub mod ultrasound;
+pub mod arch;
+pub mod cache;
+pub mod chapter;
+pub mod report;
+pub mod plot;
+pub mod png;
+pub mod golden;
+pub mod pipeline;
+
+#[path = "../chapters/mod.rs"]
+pub mod chapters;
+pub mod cli;
+pub mod fem_cli;

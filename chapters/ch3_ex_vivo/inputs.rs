@@ -1,0 +1,218 @@
+//! Chapter 3's inputs (`inputs.toml`), typed per concern and validated on load: the cadaver
+//! measurements of Table 1 and §3.3.1, the model construction of §3.3.2 (with the reconstructed
+//! outline), the mesh, the tractography of §3.3.3, the sampling regions of Figure 3.2B, and the
+//! two experiments beyond the text (guide-angle sweep and calibration).
+
+use crate::inputs::{in_range, positive, Check, Validate};
+use serde::{Deserialize, Serialize};
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Inputs {
+    pub cadaver: Cadaver,
+    pub model: Model,
+    pub mesh: Mesh,
+    pub tracts: Tracts,
+    pub regions: Regions,
+    pub sweep: Sweep,
+    pub calibration: Calibration,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Cadaver {
+    pub mass_g: f64,
+    pub muscle_length_mm: f64,
+    pub proximal_tendon_length_mm: f64,
+    pub distal_tendon_length_mm: f64,
+    pub density_g_cm3: f64,
+    pub fiber_length_mean_mm: f64,
+    pub fiber_length_sd_mm: f64,
+    pub pennation_mean_deg: f64,
+    pub pennation_sd_deg: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Model {
+    pub thickness_mm: f64,
+    pub guide_width_mm: f64,
+    pub guide_tendon_fraction: f64,
+    pub outline_width_mm: Vec<[f64; 2]>,
+    pub tendon_width_fraction: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Mesh {
+    pub cells_across: usize,
+    pub cells_through: usize,
+    pub cells_along: usize,
+    pub convergence_scales: Vec<f64>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Tracts {
+    pub seed_spacing_mm: f64,
+    pub initial_step_mm: f64,
+    pub min_step_mm: f64,
+    pub max_step_mm: f64,
+    pub tolerance_mm: f64,
+    pub max_length_mm: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Regions {
+    pub length_fraction: f64,
+    pub width_fraction: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Sweep {
+    pub guide_angles_deg: Vec<f64>,
+    pub mesh_scale: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Calibration {
+    pub min_angle_deg: f64,
+    pub max_angle_deg: f64,
+}
+
+impl Validate for Cadaver {
+    fn validate(&self, p: &str) -> Result<(), Check> {
+        positive(p, "mass_g", self.mass_g)?;
+        positive(p, "muscle_length_mm", self.muscle_length_mm)?;
+        positive(p, "proximal_tendon_length_mm", self.proximal_tendon_length_mm)?;
+        positive(p, "distal_tendon_length_mm", self.distal_tendon_length_mm)?;
+        for (key, v) in [
+            ("proximal_tendon_length_mm", self.proximal_tendon_length_mm),
+            ("distal_tendon_length_mm", self.distal_tendon_length_mm),
+        ] {
+            if v >= self.muscle_length_mm {
+                return Err(Check::fail(
+                    p,
+                    key,
+                    format!(
+                        "a tendon shorter than the muscle (muscle_length_mm = {}), got {v}",
+                        self.muscle_length_mm
+                    ),
+                ));
+            }
+        }
+        positive(p, "density_g_cm3", self.density_g_cm3)?;
+        positive(p, "fiber_length_mean_mm", self.fiber_length_mean_mm)?;
+        positive(p, "fiber_length_sd_mm", self.fiber_length_sd_mm)?;
+        in_range(p, "pennation_mean_deg", self.pennation_mean_deg, 0.0, 90.0)?;
+        positive(p, "pennation_sd_deg", self.pennation_sd_deg)
+    }
+}
+
+impl Validate for Model {
+    fn validate(&self, p: &str) -> Result<(), Check> {
+        positive(p, "thickness_mm", self.thickness_mm)?;
+        positive(p, "guide_width_mm", self.guide_width_mm)?;
+        if self.guide_width_mm >= self.thickness_mm {
+            return Err(Check::fail(p, "guide_width_mm", "a cut narrower than the thickness"));
+        }
+        in_range(p, "guide_tendon_fraction", self.guide_tendon_fraction, 0.05, 0.95)?;
+        in_range(p, "tendon_width_fraction", self.tendon_width_fraction, 0.05, 1.0)?;
+        let w = &self.outline_width_mm;
+        if w.len() < 2 {
+            return Err(Check::fail(p, "outline_width_mm", "at least two [s, width_mm] points"));
+        }
+        for (i, [s, width]) in w.iter().enumerate() {
+            let key = format!("outline_width_mm[{i}]");
+            in_range(p, &key, *s, 0.0, 1.0)?;
+            positive(p, &key, *width)?;
+            if i > 0 && *s <= w[i - 1][0] {
+                return Err(Check::fail(p, &key, "positions s strictly increasing"));
+            }
+        }
+        if w[0][0] != 0.0 || w[w.len() - 1][0] != 1.0 {
+            return Err(Check::fail(p, "outline_width_mm", "points spanning s = 0 to s = 1"));
+        }
+        Ok(())
+    }
+}
+
+impl Validate for Mesh {
+    fn validate(&self, p: &str) -> Result<(), Check> {
+        for (key, n, min) in [
+            ("cells_across", self.cells_across, 4),
+            ("cells_through", self.cells_through, 2),
+            ("cells_along", self.cells_along, 20),
+        ] {
+            if n < min || n > 2000 {
+                return Err(Check::fail(p, key, format!("a cell count in [{min}, 2000], got {n}")));
+            }
+        }
+        if self.convergence_scales.len() != 3 {
+            return Err(Check::fail(p, "convergence_scales", "three refinement factors"));
+        }
+        for (i, s) in self.convergence_scales.iter().enumerate() {
+            in_range(p, &format!("convergence_scales[{i}]"), *s, 0.2, 3.0)?;
+        }
+        Ok(())
+    }
+}
+
+impl Validate for Tracts {
+    fn validate(&self, p: &str) -> Result<(), Check> {
+        positive(p, "seed_spacing_mm", self.seed_spacing_mm)?;
+        positive(p, "initial_step_mm", self.initial_step_mm)?;
+        positive(p, "min_step_mm", self.min_step_mm)?;
+        positive(p, "max_step_mm", self.max_step_mm)?;
+        if self.min_step_mm > self.max_step_mm {
+            return Err(Check::fail(p, "min_step_mm", "a value no larger than max_step_mm"));
+        }
+        positive(p, "tolerance_mm", self.tolerance_mm)?;
+        positive(p, "max_length_mm", self.max_length_mm)
+    }
+}
+
+impl Validate for Regions {
+    fn validate(&self, p: &str) -> Result<(), Check> {
+        in_range(p, "length_fraction", self.length_fraction, 0.01, 1.0)?;
+        in_range(p, "width_fraction", self.width_fraction, 0.01, 1.0)
+    }
+}
+
+impl Validate for Sweep {
+    fn validate(&self, p: &str) -> Result<(), Check> {
+        if self.guide_angles_deg.is_empty() {
+            return Err(Check::fail(p, "guide_angles_deg", "at least one angle"));
+        }
+        for (i, a) in self.guide_angles_deg.iter().enumerate() {
+            in_range(p, &format!("guide_angles_deg[{i}]"), *a, 1.0, 80.0)?;
+        }
+        in_range(p, "mesh_scale", self.mesh_scale, 0.2, 3.0)
+    }
+}
+
+impl Validate for Calibration {
+    fn validate(&self, p: &str) -> Result<(), Check> {
+        in_range(p, "min_angle_deg", self.min_angle_deg, 1.0, 80.0)?;
+        in_range(p, "max_angle_deg", self.max_angle_deg, 1.0, 80.0)?;
+        if self.min_angle_deg >= self.max_angle_deg {
+            return Err(Check::fail(p, "min_angle_deg", "a value below max_angle_deg"));
+        }
+        Ok(())
+    }
+}
+
+impl Validate for Inputs {
+    fn validate(&self, _: &str) -> Result<(), Check> {
+        self.cadaver.validate("cadaver")?;
+        self.model.validate("model")?;
+        self.mesh.validate("mesh")?;
+        self.tracts.validate("tracts")?;
+        self.regions.validate("regions")?;
+        self.sweep.validate("sweep")?;
+        self.calibration.validate("calibration")
+    }
+}

@@ -1,0 +1,383 @@
+//! Chapter 3: a 3D model of the medial gastrocnemius built from ex vivo measurements (§3.3-3.4,
+//! Table 1, Figures 3.1-3.3), computed in the text's order:
+//!
+//! 1. the cadaver's volume and PCSA from Table 1 (Equations 3 and 2);
+//! 2. the CAD-style solid: the reconstructed outline extruded to 11.43 mm, tendons on opposite
+//!    faces, two parallel planar cuts as flow guides (§3.3.2);
+//! 3. the fibre field by a Laplace solve and streamlines from the mid-frontal plane (§3.3.3);
+//! 4. the model's architecture: fibre lengths in the three sampling regions, pennation (the guides'
+//!    angle to the coronal face, and from the fibres), volume (Equation 4), PCSA (Equation 2),
+//!    Lf/Lm, range, mode and distribution (§3.4);
+//! 5. beyond the text: mesh convergence, the guide-angle trade-off §3.5 discusses, and a
+//!    calibrated variant (guide angle chosen to best match the cadaver), labelled as such.
+
+mod figures;
+pub mod inputs;
+pub mod model;
+pub mod solid;
+
+use crate::chapter::{read_chapter_file, ChapterEntry, ChapterError, ChapterReport, Context};
+use crate::report::{Cell, Published, Registry, Table, Tolerance};
+use inputs::Inputs;
+use model::{Architecture, RunResult, RunSpec, TractSpec};
+use solid::{Guides, SolidSpec};
+
+pub const ENTRY: ChapterEntry = ChapterEntry {
+    id: "ch3",
+    folder: "ch3_ex_vivo",
+    title: "Chapter 3: an ex vivo-based 3D model of the medial gastrocnemius",
+    run,
+    contents,
+};
+
+const COMMAND: &str = "cargo run --release -- build --chapter ch3";
+const INPUTS: &str = "chapters/ch3_ex_vivo/inputs.toml";
+/// Histogram bin of the fibre-length distribution (Figure 3.2C) and its mode.
+const MODE_BIN_MM: f64 = 5.0;
+
+fn contents() -> Vec<(&'static str, &'static str)> {
+    vec![
+        ("table ch3.fig3_3", "Figure 3.3's comparison: cadaver, published model, reproduced model, calibrated model"),
+        ("table ch3.regions", "fibre length and angle in the three sampling regions"),
+        ("table ch3.convergence", "headline numbers at three mesh sizes"),
+        ("table ch3.sweep", "fibre length and pennation against the guide angle"),
+        ("figure ch3_fig3_1b_model", "the model: outline, tendons and guides (frontal and sagittal)"),
+        ("figure ch3_fig3_1c_fibre_vectors", "fibre vectors on the mid-width sagittal section"),
+        ("figure ch3_fig3_2b_tracts", "tracts coloured by length with the sampling regions"),
+        ("figure ch3_fig3_2c_length_histogram", "fibre-length distribution"),
+        ("figure ch3_fig3_3_comparison", "cadaver against models"),
+        ("figure ch3_guide_tradeoff", "fibre length and pennation against guide angle (§3.5)"),
+    ]
+}
+
+/// Everything the chapter computed, before it becomes quantities, tables and figures.
+pub struct Results {
+    pub inputs: Inputs,
+    pub cadaver_volume_cm3: f64,
+    pub cadaver_pcsa_cm2: f64,
+    pub guides: Guides,
+    pub main: RunResult,
+    pub arch: Architecture,
+    pub parts: usize,
+    pub convergence: Vec<(f64, RunResult, Architecture)>,
+    pub sweep: Vec<(f64, Architecture)>,
+    pub calibrated_angle_deg: f64,
+    pub calibrated: RunResult,
+    pub calibrated_arch: Architecture,
+}
+
+fn solid_spec(inputs: &Inputs, guides: Guides) -> SolidSpec {
+    let c = &inputs.cadaver;
+    let m = &inputs.model;
+    SolidSpec {
+        muscle_length_mm: c.muscle_length_mm,
+        thickness_mm: m.thickness_mm,
+        proximal_tendon_length_mm: c.proximal_tendon_length_mm,
+        distal_tendon_length_mm: c.distal_tendon_length_mm,
+        tendon_width_fraction: m.tendon_width_fraction,
+        outline_width_mm: m.outline_width_mm.clone(),
+        guide_width_mm: m.guide_width_mm,
+        guides,
+    }
+}
+
+fn run_spec(inputs: &Inputs, guides: Guides, scale: f64, keep_polylines: bool) -> RunSpec {
+    let m = &inputs.mesh;
+    let cells = |n: usize| ((n as f64 * scale).round() as usize).max(2);
+    RunSpec {
+        solid: solid_spec(inputs, guides),
+        cells: [cells(m.cells_across), cells(m.cells_through), cells(m.cells_along)],
+        seed_spacing_mm: inputs.tracts.seed_spacing_mm,
+        tract: TractSpec::from_inputs(inputs),
+        region_length_fraction: inputs.regions.length_fraction,
+        region_width_fraction: inputs.regions.width_fraction,
+        keep_polylines,
+    }
+}
+
+/// One cached model run; a failure names the step and, for a bad guide, the inputs it came from.
+fn cached_run(ctx: &Context, step: &str, spec: &RunSpec) -> Result<RunResult, ChapterError> {
+    ctx.cache
+        .get_or_compute(step, spec, || model::run(spec))
+        .map_err(|e| match e {
+            model::RunError::Solid(s) => ChapterError::Input(crate::inputs::InputError::new(
+                &ctx.chapter_dir(ENTRY.folder).join("inputs.toml"),
+                "model",
+                format!("a buildable solid ({step}): {s}"),
+            )),
+            other => ChapterError::compute(step, other),
+        })
+}
+
+/// The calibration objective: distance to the cadaver in units of its SDs.
+fn objective(inputs: &Inputs, a: &Architecture) -> f64 {
+    let c = &inputs.cadaver;
+    ((a.fiber_length_regions_mm - c.fiber_length_mean_mm) / c.fiber_length_sd_mm).powi(2)
+        + ((a.fiber_angle_regions_deg - c.pennation_mean_deg) / c.pennation_sd_deg).powi(2)
+}
+
+/// Runs the chapter's computations.
+pub fn compute(ctx: &Context, inputs: Inputs) -> Result<Results, ChapterError> {
+    let c = &inputs.cadaver;
+    let cadaver_volume_cm3 = crate::arch::volume_from_mass_cm3(c.mass_g, c.density_g_cm3);
+    let cadaver_pcsa_cm2 = crate::arch::pcsa_cm2(
+        cadaver_volume_cm3,
+        c.pennation_mean_deg.to_radians(),
+        c.fiber_length_mean_mm,
+    );
+    let guides = Guides::as_described(&inputs);
+    ctx.say("  the as-described model (mesh, Laplace, tracts)");
+    let main = cached_run(ctx, "ch3/model", &run_spec(&inputs, guides, 1.0, true))?;
+    let arch = main.architecture(MODE_BIN_MM);
+    let parts = main.parts;
+    let bar = ctx.progress(inputs.mesh.convergence_scales.len() as u64, "mesh convergence");
+    let mut convergence = Vec::new();
+    for &scale in &inputs.mesh.convergence_scales {
+        let r = if scale == 1.0 {
+            main.clone()
+        } else {
+            cached_run(ctx, "ch3/convergence", &run_spec(&inputs, guides, scale, false))?
+        };
+        let a = r.architecture(MODE_BIN_MM);
+        convergence.push((scale, r, a));
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    let bar = ctx.progress(inputs.sweep.guide_angles_deg.len() as u64, "guide-angle sweep");
+    let mut sweep = Vec::new();
+    for &angle in &inputs.sweep.guide_angles_deg {
+        let g = guides.with_angle(inputs.model.thickness_mm, angle);
+        let r = cached_run(ctx, "ch3/sweep", &run_spec(&inputs, g, inputs.sweep.mesh_scale, false))?;
+        sweep.push((angle, r.architecture(MODE_BIN_MM)));
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    ctx.say("  calibration (golden-section search on the guide angle)");
+    let eval = |angle: f64| -> Result<f64, ChapterError> {
+        let g = guides.with_angle(inputs.model.thickness_mm, angle);
+        let r = cached_run(ctx, "ch3/calibration", &run_spec(&inputs, g, inputs.sweep.mesh_scale, false))?;
+        Ok(objective(&inputs, &r.architecture(MODE_BIN_MM)))
+    };
+    let calibrated_angle_deg = golden_section(eval, inputs.calibration.min_angle_deg, inputs.calibration.max_angle_deg, 0.05)?;
+    let cg = guides.with_angle(inputs.model.thickness_mm, calibrated_angle_deg);
+    let calibrated = cached_run(ctx, "ch3/calibrated", &run_spec(&inputs, cg, 1.0, false))?;
+    let calibrated_arch = calibrated.architecture(MODE_BIN_MM);
+    Ok(Results {
+        inputs,
+        cadaver_volume_cm3,
+        cadaver_pcsa_cm2,
+        guides,
+        main,
+        arch,
+        parts,
+        convergence,
+        sweep,
+        calibrated_angle_deg,
+        calibrated,
+        calibrated_arch,
+    })
+}
+
+/// Minimises `f` on `[a, b]` by golden-section search to a bracket of `tol`; deterministic.
+fn golden_section(
+    mut f: impl FnMut(f64) -> Result<f64, ChapterError>,
+    a: f64,
+    b: f64,
+    tol: f64,
+) -> Result<f64, ChapterError> {
+    let g = 0.5 * (5f64.sqrt() - 1.0);
+    let (mut a, mut b) = (a, b);
+    let mut x1 = b - g * (b - a);
+    let mut x2 = a + g * (b - a);
+    let (mut f1, mut f2) = (f(x1)?, f(x2)?);
+    while b - a > tol {
+        if f1 <= f2 {
+            b = x2;
+            x2 = x1;
+            f2 = f1;
+            x1 = b - g * (b - a);
+            f1 = f(x1)?;
+        } else {
+            a = x1;
+            x1 = x2;
+            f1 = f2;
+            x2 = a + g * (b - a);
+            f2 = f(x2)?;
+        }
+    }
+    Ok(0.5 * (a + b))
+}
+
+/// The chapter's named quantities.
+pub fn quantities(r: &Results) -> Registry {
+    let mut q = Registry::new();
+    let i = &r.inputs;
+    let c = &i.cadaver;
+    let ex = Tolerance::EXACT;
+    let sv = Tolerance::SOLVER;
+    for (name, unit, v, what) in [
+        ("ch3.input.mass_g", "g", c.mass_g, "specimen mass without tendon (Table 1)"),
+        ("ch3.input.muscle_length_mm", "mm", c.muscle_length_mm, "muscle length L_M (Table 1)"),
+        ("ch3.input.proximal_tendon_length_mm", "mm", c.proximal_tendon_length_mm, "internal proximal tendon length (Table 1)"),
+        ("ch3.input.distal_tendon_length_mm", "mm", c.distal_tendon_length_mm, "internal distal tendon length (Table 1)"),
+        ("ch3.input.density_g_cm3", "g/cm^3", c.density_g_cm3, "muscle density (§3.3.1)"),
+        ("ch3.input.thickness_mm", "mm", i.model.thickness_mm, "model thickness (§3.3.2)"),
+        ("ch3.input.guide_width_mm", "mm", i.model.guide_width_mm, "width of a cut (§3.3.2)"),
+        ("ch3.input.guides", "cuts", 2.0, "number of planar cuts (§3.3.2)"),
+        ("ch3.input.guide_tendon_fraction", "fraction", i.model.guide_tendon_fraction, "tendon fraction where the first cut meets the tendons"),
+        ("ch3.input.remaining_tendon_fraction", "fraction", 1.0 - i.model.guide_tendon_fraction, "tendon fraction the second cut halves"),
+        ("ch3.input.potential_origin", "1", 1.0, "potential on the proximal tendon (the text's 1 Pa inlet)"),
+        ("ch3.input.potential_insertion", "1", 0.0, "potential on the distal tendon (the text's 0 Pa outlet)"),
+        ("ch3.input.regions", "regions", r.main.regions.len() as f64, "sampling regions averaged"),
+        ("ch3.input.cadaver_fiber_length_mm", "mm", c.fiber_length_mean_mm, "cadaver mean fibre length (§3.4.2)"),
+        ("ch3.input.cadaver_pennation_deg", "deg", c.pennation_mean_deg, "cadaver pennation (§3.4.2)"),
+    ] {
+        q.add(name, unit, v, what, ex);
+    }
+    q.add("ch3.cadaver.volume_cm3", "cm^3", r.cadaver_volume_cm3, "cadaver volume, Eq. 3", ex);
+    q.add("ch3.cadaver.pcsa_cm2", "cm^2", r.cadaver_pcsa_cm2, "cadaver PCSA, Eq. 2", ex);
+    q.add("ch3.cadaver.lf_lm", "1", c.fiber_length_mean_mm / c.muscle_length_mm, "cadaver Lf/Lm", ex);
+    let a = &r.arch;
+    let m = &r.main;
+    q.add("ch3.model.tendon_width_fraction", "1", i.model.tendon_width_fraction, "fraction of the local width the tendons cover (reconstruction)", ex);
+    q.add("ch3.model.parts", "parts", r.parts as f64, "connected parts of the solid after the cuts", ex);
+    q.add("ch3.model.guide_run_mm", "mm", r.guides.run_mm, "distance along the muscle between a guide's ends", ex);
+    q.add("ch3.model.guide_first_mid_z_mm", "mm", r.guides.first_mid_z_mm, "first guide at mid-thickness, from the distal end", ex);
+    q.add("ch3.model.guide_second_mid_z_mm", "mm", r.guides.second_mid_z_mm, "second guide at mid-thickness, from the distal end", ex);
+    q.add("ch3.model.outline_area_cm2", "cm^2", m.outline_area_mm2 / 100.0, "frontal outline area (CSA of Eq. 4)", ex);
+    q.add("ch3.model.volume_cm3", "cm^3", m.volume_eq4_mm3 / 1000.0, "model volume, Eq. 4 (CSA × thickness)", ex);
+    q.add("ch3.model.volume_mesh_cm3", "cm^3", m.volume_mesh_mm3 / 1000.0, "meshed volume (the cuts removed)", Tolerance { rtol: 1e-9, atol: 1e-9 });
+    q.add("ch3.model.pennation_deg", "deg", m.guide_angle_deg, "pennation: the guides' angle to the coronal face (§3.3.3)", ex);
+    q.add("ch3.model.pennation_fibres_deg", "deg", a.fiber_angle_regions_deg, "pennation from the fibres: regional mean of the tract chords' angle to the coronal face", sv);
+    q.add("ch3.model.pennation_fibres_tangent_deg", "deg", a.fiber_mean_angle_regions_deg, "pennation from the fibres: regional mean of the tracts' length-weighted tangent angle", sv);
+    q.add("ch3.model.fiber_length_mean_mm", "mm", a.fiber_length_regions_mm, "mean of the three regional mean fibre lengths (§3.3.3)", sv);
+    for (k, name) in ["proximal", "central", "distal"].iter().enumerate() {
+        q.add(&format!("ch3.model.fiber_length_region_{name}_mm"), "mm", a.fiber_length_region_means_mm[k], "regional mean fibre length", sv);
+        let n = m.tracts.iter().filter(|t| t.complete && t.region == Some(k)).count();
+        q.add(&format!("ch3.model.tracts_region_{name}"), "tracts", n as f64, "complete tracts seeded in the region", ex);
+    }
+    q.add("ch3.model.fiber_length_all_mean_mm", "mm", a.fiber_length_all_mean_mm, "mean length of all complete tracts", sv);
+    q.add("ch3.model.fiber_length_all_sd_mm", "mm", a.fiber_length_all_sd_mm, "SD of the lengths of all complete tracts", sv);
+    q.add("ch3.model.fiber_length_min_mm", "mm", a.fiber_length_min_mm, "shortest complete tract", sv);
+    q.add("ch3.model.fiber_length_max_mm", "mm", a.fiber_length_max_mm, "longest complete tract", sv);
+    q.add("ch3.model.fiber_length_mode_mm", "mm", a.fiber_length_mode_mm, "mode of the fibre lengths (centre of the fullest 5 mm bin)", ex);
+    q.add("ch3.model.complete_tracts", "tracts", a.complete_tracts as f64, "tracts reaching both tendons", ex);
+    q.add("ch3.model.seeds", "seeds", m.tracts.len() as f64, "seeds on the mid-frontal plane inside the solid", ex);
+    let pcsa = crate::arch::pcsa_cm2(m.volume_eq4_mm3 / 1000.0, m.guide_angle_deg.to_radians(), a.fiber_length_regions_mm);
+    q.add("ch3.model.pcsa_cm2", "cm^2", pcsa, "model PCSA, Eq. 2 (Eq. 4 volume, regional fibre length, guide angle)", sv);
+    q.add("ch3.model.lf_lm", "1", a.fiber_length_regions_mm / c.muscle_length_mm, "model Lf/Lm", sv);
+    q.add("ch3.mesh.nodes", "nodes", m.nodes as f64, "nodes of the main mesh", ex);
+    q.add("ch3.mesh.tets", "tets", m.tets as f64, "tetrahedra of the main mesh", ex);
+    for (k, (scale, run, arch)) in r.convergence.iter().enumerate() {
+        let p = format!("ch3.convergence.level{k}");
+        q.add(&format!("{p}.scale"), "1", *scale, "mesh refinement factor", ex);
+        q.add(&format!("{p}.tets"), "tets", run.tets as f64, "tetrahedra", ex);
+        q.add(&format!("{p}.fiber_length_mean_mm"), "mm", arch.fiber_length_regions_mm, "regional mean fibre length", sv);
+        q.add(&format!("{p}.pennation_fibres_deg"), "deg", arch.fiber_angle_regions_deg, "fibre pennation", sv);
+        q.add(&format!("{p}.volume_mesh_cm3"), "cm^3", run.volume_mesh_mm3 / 1000.0, "meshed volume", Tolerance { rtol: 1e-9, atol: 1e-9 });
+    }
+    for (angle, arch) in &r.sweep {
+        let p = format!("ch3.sweep.angle_{:02}", angle.round() as i64);
+        q.add(&format!("{p}.guide_angle_deg"), "deg", *angle, "guide angle", ex);
+        q.add(&format!("{p}.fiber_length_mean_mm"), "mm", arch.fiber_length_regions_mm, "regional mean fibre length", sv);
+        q.add(&format!("{p}.pennation_fibres_deg"), "deg", arch.fiber_angle_regions_deg, "fibre pennation", sv);
+    }
+    let ca = &r.calibrated_arch;
+    q.add("ch3.calibrated.guide_angle_deg", "deg", r.calibrated_angle_deg, "calibrated guide angle (best match to the cadaver)", Tolerance { rtol: 1e-4, atol: 1e-3 });
+    q.add("ch3.calibrated.fiber_length_mean_mm", "mm", ca.fiber_length_regions_mm, "calibrated model fibre length", Tolerance { rtol: 1e-4, atol: 1e-3 });
+    q.add("ch3.calibrated.pennation_fibres_deg", "deg", ca.fiber_angle_regions_deg, "calibrated model fibre pennation", Tolerance { rtol: 1e-4, atol: 1e-3 });
+    let cpcsa = crate::arch::pcsa_cm2(r.calibrated.volume_eq4_mm3 / 1000.0, r.calibrated_angle_deg.to_radians(), ca.fiber_length_regions_mm);
+    q.add("ch3.calibrated.pcsa_cm2", "cm^2", cpcsa, "calibrated model PCSA, Eq. 2", Tolerance { rtol: 1e-4, atol: 1e-3 });
+    q.add("ch3.calibrated.objective", "1", objective(i, ca), "calibration distance to the cadaver (sum of squared SD-normalised differences)", Tolerance { rtol: 1e-3, atol: 1e-3 });
+    q
+}
+
+fn tables(r: &Results) -> Vec<Table> {
+    let mut fig33 = Table::new(
+        "ch3.fig3_3",
+        "Figure 3.3 as a table: cadaver against models",
+        "Each graded cell: reproduced against the published model value. The cadaver column holds the printed specimen values; the reproduced cadaver values come from Equations 2 and 3.",
+        &["quantity", "cadaver (printed)", "cadaver (Eq. 2-3)", "model (reproduced)", "calibrated model (beyond the text)"],
+    );
+    fig33
+        .row("Volume (cm³)", vec![Cell::text("166.41"), Cell::graded("ch3.s3_4_2.volume.cadaver_cm3"), Cell::graded("ch3.s3_4_2.volume.model_cm3"), Cell::value("ch3.model.volume_cm3", 2)])
+        .row("Fibre length (mm)", vec![Cell::text("51.86 ± 5.38"), Cell::text("(input)"), Cell::graded("ch3.s3_4_2.fiber_length.model_mm"), Cell::value("ch3.calibrated.fiber_length_mean_mm", 2)])
+        .row("Pennation (°), guides' angle", vec![Cell::text("18.33 ± 2.36"), Cell::text("(input)"), Cell::graded("ch3.s3_4_2.pennation.model_deg"), Cell::value("ch3.calibrated.guide_angle_deg", 2)])
+        .row("Pennation (°), from the fibres", vec![Cell::text(""), Cell::text(""), Cell::value("ch3.model.pennation_fibres_deg", 2), Cell::value("ch3.calibrated.pennation_fibres_deg", 2)])
+        .row("PCSA (cm²)", vec![Cell::text("30.52"), Cell::graded("ch3.s3_4_2.pcsa.cadaver_cm2"), Cell::graded("ch3.s3_4_2.pcsa.model_cm2"), Cell::value("ch3.calibrated.pcsa_cm2", 2)])
+        .row("Lf/Lm", vec![Cell::text("0.19"), Cell::value("ch3.cadaver.lf_lm", 3), Cell::graded("ch3.s3_5.lf_lm_ratio"), Cell::text("")]);
+    fig33.command = COMMAND.into();
+    fig33.inputs = vec![INPUTS.into()];
+
+    let mut dist = Table::new("ch3.distribution", "§3.4.1: the fibre-length distribution", "All complete tracts of the model.", &["quantity", "model"]);
+    dist.row("shortest fibre (mm)", vec![Cell::graded("ch3.s3_4_1.fiber_length_range_min_mm")])
+        .row("longest fibre (mm)", vec![Cell::graded("ch3.s3_4_1.fiber_length_range_max_mm")])
+        .row("mode (mm)", vec![Cell::graded("ch3.s3_4_1.fiber_length_mode_mm")])
+        .row("mean ± SD, all tracts (mm)", vec![Cell::value("ch3.model.fiber_length_all_mean_mm", 2)])
+        .row("SD, all tracts (mm)", vec![Cell::value("ch3.model.fiber_length_all_sd_mm", 2)])
+        .row("complete tracts", vec![Cell::value("ch3.model.complete_tracts", 0)])
+        .row("parts after the cuts", vec![Cell::graded("ch3.s3_3_2.n_model_parts")]);
+    dist.command = COMMAND.into();
+    dist.inputs = vec![INPUTS.into()];
+
+    let mut regions = Table::new("ch3.regions", "The three sampling regions (Figure 3.2B)", "Regional means of the complete tracts seeded in each box.", &["region", "tracts", "mean fibre length (mm)"]);
+    for name in ["proximal", "central", "distal"] {
+        regions.row(name, vec![Cell::value(format!("ch3.model.tracts_region_{name}"), 0), Cell::value(format!("ch3.model.fiber_length_region_{name}_mm"), 2)]);
+    }
+    regions.command = COMMAND.into();
+    regions.inputs = vec![INPUTS.into()];
+
+    let mut conv = Table::new("ch3.convergence", "Mesh convergence", "The headline numbers at three mesh sizes (each factor multiplies the cell counts of [mesh]).", &["level", "factor", "tetrahedra", "fibre length (mm)", "fibre pennation (°)", "meshed volume (cm³)"]);
+    for k in 0..r.convergence.len() {
+        let p = format!("ch3.convergence.level{k}");
+        conv.row(&format!("{k}"), vec![
+            Cell::value(format!("{p}.scale"), 2),
+            Cell::value(format!("{p}.tets"), 0),
+            Cell::value(format!("{p}.fiber_length_mean_mm"), 3),
+            Cell::value(format!("{p}.pennation_fibres_deg"), 3),
+            Cell::value(format!("{p}.volume_mesh_cm3"), 3),
+        ]);
+    }
+    conv.command = COMMAND.into();
+    conv.inputs = vec![INPUTS.into()];
+
+    let mut sweep = Table::new("ch3.sweep", "The trade-off of §3.5: guide angle against fibre length and pennation", "Beyond the text: the guides turned about their mid-thickness lines.", &["guide angle (°)", "fibre length (mm)", "fibre pennation (°)"]);
+    for (angle, _) in &r.sweep {
+        let p = format!("ch3.sweep.angle_{:02}", angle.round() as i64);
+        sweep.row(&format!("{angle}"), vec![Cell::value(format!("{p}.fiber_length_mean_mm"), 2), Cell::value(format!("{p}.pennation_fibres_deg"), 2)]);
+    }
+    sweep.command = COMMAND.into();
+    sweep.inputs = vec![INPUTS.into()];
+    vec![fig33, dist, regions, conv, sweep]
+}
+
+fn run(ctx: &Context) -> Result<ChapterReport, ChapterError> {
+    let dir = ctx.chapter_dir(ENTRY.folder);
+    let (inputs_path, inputs_text, inputs_hash) = read_chapter_file(&dir, "inputs.toml")?;
+    let inputs: Inputs = crate::inputs::parse(&inputs_path, &inputs_text)?;
+    let (published_path, published_text, published_hash) = read_chapter_file(&dir, "published.toml")?;
+    let published = Published::parse(&published_path, &published_text)?;
+    let (_, narrative, narrative_hash) = read_chapter_file(&dir, "chapter.md.tera")?;
+    let settings = serde_json::json!({
+        "mesh_cells": [inputs.mesh.cells_across, inputs.mesh.cells_through, inputs.mesh.cells_along],
+        "laplace": {"method": "Jacobi-preconditioned conjugate gradients", "relative_tolerance": 1e-10},
+        "tracts": inputs.tracts,
+    });
+    let results = compute(ctx, inputs)?;
+    let registry = quantities(&results);
+    let figures = figures::all(&results)?;
+    let mut settings = settings;
+    settings["laplace"]["iterations"] = serde_json::json!(results.main.laplace_iterations);
+    settings["laplace"]["relative_residual"] = serde_json::json!(results.main.laplace_residual);
+    Ok(ChapterReport {
+        id: ENTRY.id.into(),
+        title: ENTRY.title.into(),
+        tables: tables(&results),
+        registry,
+        published,
+        figures,
+        narrative_template: narrative,
+        inputs: vec![inputs_hash, published_hash, narrative_hash],
+        settings,
+    })
+}

@@ -1,0 +1,152 @@
+//! A content-hash cache of expensive steps (meshing, Laplace solves, FE solves).
+//!
+//! A step's result is stored under `SHA-256(step name, source hash, inputs as JSON)`, where the
+//! source hash covers every Rust source of the crate (build.rs), so a result is reused only when
+//! both its inputs and the code that computes it are unchanged. When a step is rerun the cache says
+//! why: no earlier result, the code changed, or which input keys changed since the last run.
+//! Results are stored as JSON (serde_json writes f64 in shortest round-trip form, so a cached value
+//! is bit-identical to the computed one).
+
+use serde::{de::DeserializeOwned, Serialize};
+use std::path::PathBuf;
+use std::sync::Mutex;
+
+/// The step cache of a build; `Cache::disabled()` computes everything.
+#[derive(Debug)]
+pub struct Cache {
+    dir: Option<PathBuf>,
+    log: Mutex<Vec<String>>,
+}
+
+impl Cache {
+    pub fn new(dir: PathBuf) -> Cache {
+        Cache {
+            dir: Some(dir),
+            log: Mutex::new(Vec::new()),
+        }
+    }
+
+    pub fn disabled() -> Cache {
+        Cache {
+            dir: None,
+            log: Mutex::new(Vec::new()),
+        }
+    }
+
+    /// What the cache did in this build, one line per step.
+    pub fn log(&self) -> Vec<String> {
+        self.log.lock().map(|l| l.clone()).unwrap_or_default()
+    }
+
+    fn note(&self, line: String) {
+        if let Ok(mut l) = self.log.lock() {
+            l.push(line);
+        }
+    }
+
+    /// Returns the cached result of `step` for `inputs`, or computes, stores and returns it.
+    pub fn get_or_compute<K, T, E>(
+        &self,
+        step: &str,
+        inputs: &K,
+        compute: impl FnOnce() -> Result<T, E>,
+    ) -> Result<T, E>
+    where
+        K: Serialize,
+        T: Serialize + DeserializeOwned,
+    {
+        let key_json = serde_json::to_value(inputs).expect("step inputs are serialisable");
+        let Some(dir) = &self.dir else {
+            return compute();
+        };
+        let source = env!("FASCICLE_SOURCE_HASH");
+        let key_text = format!("{step}\n{source}\n{key_json}");
+        let hash = crate::chapter::sha256_hex(key_text.as_bytes());
+        let step_dir = dir.join(step.replace(['/', '\\'], "_"));
+        let path = step_dir.join(format!("{}.json", &hash[..24]));
+        if let Some(value) = std::fs::read(&path)
+            .ok()
+            .and_then(|b| serde_json::from_slice::<T>(&b).ok())
+        {
+            self.note(format!("{step}: reused the cached result"));
+            return Ok(value);
+        }
+        let why = self.why_rerun(&step_dir, source, &key_json);
+        let value = compute()?;
+        self.note(format!("{step}: computed ({why})"));
+        let stored = serde_json::to_vec(&value).ok();
+        let latest = serde_json::to_vec(&serde_json::json!({"source": source, "inputs": key_json})).ok();
+        if let (Some(stored), Some(latest)) = (stored, latest) {
+            // A cache that cannot be written is only slower; never fail the build for it.
+            let _ = std::fs::create_dir_all(&step_dir)
+                .and_then(|_| crate::report::output::write_atomic(&path, stored))
+                .and_then(|_| crate::report::output::write_atomic(&step_dir.join("latest.json"), latest));
+        }
+        Ok(value)
+    }
+
+    fn why_rerun(&self, step_dir: &std::path::Path, source: &str, key: &serde_json::Value) -> String {
+        let Some(latest) = std::fs::read(step_dir.join("latest.json"))
+            .ok()
+            .and_then(|b| serde_json::from_slice::<serde_json::Value>(&b).ok())
+        else {
+            return "no earlier result".into();
+        };
+        if latest["source"] != source {
+            return "the code changed".into();
+        }
+        let mut changed = Vec::new();
+        diff_keys("", &latest["inputs"], key, &mut changed);
+        if changed.is_empty() {
+            "no stored result for these inputs".into()
+        } else {
+            format!("inputs changed: {}", changed.join(", "))
+        }
+    }
+}
+
+fn diff_keys(prefix: &str, old: &serde_json::Value, new: &serde_json::Value, out: &mut Vec<String>) {
+    match (old, new) {
+        (serde_json::Value::Object(a), serde_json::Value::Object(b)) => {
+            let mut keys: Vec<&String> = a.keys().chain(b.keys()).collect();
+            keys.sort();
+            keys.dedup();
+            for k in keys {
+                let p = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+                diff_keys(&p, a.get(k).unwrap_or(&serde_json::Value::Null), b.get(k).unwrap_or(&serde_json::Value::Null), out);
+            }
+        }
+        (a, b) if a != b => out.push(if prefix.is_empty() { "(all)".into() } else { prefix.to_string() }),
+        _ => {}
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reuses_and_explains_reruns() {
+        let dir = std::env::temp_dir().join(format!("fascicle-cache-test-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let cache = Cache::new(dir.clone());
+        let mut calls = 0;
+        let mut run = |n: u32| {
+            cache
+                .get_or_compute("square", &serde_json::json!({"n": n, "m": 1}), || {
+                    calls += 1;
+                    Ok::<_, ()>(n * n)
+                })
+                .unwrap()
+        };
+        assert_eq!(run(3), 9);
+        assert_eq!(run(3), 9);
+        assert_eq!(run(4), 16);
+        assert_eq!(calls, 2);
+        let log = cache.log();
+        assert_eq!(log[0], "square: computed (no earlier result)");
+        assert_eq!(log[1], "square: reused the cached result");
+        assert_eq!(log[2], "square: computed (inputs changed: n)");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}

@@ -1,0 +1,122 @@
+//! What a chapter is to the build: a computation that takes its inputs folder and a context (cache,
+//! progress) and returns its report: named quantities, printed numbers, tables, figures and the
+//! narrative (DESIGN.md, "Data flow").
+
+use crate::cache::Cache;
+use crate::report::{Figure, Published, Registry, Table};
+use sha2::{Digest, Sha256};
+use std::path::{Path, PathBuf};
+
+/// Everything a chapter produced.
+#[derive(Debug, Clone)]
+pub struct ChapterReport {
+    /// `ch3`, `ch4`, ...
+    pub id: String,
+    pub title: String,
+    pub registry: Registry,
+    pub published: Published,
+    pub tables: Vec<Table>,
+    pub figures: Vec<Figure>,
+    /// The chapter's narrative (its `chapter.md.tera`), as a tera template; rendered with the live
+    /// values of `registry`.
+    pub narrative_template: String,
+    /// Inputs read, with their SHA-256, for the manifest.
+    pub inputs: Vec<(String, String)>,
+    /// Solver and mesh settings, for the manifest.
+    pub settings: serde_json::Value,
+}
+
+/// The shared state of a build that chapters use.
+pub struct Context {
+    /// The folder holding one folder per chapter (`chapters/` of the repository by default).
+    pub chapters_dir: PathBuf,
+    pub cache: Cache,
+    pub quiet: bool,
+}
+
+impl Context {
+    /// The folder of chapter `folder` (e.g. `ch3_ex_vivo`).
+    pub fn chapter_dir(&self, folder: &str) -> PathBuf {
+        self.chapters_dir.join(folder)
+    }
+
+    /// Prints a progress line unless quiet.
+    pub fn say(&self, message: &str) {
+        if !self.quiet {
+            eprintln!("{message}");
+        }
+    }
+
+    /// A progress bar of `len` steps (hidden when quiet).
+    pub fn progress(&self, len: u64, what: &str) -> indicatif::ProgressBar {
+        if self.quiet {
+            return indicatif::ProgressBar::hidden();
+        }
+        let bar = indicatif::ProgressBar::new(len);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template("  {msg:<28} [{bar:30}] {pos}/{len} {elapsed}")
+                .expect("a valid progress template")
+                .progress_chars("=> "),
+        );
+        bar.set_message(what.to_string());
+        bar
+    }
+}
+
+/// The repository's own chapters folder.
+pub fn default_chapters_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("chapters")
+}
+
+/// SHA-256 of bytes, as lowercase hex.
+pub fn sha256_hex(bytes: &[u8]) -> String {
+    let digest = Sha256::digest(bytes);
+    digest.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// Why a chapter could not be computed.
+#[derive(Debug, thiserror::Error)]
+pub enum ChapterError {
+    /// A bad input file or value (the CLI exits with code 2).
+    #[error(transparent)]
+    Input(#[from] crate::inputs::InputError),
+    #[error(transparent)]
+    Plot(#[from] crate::plot::PlotError),
+    /// A computation that failed (a solve that did not converge, a degenerate geometry).
+    #[error("{step}: {message}")]
+    Compute { step: String, message: String },
+}
+
+impl ChapterError {
+    pub fn compute(step: &str, message: impl std::fmt::Display) -> ChapterError {
+        ChapterError::Compute {
+            step: step.into(),
+            message: message.to_string(),
+        }
+    }
+}
+
+/// A chapter the build knows: its id, folder, title, and the function that computes it.
+pub struct ChapterEntry {
+    pub id: &'static str,
+    pub folder: &'static str,
+    pub title: &'static str,
+    pub run: fn(&Context) -> Result<ChapterReport, ChapterError>,
+    /// Table and figure ids with what they show, for `fascicle list`.
+    pub contents: fn() -> Vec<(&'static str, &'static str)>,
+}
+
+/// Reads a chapter's file `name`, returning its text and its (path, SHA-256) for the manifest.
+pub fn read_chapter_file(dir: &Path, name: &str) -> Result<(PathBuf, String, (String, String)), ChapterError> {
+    let path = dir.join(name);
+    let text = std::fs::read_to_string(&path).map_err(|e| {
+        crate::inputs::InputError::new(&path, "", format!("a readable file ({e})"))
+    })?;
+    let shown = format!(
+        "chapters/{}/{}",
+        dir.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default(),
+        name
+    );
+    let hash = sha256_hex(text.as_bytes());
+    Ok((path, text, (shown, hash)))
+}

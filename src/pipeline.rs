@@ -1,0 +1,123 @@
+//! The build: runs the chosen chapters through the shared context, renders the report and writes
+//! every file atomically (staged, then renamed into place only when all succeeded), plus
+//! `timings.json`, the one output that differs between runs.
+
+use crate::cache::Cache;
+use crate::chapter::{ChapterEntry, ChapterError, ChapterReport, Context};
+use crate::report::output::Staging;
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// What to build and where.
+#[derive(Debug, Clone)]
+pub struct BuildOptions {
+    /// Writes `figures/` and `report/` here.
+    pub out_dir: PathBuf,
+    /// Chapter ids to build (`ch3`); all when empty.
+    pub chapters: Vec<String>,
+    pub chapters_dir: PathBuf,
+    pub quiet: bool,
+    /// Reuse cached expensive steps (in `out_dir/.fascicle-cache`).
+    pub use_cache: bool,
+}
+
+/// Why a build failed.
+#[derive(Debug, thiserror::Error)]
+pub enum BuildError {
+    #[error("unknown chapter `{0}` (known: {1})")]
+    UnknownChapter(String, String),
+    #[error("chapter {chapter}: {source}")]
+    Chapter {
+        chapter: String,
+        #[source]
+        source: ChapterError,
+    },
+    #[error(transparent)]
+    Render(#[from] crate::report::render::RenderError),
+    #[error("writing the outputs: {0}")]
+    Io(#[from] std::io::Error),
+}
+
+impl BuildError {
+    /// True when the failure is a bad input (exit code 2).
+    pub fn is_input_error(&self) -> bool {
+        matches!(
+            self,
+            BuildError::Chapter {
+                source: ChapterError::Input(_),
+                ..
+            } | BuildError::UnknownChapter(..)
+        )
+    }
+}
+
+/// The chapters to run, in order.
+pub fn select(chapters: &[String]) -> Result<Vec<&'static ChapterEntry>, BuildError> {
+    let all = crate::chapters::all();
+    if chapters.is_empty() {
+        return Ok(all.iter().collect());
+    }
+    chapters
+        .iter()
+        .map(|id| {
+            all.iter().find(|c| c.id == id).ok_or_else(|| {
+                BuildError::UnknownChapter(
+                    id.clone(),
+                    all.iter().map(|c| c.id).collect::<Vec<_>>().join(", "),
+                )
+            })
+        })
+        .collect()
+}
+
+/// Runs the chapters and returns their reports and per-chapter seconds.
+pub fn run_chapters(opts: &BuildOptions) -> Result<(Vec<ChapterReport>, Vec<(String, f64)>, Vec<String>), BuildError> {
+    let entries = select(&opts.chapters)?;
+    let cache = if opts.use_cache {
+        Cache::new(opts.out_dir.join(".fascicle-cache"))
+    } else {
+        Cache::disabled()
+    };
+    let ctx = Context {
+        chapters_dir: opts.chapters_dir.clone(),
+        cache,
+        quiet: opts.quiet,
+    };
+    let mut reports = Vec::new();
+    let mut timings = Vec::new();
+    for entry in entries {
+        ctx.say(&format!("{}: {}", entry.id, entry.title));
+        let start = Instant::now();
+        let report = (entry.run)(&ctx).map_err(|source| BuildError::Chapter {
+            chapter: entry.id.to_string(),
+            source,
+        })?;
+        timings.push((entry.id.to_string(), start.elapsed().as_secs_f64()));
+        reports.push(report);
+    }
+    Ok((reports, timings, ctx.cache.log()))
+}
+
+/// Builds the report: run, render, write. Returns the reports (for `check`) and the files written.
+pub fn build(opts: &BuildOptions) -> Result<(Vec<ChapterReport>, Vec<PathBuf>), BuildError> {
+    let start = Instant::now();
+    let (reports, timings, cache_log) = run_chapters(opts)?;
+    let files = crate::report::render::render(&reports)?;
+    let mut staging = Staging::new(&opts.out_dir)?;
+    for (path, bytes) in &files {
+        staging.write(path, bytes)?;
+    }
+    let timing_json = serde_json::json!({
+        "chapters_s": timings.iter().map(|(c, s)| (c.clone(), serde_json::json!(s))).collect::<serde_json::Map<_, _>>(),
+        "total_s": start.elapsed().as_secs_f64(),
+        "cache": cache_log,
+    });
+    staging.write("report/timings.json", serde_json::to_string_pretty(&timing_json).expect("json") + "\n")?;
+    let written = staging.commit()?;
+    if !opts.quiet {
+        for line in &cache_log {
+            eprintln!("  cache: {line}");
+        }
+    }
+    Ok((reports, written))
+}

@@ -1,0 +1,389 @@
+//! Renders a build's chapter reports into the files a reader opens: one self-contained HTML page
+//! (figures inline, no network), one Markdown file per chapter, `results.json` (every named
+//! quantity with its published value and grade) and `manifest.json` (versions, input hashes,
+//! settings, output hashes). Nothing rendered here holds a timestamp, so two builds give the same
+//! bytes.
+
+use super::grade::{grade, GradeSummary};
+use super::published::Role;
+use super::table::{fixed, render_table, RenderedTable};
+use crate::chapter::{sha256_hex, ChapterReport};
+use serde::Serialize;
+use serde_json::json;
+use std::collections::BTreeMap;
+
+const REPORT_HTML: &str = include_str!("../../templates/report.html.tera");
+const CHAPTER_MD: &str = include_str!("../../templates/chapter.md.tera");
+const TABLE_HTML: &str = include_str!("../../templates/table.html.tera");
+const TABLE_MD: &str = include_str!("../../templates/table.md.tera");
+
+/// A rendering failure (a template error names the template and the line).
+#[derive(Debug, thiserror::Error)]
+pub enum RenderError {
+    #[error("template {name}: {message}")]
+    Template { name: String, message: String },
+}
+
+/// One printed number with its verdict, for the "every printed number" table.
+#[derive(Debug, Clone, Serialize)]
+struct NumberRow {
+    id: String,
+    description: String,
+    source: String,
+    unit: String,
+    printed: String,
+    reproduced: String,
+    deviation: String,
+    grade: Option<u8>,
+    role: String,
+    why: String,
+}
+
+/// A chapter ready for the templates.
+#[derive(Debug, Clone, Serialize)]
+struct RenderedChapter {
+    id: String,
+    title: String,
+    summary: String,
+    narrative_md: String,
+    narrative_html: String,
+    tables: Vec<RenderedTable>,
+    tables_md: Vec<String>,
+    tables_html: Vec<String>,
+    figures: Vec<RenderedFigure>,
+    numbers: Vec<NumberRow>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+struct RenderedFigure {
+    id: String,
+    title: String,
+    caption: String,
+    svg_inline: String,
+    has_png: bool,
+    command: String,
+    inputs: Vec<String>,
+}
+
+fn tera() -> tera::Tera {
+    let mut t = tera::Tera::default();
+    t.register_filter(
+        "fixed",
+        |x: f64, kwargs: tera::Kwargs, _: &tera::State| -> tera::TeraResult<String> {
+            let n = kwargs.get::<i64>("n")?.unwrap_or(2).max(0) as usize;
+            Ok(fixed(x, n))
+        },
+    );
+    t.register_filter(
+        "mdcell",
+        |x: &str, _: tera::Kwargs, _: &tera::State| -> String {
+            x.replace('|', "\\|").replace('\n', " ")
+        },
+    );
+    t
+}
+
+fn render_one(
+    name: &str,
+    template: &str,
+    context: &tera::Context,
+) -> Result<String, RenderError> {
+    let mut t = tera();
+    t.add_raw_template(name, template)
+        .and_then(|_| t.render(name, context))
+        .map_err(|e| RenderError::Template {
+            name: name.to_string(),
+            message: format!("{e:?}"),
+        })
+}
+
+/// The values of every quantity by name, for narrative templates (`{{ v["ch3.x"] | fixed(n=2) }}`).
+fn values(ch: &ChapterReport) -> BTreeMap<String, f64> {
+    ch.registry
+        .iter()
+        .map(|q| (q.name.clone(), q.value))
+        .collect()
+}
+
+fn number_rows(ch: &ChapterReport, summary: &mut GradeSummary) -> Vec<NumberRow> {
+    ch.published
+        .number
+        .iter()
+        .map(|n| {
+            let reproduced = n.quantity.as_deref().and_then(|q| ch.registry.value(q));
+            let v = grade(n, reproduced);
+            summary.add(&v);
+            let d = n.decimals as usize + 1;
+            NumberRow {
+                id: n.id.clone(),
+                description: n.description.clone(),
+                source: n.source.clone(),
+                unit: n.unit.clone(),
+                printed: match n.sd {
+                    Some(sd) => format!("{} ± {sd}", n.printed),
+                    None => n.printed.clone(),
+                },
+                reproduced: v.reproduced.map(|r| fixed(r, d)).unwrap_or_else(|| "—".into()),
+                deviation: v
+                    .deviation
+                    .map(|x| format!("{}{}", if x >= 0.0 { "+" } else { "" }, fixed(x, d)))
+                    .unwrap_or_default(),
+                grade: v.grade.map(|g| g.number()),
+                role: match n.role {
+                    Role::Result => "result",
+                    Role::Input => "input",
+                    Role::Context => "context",
+                }
+                .to_string(),
+                why: v.why,
+            }
+        })
+        .collect()
+}
+
+fn render_chapter(ch: &ChapterReport) -> Result<RenderedChapter, RenderError> {
+    let mut ctx = tera::Context::new();
+    ctx.insert("v", &values(ch));
+    let narrative_md = render_one(&format!("{}/chapter.md", ch.id), &ch.narrative_template, &ctx)?;
+    let mut summary = GradeSummary::default();
+    let numbers = number_rows(ch, &mut summary);
+    let tables: Vec<RenderedTable> = ch
+        .tables
+        .iter()
+        .map(|t| render_table(t, &ch.registry, &ch.published))
+        .collect();
+    let mut tables_md = Vec::new();
+    let mut tables_html = Vec::new();
+    for t in &tables {
+        let mut c = tera::Context::new();
+        c.insert("t", t);
+        tables_md.push(render_one("table.md", TABLE_MD, &c)?);
+        tables_html.push(render_one("table.html", TABLE_HTML, &c)?);
+    }
+    Ok(RenderedChapter {
+        id: ch.id.clone(),
+        title: ch.title.clone(),
+        summary: summary.line(),
+        narrative_html: markdown_to_html(&narrative_md),
+        narrative_md,
+        tables,
+        tables_md,
+        tables_html,
+        figures: ch
+            .figures
+            .iter()
+            .map(|f| RenderedFigure {
+                id: f.id.clone(),
+                title: f.title.clone(),
+                caption: f.caption.clone(),
+                svg_inline: strip_xml_declaration(&f.svg),
+                has_png: f.png.is_some(),
+                command: f.command.clone(),
+                inputs: f.inputs.clone(),
+            })
+            .collect(),
+        numbers,
+    })
+}
+
+fn strip_xml_declaration(svg: &str) -> String {
+    match svg.find("<svg") {
+        Some(i) => svg[i..].to_string(),
+        None => svg.to_string(),
+    }
+}
+
+/// The rendered files of a build, by path relative to the output folder.
+pub fn render(chapters: &[ChapterReport]) -> Result<BTreeMap<String, Vec<u8>>, RenderError> {
+    let mut files: BTreeMap<String, Vec<u8>> = BTreeMap::new();
+    let rendered: Vec<RenderedChapter> = chapters
+        .iter()
+        .map(render_chapter)
+        .collect::<Result<_, _>>()?;
+    for (ch, r) in chapters.iter().zip(&rendered) {
+        for f in &ch.figures {
+            files.insert(format!("figures/{}.svg", f.id), f.svg.clone().into_bytes());
+            files.insert(format!("figures/{}.csv", f.id), f.series_csv.clone().into_bytes());
+            if let Some(png) = &f.png {
+                files.insert(format!("figures/{}.png", f.id), png.clone());
+            }
+        }
+        let mut c = tera::Context::new();
+        c.insert("ch", r);
+        files.insert(
+            format!("report/{}.md", ch.id),
+            render_one("chapter.md", CHAPTER_MD, &c)?.into_bytes(),
+        );
+    }
+    let mut c = tera::Context::new();
+    c.insert("chapters", &rendered);
+    c.insert("version", env!("CARGO_PKG_VERSION"));
+    files.insert(
+        "report/index.html".into(),
+        render_one("report.html", REPORT_HTML, &c)?.into_bytes(),
+    );
+    files.insert("report/results.json".into(), results_json(chapters).into_bytes());
+    let manifest = manifest_json(chapters, &files);
+    files.insert("report/manifest.json".into(), manifest.into_bytes());
+    Ok(files)
+}
+
+/// `results.json`: every named quantity → value, unit, published (or null), grade (or null).
+pub fn results_json(chapters: &[ChapterReport]) -> String {
+    let mut out = serde_json::Map::new();
+    for ch in chapters {
+        for q in ch.registry.iter() {
+            let numbers: Vec<_> = ch.published.for_quantity(&q.name).collect();
+            let first = numbers.iter().find(|n| n.role == Role::Result).or(numbers.first());
+            let verdict = first.map(|n| grade(n, Some(q.value)));
+            out.insert(
+                q.name.clone(),
+                json!({
+                    "value": finite_or_null(q.value),
+                    "unit": q.unit,
+                    "description": q.description,
+                    "published": first.and_then(|n| n.value()),
+                    "published_ids": numbers.iter().map(|n| n.id.clone()).collect::<Vec<_>>(),
+                    "grade": verdict.and_then(|v| v.grade.map(|g| g.number())),
+                }),
+            );
+        }
+    }
+    serde_json::to_string_pretty(&serde_json::Value::Object(out)).expect("serialisable") + "\n"
+}
+
+fn finite_or_null(v: f64) -> serde_json::Value {
+    if v.is_finite() {
+        json!(v)
+    } else {
+        serde_json::Value::Null
+    }
+}
+
+fn manifest_json(chapters: &[ChapterReport], files: &BTreeMap<String, Vec<u8>>) -> String {
+    let chapters_json: serde_json::Map<String, serde_json::Value> = chapters
+        .iter()
+        .map(|ch| {
+            (
+                ch.id.clone(),
+                json!({
+                    "inputs": ch.inputs.iter().map(|(p, h)| json!({"path": p, "sha256": h})).collect::<Vec<_>>(),
+                    "settings": ch.settings,
+                    "quantities": ch.registry.len(),
+                }),
+            )
+        })
+        .collect();
+    let outputs: BTreeMap<&String, String> = files.iter().map(|(k, v)| (k, sha256_hex(v))).collect();
+    let m = json!({
+        "program": "fascicle",
+        "version": env!("CARGO_PKG_VERSION"),
+        "git_commit": env!("FASCICLE_GIT_COMMIT"),
+        "source_hash": env!("FASCICLE_SOURCE_HASH"),
+        "chapters": chapters_json,
+        "outputs_sha256": outputs,
+        "note": "timings are in timings.json, the one output that differs between runs",
+    });
+    serde_json::to_string_pretty(&m).expect("serialisable") + "\n"
+}
+
+/// A small Markdown-to-HTML converter for the narratives: `#` headings, paragraphs, `- ` lists,
+/// `**bold**`, `*italic*` and `` `code` ``. Text is HTML-escaped first.
+pub fn markdown_to_html(md: &str) -> String {
+    let mut html = String::new();
+    let mut paragraph: Vec<String> = Vec::new();
+    let mut in_list = false;
+    let flush = |paragraph: &mut Vec<String>, html: &mut String| {
+        if !paragraph.is_empty() {
+            html.push_str(&format!("<p>{}</p>\n", inline(&paragraph.join(" "))));
+            paragraph.clear();
+        }
+    };
+    for line in md.lines() {
+        let t = line.trim_end();
+        if let Some(item) = t.strip_prefix("- ") {
+            flush(&mut paragraph, &mut html);
+            if !in_list {
+                html.push_str("<ul>\n");
+                in_list = true;
+            }
+            html.push_str(&format!("<li>{}</li>\n", inline(item)));
+            continue;
+        }
+        if in_list && !t.starts_with("  ") {
+            html.push_str("</ul>\n");
+            in_list = false;
+        }
+        if t.is_empty() {
+            flush(&mut paragraph, &mut html);
+        } else if let Some(level) = heading_level(t) {
+            flush(&mut paragraph, &mut html);
+            let text = t[level..].trim();
+            let l = (level + 2).min(6);
+            html.push_str(&format!("<h{l}>{}</h{l}>\n", inline(text)));
+        } else {
+            paragraph.push(t.trim().to_string());
+        }
+    }
+    flush(&mut paragraph, &mut html);
+    if in_list {
+        html.push_str("</ul>\n");
+    }
+    html
+}
+
+fn heading_level(line: &str) -> Option<usize> {
+    let n = line.chars().take_while(|&c| c == '#').count();
+    (n > 0 && line[n..].starts_with(' ')).then_some(n)
+}
+
+fn inline(text: &str) -> String {
+    let escaped = escape_html(text);
+    let mut out = String::new();
+    let mut rest = escaped.as_str();
+    while !rest.is_empty() {
+        if let Some(r) = rest.strip_prefix("**") {
+            if let Some(end) = r.find("**") {
+                out.push_str(&format!("<strong>{}</strong>", &r[..end]));
+                rest = &r[end + 2..];
+                continue;
+            }
+        }
+        if let Some(r) = rest.strip_prefix('`') {
+            if let Some(end) = r.find('`') {
+                out.push_str(&format!("<code>{}</code>", &r[..end]));
+                rest = &r[end + 1..];
+                continue;
+            }
+        }
+        if let Some(r) = rest.strip_prefix('*') {
+            if let Some(end) = r.find('*') {
+                if end > 0 {
+                    out.push_str(&format!("<em>{}</em>", &r[..end]));
+                    rest = &r[end + 1..];
+                    continue;
+                }
+            }
+        }
+        let c = rest.chars().next().expect("non-empty");
+        out.push(c);
+        rest = &rest[c.len_utf8()..];
+    }
+    out
+}
+
+/// Escapes the five HTML-special characters.
+pub fn escape_html(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    for c in text.chars() {
+        match c {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '"' => out.push_str("&quot;"),
+            '\'' => out.push_str("&#39;"),
+            c => out.push(c),
+        }
+    }
+    out
+}

@@ -1,0 +1,219 @@
+//! One table model for HTML and Markdown: the dissertation's rows and columns, each cell either
+//! text or a graded comparison (reproduced against published) resolved at render time from the
+//! registry and the chapter's printed numbers, so that a table cannot disagree with
+//! `results.json`.
+
+use super::grade::{grade, Grade, Verdict};
+use super::published::Published;
+use super::quantity::Registry;
+use serde::Serialize;
+
+/// A cell as a chapter describes it.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Cell {
+    Text(String),
+    /// The printed number with this reference id, against the quantity it is keyed to.
+    Graded { id: String },
+    /// A reproduced quantity with no printed counterpart (shown with `decimals`).
+    Value { quantity: String, decimals: usize },
+}
+
+impl Cell {
+    pub fn text(s: impl Into<String>) -> Cell {
+        Cell::Text(s.into())
+    }
+    pub fn graded(id: impl Into<String>) -> Cell {
+        Cell::Graded { id: id.into() }
+    }
+    pub fn value(quantity: impl Into<String>, decimals: usize) -> Cell {
+        Cell::Value {
+            quantity: quantity.into(),
+            decimals,
+        }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Row {
+    pub label: String,
+    pub cells: Vec<Cell>,
+}
+
+/// A table of a chapter.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Table {
+    /// Stable id, e.g. `ch3.fig3_3`.
+    pub id: String,
+    pub title: String,
+    pub caption: String,
+    /// Column headers (the first header names the row-label column).
+    pub columns: Vec<String>,
+    pub rows: Vec<Row>,
+    /// The command that regenerates it, and the inputs it used.
+    pub command: String,
+    pub inputs: Vec<String>,
+}
+
+impl Table {
+    pub fn new(id: &str, title: &str, caption: &str, columns: &[&str]) -> Table {
+        Table {
+            id: id.into(),
+            title: title.into(),
+            caption: caption.into(),
+            columns: columns.iter().map(|c| c.to_string()).collect(),
+            rows: Vec::new(),
+            command: String::new(),
+            inputs: Vec::new(),
+        }
+    }
+
+    pub fn row(&mut self, label: &str, cells: Vec<Cell>) -> &mut Table {
+        self.rows.push(Row {
+            label: label.into(),
+            cells,
+        });
+        self
+    }
+}
+
+/// A cell ready for a template.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RenderedCell {
+    /// Plain text, or the reproduced value.
+    pub text: String,
+    /// The printed value (graded cells only).
+    pub published: Option<String>,
+    /// "+1.2 (+2.3 %)" (graded cells only).
+    pub deviation: Option<String>,
+    /// 0-3, or `None` (text, values, inputs).
+    pub grade: Option<u8>,
+    pub grade_label: Option<String>,
+    pub why: Option<String>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RenderedRow {
+    pub label: String,
+    pub cells: Vec<RenderedCell>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RenderedTable {
+    pub id: String,
+    pub title: String,
+    pub caption: String,
+    pub columns: Vec<String>,
+    pub rows: Vec<RenderedRow>,
+    pub command: String,
+    pub inputs: Vec<String>,
+}
+
+/// Formats `v` with `decimals` decimals; integers-valued counts print without decimals.
+pub fn fixed(v: f64, decimals: usize) -> String {
+    if v.is_nan() {
+        return "n/a".into();
+    }
+    let s = format!("{v:.decimals$}");
+    if s.starts_with('-') && s[1..].chars().all(|c| c == '0' || c == '.') {
+        s[1..].to_string()
+    } else {
+        s
+    }
+}
+
+/// Resolves one cell against the registry and the printed numbers.
+pub fn render_cell(cell: &Cell, registry: &Registry, published: &Published) -> RenderedCell {
+    match cell {
+        Cell::Text(t) => RenderedCell {
+            text: t.clone(),
+            published: None,
+            deviation: None,
+            grade: None,
+            grade_label: None,
+            why: None,
+        },
+        Cell::Value { quantity, decimals } => RenderedCell {
+            text: registry
+                .value(quantity)
+                .map(|v| fixed(v, *decimals))
+                .unwrap_or_else(|| format!("missing quantity {quantity}")),
+            published: None,
+            deviation: None,
+            grade: None,
+            grade_label: None,
+            why: None,
+        },
+        Cell::Graded { id } => match published.by_id(id) {
+            None => RenderedCell {
+                text: format!("unknown printed number {id}"),
+                published: None,
+                deviation: None,
+                grade: Some(0),
+                grade_label: Some(Grade::NotReproduced.label().into()),
+                why: Some("the table names a number published.toml lacks".into()),
+            },
+            Some(n) => {
+                let reproduced = n.quantity.as_deref().and_then(|q| registry.value(q));
+                let v = grade(n, reproduced);
+                rendered_verdict(&v, n.decimals as usize + 1, &n.printed, &n.sd)
+            }
+        },
+    }
+}
+
+fn rendered_verdict(v: &Verdict, decimals: usize, printed: &str, sd: &Option<f64>) -> RenderedCell {
+    let published = match sd {
+        Some(sd) => format!("{printed} ± {sd}"),
+        None => printed.to_string(),
+    };
+    let deviation = match (v.deviation, v.published) {
+        (Some(d), Some(p)) if p != 0.0 => Some(format!(
+            "{}{} ({}{} %)",
+            if d >= 0.0 { "+" } else { "" },
+            fixed(d, decimals),
+            if d >= 0.0 { "+" } else { "" },
+            fixed(100.0 * d / p.abs(), 1)
+        )),
+        (Some(d), _) => Some(format!("{}{}", if d >= 0.0 { "+" } else { "" }, fixed(d, decimals))),
+        _ => None,
+    };
+    RenderedCell {
+        text: v
+            .reproduced
+            .map(|r| fixed(r, decimals))
+            .unwrap_or_else(|| "—".into()),
+        published: Some(published),
+        deviation,
+        grade: v.grade.map(|g| g.number()),
+        grade_label: Some(
+            v.grade
+                .map(|g| g.label().to_string())
+                .unwrap_or_else(|| "input".into()),
+        ),
+        why: Some(v.why.clone()),
+    }
+}
+
+/// Resolves a whole table.
+pub fn render_table(table: &Table, registry: &Registry, published: &Published) -> RenderedTable {
+    RenderedTable {
+        id: table.id.clone(),
+        title: table.title.clone(),
+        caption: table.caption.clone(),
+        columns: table.columns.clone(),
+        rows: table
+            .rows
+            .iter()
+            .map(|r| RenderedRow {
+                label: r.label.clone(),
+                cells: r
+                    .cells
+                    .iter()
+                    .map(|c| render_cell(c, registry, published))
+                    .collect(),
+            })
+            .collect(),
+        command: table.command.clone(),
+        inputs: table.inputs.clone(),
+    }
+}
