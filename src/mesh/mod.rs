@@ -14,5 +14,5 @@ pub mod locate;
 pub mod tet;
 
 pub use grid::{mapped_grid, HexMesh};
-pub use locate::{Location, PointLocator, BARYCENTRIC_TOLERANCE};
+pub use locate::{Location, PointLocator, RayExit, BARYCENTRIC_TOLERANCE};
 pub use tet::{BoundaryFace, TetMesh, LOCAL_FACES};
