@@ -67,7 +67,8 @@ fn uniform_oblique_field_gives_thickness_over_sine() {
         let d = Vector3::new(0.0, -theta.sin(), -theta.cos());
         // φ = −d·x, so −∇φ = d; P1 interpolates it exactly.
         let phi: Vec<f64> = mesh.nodes.iter().map(|p| -d.dot(p)).collect();
-        let field = FibreField::new(&mesh, &phi);
+        // A prescribed potential: its slab faces are not zero-flux walls.
+        let field = FibreField::without_walls(&mesh, &phi);
         for seed in [
             Vector3::new(40.0, THICKNESS / 2.0, 30.0),
             Vector3::new(23.0, 2.0, 12.0),
@@ -174,7 +175,7 @@ fn slit_field(walls: bool) -> FibreField {
     if walls {
         FibreField::with_walls(&mesh, &potential.phi, &[1, 2])
     } else {
-        FibreField::new(&mesh, &potential.phi)
+        FibreField::without_walls(&mesh, &potential.phi)
     }
 }
 
@@ -348,5 +349,52 @@ fn trace_all_is_identical_for_any_thread_count() {
         assert_eq!(tract, &trace(&field, *seed, &settings()));
         let on_or_in_slit = (3.0..=7.0).contains(&seed.x) && (5.0..=5.5).contains(&seed.z);
         assert!(on_or_in_slit || tract.is_complete(1, 2), "seed {seed:?}");
+    }
+}
+
+#[test]
+fn every_tract_of_a_pennate_block_runs_from_origin_to_insertion() {
+    use fascicle::mesh::samples::{pennate_block, BLOCK_MM, INSERTION, ORIGIN};
+    let mesh = pennate_block([12, 3, 40]);
+    let potential = solve_laplace(&mesh, &[(ORIGIN, 1.0), (INSERTION, 0.0)], 1e-10).unwrap();
+    let [lx, ly, lz] = BLOCK_MM;
+    let seeds: Vec<Vector3<f64>> = (0..6)
+        .flat_map(|i| {
+            (0..20).map(move |k| {
+                Vector3::new(
+                    lx * (i as f64 + 0.5) / 6.0,
+                    0.5 * ly,
+                    lz * (k as f64 + 0.5) / 20.0,
+                )
+            })
+        })
+        .collect();
+    let field = FibreField::new(&mesh, &potential.phi);
+    let tracts = trace_all(&field, &seeds, &settings());
+    // `new` finds the Dirichlet labels itself.
+    let explicit = FibreField::with_walls(&mesh, &potential.phi, &[ORIGIN, INSERTION]);
+    assert_eq!(tracts, trace_all(&explicit, &seeds, &settings()));
+    let complete = tracts
+        .iter()
+        .filter(|t| t.is_complete(ORIGIN, INSERTION))
+        .count();
+    assert_eq!(complete, seeds.len());
+    let shortest = tracts
+        .iter()
+        .map(|t| t.length())
+        .fold(f64::INFINITY, f64::min);
+    // No tract is shorter than the thickness.
+    assert!(shortest >= ly - 1e-9);
+    // The potential falls along every tract.
+    for t in &tracts {
+        let phi: Vec<f64> = t
+            .points
+            .iter()
+            .map(|p| field.potential_at(*p).unwrap())
+            .collect();
+        assert!(
+            phi.windows(2).all(|w| w[1] <= w[0] + 1e-9),
+            "potential rises along a tract"
+        );
     }
 }

@@ -9,21 +9,53 @@
 //! normalisation. Nodes on either side of a slit belong to different tetrahedra, so the recovered
 //! field does not leak through flow guides. The potential itself is interpolated linearly.
 //!
-//! Optionally ([`FibreField::with_walls`]) the recovered directions at nodes on zero-flux faces
-//! (every boundary face whose label is not a Dirichlet label: the slip walls and the slit walls)
-//! are made tangent to those faces, as the slip condition `u·n = 0` demands of the continuous flow:
+//! Then ([`FibreField::new`], [`FibreField::with_walls`]) the recovered directions at nodes on
+//! zero-flux faces (the slip walls and the slit walls) are made tangent to those faces, as the slip condition `u·n = 0` demands of the continuous flow:
 //! the area-weighted wall normals at the node are orthonormalised (a normal joins the basis when
 //! more than 0.3 of it lies outside the span of those before, so a smoothly curved wall counts as
 //! one plane and an edge between two walls as two), and their components are removed,
 //! `dₙ ← N(dₙ − Σ_b (dₙ·b) b)`; where less than 0.2 of `dₙ` is left the node is a corner that the
 //! flow turns around (the direction is singular there) and `dₙ = 0`. Then a streamline can approach a wall but not cross it between
 //! nodes; P1 nodal averages otherwise keep an O(h) normal component there, and a streamline that
-//! runs along a flow guide may run into it.
+//! runs along a wall may run into it. (On the pennate block of `crate::mesh::samples`, 12 × 3 × 40
+//! cells, no tract seeded at mid-thickness reached the origin without this, every one with it.)
+//! [`FibreField::new`] finds the zero-flux faces itself: a label all of whose face nodes carry the
+//! same potential is an equipotential (a Dirichlet surface, where −∇φ is normal to the face and
+//! must stay so); every other boundary face is a wall. [`FibreField::with_walls`] takes the
+//! Dirichlet labels instead; [`FibreField::without_walls`] keeps the plain recovered field (for a
+//! prescribed potential whose boundary is not zero-flux).
+
+use std::collections::BTreeMap;
 
 use nalgebra::Vector3;
 
 use super::laplace::element_gradients;
 use crate::mesh::{Location, PointLocator, RayExit, TetMesh};
+
+/// The face labels all of whose nodes carry one and the same potential value, in increasing
+/// order. Nodes outside `phi` are ignored (the caller checks the length).
+fn equipotential_labels(mesh: &TetMesh, phi: &[f64]) -> Vec<u32> {
+    let mut value: BTreeMap<u32, Option<u64>> = BTreeMap::new();
+    for face in &mesh.faces {
+        for &n in &face.nodes {
+            let Some(&p) = phi.get(n) else { continue };
+            let bits = p.to_bits();
+            value
+                .entry(face.label)
+                .and_modify(|v| {
+                    if *v != Some(bits) {
+                        *v = None;
+                    }
+                })
+                .or_insert(Some(bits));
+        }
+    }
+    value
+        .into_iter()
+        .filter(|(_, v)| v.is_some())
+        .map(|(label, _)| label)
+        .collect()
+}
 
 /// Below this tangential remainder of a unit nodal direction a wall node is a corner.
 const CORNER_REMAINDER: f64 = 0.2;
@@ -87,7 +119,18 @@ impl FibreField {
     /// # Panics
     /// If `phi.len() != mesh.nodes.len()` (a programming error: `phi` comes from
     /// [`super::solve_laplace`] on the same mesh).
+    /// The recovered directions are made tangent to every boundary face whose label is not an
+    /// equipotential of `phi` (see the module documentation).
     pub fn new(mesh: &TetMesh, phi: &[f64]) -> FibreField {
+        let equipotentials = equipotential_labels(mesh, phi);
+        Self::build(mesh, phi, Some(&equipotentials))
+    }
+
+    /// The plain recovered field, with no wall tangency.
+    ///
+    /// # Panics
+    /// As [`FibreField::new`].
+    pub fn without_walls(mesh: &TetMesh, phi: &[f64]) -> FibreField {
         Self::build(mesh, phi, None)
     }
 

@@ -11,6 +11,7 @@
 
 pub mod grid;
 pub mod locate;
+pub mod samples;
 pub mod tet;
 
 pub use grid::{mapped_grid, HexMesh};
