@@ -311,3 +311,29 @@ fn ray_exit_is_exact() {
         .iter()
         .all(|&n| mesh.nodes[n].x == 2.0));
 }
+
+#[test]
+fn extracting_regions_keeps_labels_and_labels_new_interfaces_zero() {
+    // Box [0,2]×[0,3]×[0,5], region 1 where x > 1.1 (an "aponeurosis" layer), 0 elsewhere.
+    let u = [0.0, 0.3, 1.1, 2.0];
+    let v = [0.0, 1.0, 1.2, 2.9, 3.0];
+    let w = [0.0, 2.5, 5.0];
+    let mut mesh = mapped_grid(&u, &v, &w, |p| p, keep_all, |_, c| u32::from(c.x > 1.1)).to_tets();
+    mesh.label_faces(|_, n| if n.x < -0.99 { 5 } else { 6 });
+    let (muscle, tets, nodes) = mesh.extract(|r| r == 0);
+    assert!((muscle.volume() - 1.1 * 3.0 * 5.0).abs() < 1e-12);
+    assert_eq!(tets.len(), muscle.tets.len());
+    for (new, &old) in nodes.iter().enumerate() {
+        assert_eq!(muscle.nodes[new], mesh.nodes[old]);
+    }
+    assert!(tets.iter().all(|&t| mesh.region[t] == 0));
+    // x = 0 keeps label 5, the new interface x = 1.1 is labelled 0, the rest keep 6.
+    assert!((muscle.surface_area(5) - 15.0).abs() < 1e-12);
+    assert!((muscle.surface_area(0) - 15.0).abs() < 1e-12);
+    assert!((muscle.surface_area(6) - 2.0 * (1.1 * 3.0 + 1.1 * 5.0)).abs() < 1e-12);
+    assert_eq!(muscle.face_centroids(0).len(), 2 * 4 * 2);
+    assert!(muscle
+        .face_centroids(0)
+        .iter()
+        .all(|c| (c.x - 1.1).abs() < 1e-12));
+}

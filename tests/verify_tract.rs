@@ -398,3 +398,78 @@ fn every_tract_of_a_pennate_block_runs_from_origin_to_insertion() {
         );
     }
 }
+
+#[test]
+fn tracts_beside_a_flow_guide_stay_on_their_side() {
+    // Box 10 × 1 × 10, flow from z = 10 to z = 0, a slit along the flow at 5 ≤ x ≤ 5.25 from z = 2
+    // to z = 8 (a chapter 3 "flow guide").
+    let u = linspace(0.0, 10.0, 40);
+    let w = linspace(0.0, 10.0, 40);
+    let in_slit = |c: Vector3<f64>| c.x > 5.0 && c.x < 5.25 && c.z > 2.0 && c.z < 8.0;
+    let mut mesh = mapped_grid(
+        &u,
+        &linspace(0.0, 1.0, 2),
+        &w,
+        |p| p,
+        |_, c| !in_slit(c),
+        |_, _| 0,
+    )
+    .to_tets();
+    mesh.label_faces(|c, n| {
+        if n.z > 0.99 && c.z > 9.99 {
+            1
+        } else if n.z < -0.99 && c.z < 0.01 {
+            2
+        } else {
+            3
+        }
+    });
+    let potential = solve_laplace(&mesh, &[(1, 1.0), (2, 0.0)], 1e-12).unwrap();
+    let field = FibreField::new(&mesh, &potential.phi);
+    for (x, left) in [(4.9, true), (4.99, true), (5.26, false), (5.4, false)] {
+        let tract = trace(&field, Vector3::new(x, 0.5, 5.0), &settings());
+        assert!(
+            tract.is_complete(1, 2),
+            "seed x = {x}: {:?} {:?}",
+            tract.origin_end,
+            tract.insertion_end
+        );
+        for p in tract.points.iter().filter(|p| p.z > 2.0 && p.z < 8.0) {
+            assert!(
+                if left { p.x <= 5.0 } else { p.x >= 5.25 },
+                "seed x = {x} crossed to {p:?}"
+            );
+        }
+        // The guide is thin and along the flow: the tract is nearly straight down (the blunt ends
+        // of the 0.25 mm wall push the flow aside a little).
+        assert!(
+            (tract.length() - 10.0).abs() < 1e-2,
+            "seed x = {x}: length {}",
+            tract.length()
+        );
+    }
+}
+
+#[test]
+fn seeds_on_the_origin_surface_start_there() {
+    use fascicle::mesh::samples::{pennate_block, BLOCK_MM, INSERTION, ORIGIN};
+    let mesh = pennate_block([12, 3, 40]);
+    let potential = solve_laplace(&mesh, &[(ORIGIN, 1.0), (INSERTION, 0.0)], 1e-10).unwrap();
+    let field = FibreField::new(&mesh, &potential.phi);
+    let seeds: Vec<Vector3<f64>> = mesh
+        .face_centroids(ORIGIN)
+        .into_iter()
+        .step_by(17)
+        .collect();
+    assert!(seeds.len() > 10);
+    for (tract, seed) in trace_all(&field, &seeds, &settings()).iter().zip(&seeds) {
+        assert!(tract.is_complete(ORIGIN, INSERTION));
+        assert_eq!(tract.points[0], *seed);
+        assert!(
+            tract.points.windows(2).all(|w| w[0] != w[1]),
+            "repeated point"
+        );
+        assert_eq!(end_point(&tract.origin_end), *seed);
+        assert!((end_point(&tract.insertion_end).y).abs() < 1e-9 && seed.y == BLOCK_MM[1]);
+    }
+}

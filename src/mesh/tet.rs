@@ -186,6 +186,64 @@ impl TetMesh {
         table
     }
 
+    /// The sub-mesh of the tetrahedra whose region satisfies `keep` (for example the muscle
+    /// without its aponeurosis layers, §4.3.2), with its nodes renumbered in their old order.
+    /// Boundary faces of this mesh that survive keep their labels; faces that become boundary
+    /// (the interfaces with the removed regions) are labelled 0. Also returns, for each new
+    /// tetrahedron and node, its index in this mesh.
+    pub fn extract(&self, keep: impl Fn(u32) -> bool) -> (TetMesh, Vec<usize>, Vec<usize>) {
+        let old_tets: Vec<usize> = (0..self.tets.len())
+            .filter(|&t| keep(self.region[t]))
+            .collect();
+        let mut used = vec![false; self.nodes.len()];
+        for &t in &old_tets {
+            for &n in &self.tets[t] {
+                used[n] = true;
+            }
+        }
+        let old_nodes: Vec<usize> = (0..self.nodes.len()).filter(|&n| used[n]).collect();
+        let mut new_index = vec![usize::MAX; self.nodes.len()];
+        for (new, &old) in old_nodes.iter().enumerate() {
+            new_index[old] = new;
+        }
+        let nodes = old_nodes.iter().map(|&n| self.nodes[n]).collect();
+        let tets = old_tets
+            .iter()
+            .map(|&t| self.tets[t].map(|n| new_index[n]))
+            .collect();
+        let region = old_tets.iter().map(|&t| self.region[t]).collect();
+        let mut sub = TetMesh::new(nodes, tets, region);
+        // Old labels by (old tetrahedron, sorted old node triple).
+        let mut old_labels: Vec<((usize, [usize; 3]), u32)> = self
+            .faces
+            .iter()
+            .map(|f| {
+                let mut key = f.nodes;
+                key.sort_unstable();
+                ((f.tet, key), f.label)
+            })
+            .collect();
+        old_labels.sort_unstable();
+        for face in &mut sub.faces {
+            let mut key = face.nodes.map(|n| old_nodes[n]);
+            key.sort_unstable();
+            let probe = (old_tets[face.tet], key);
+            if let Ok(i) = old_labels.binary_search_by(|(k, _)| k.cmp(&probe)) {
+                face.label = old_labels[i].1;
+            }
+        }
+        (sub, old_tets, old_nodes)
+    }
+
+    /// Centroids of the boundary faces carrying `label`, in face order (seed points on a surface
+    /// that lie exactly on the mesh).
+    pub fn face_centroids(&self, label: u32) -> Vec<Vector3<f64>> {
+        (0..self.faces.len())
+            .filter(|&f| self.faces[f].label == label)
+            .map(|f| self.face_centroid(f))
+            .collect()
+    }
+
     /// Axis-aligned bounding box `(min, max)` of the nodes (zeros for an empty mesh).
     pub fn bbox(&self) -> (Vector3<f64>, Vector3<f64>) {
         let Some(first) = self.nodes.first() else {

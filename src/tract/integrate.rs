@@ -64,6 +64,8 @@ const E: [f64; 7] = [
 ];
 /// A half-tract this close to its maximum length has reached it (steps are not cut finer).
 const MAX_LENGTH_SLACK_MM: f64 = 1e-9;
+/// An exit closer than this to the last point is that point.
+const SAME_POINT_MM: f64 = 1e-12;
 /// Step budget of one half-tract.
 const MAX_STEPS: usize = 1_000_000;
 
@@ -180,15 +182,15 @@ pub fn trace_half(
                 let exit = field.ray_exit(location.tet, x, k1);
                 match exit {
                     Some(exit) if exit.distance <= min_step => {
-                        points.push(exit.point);
+                        // A point already on the surface (a seed there) is not repeated.
+                        let point = if exit.distance > SAME_POINT_MM {
+                            points.push(exit.point);
+                            exit.point
+                        } else {
+                            x
+                        };
                         let label = field.mesh().faces[exit.face].label;
-                        return (
-                            points,
-                            TractEnd::Surface {
-                                label,
-                                point: exit.point,
-                            },
-                        );
+                        return (points, TractEnd::Surface { label, point });
                     }
                     Some(exit) if at_minimum => {
                         // The curve turns out of the mesh faster than its tangent line: take a
