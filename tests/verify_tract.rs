@@ -93,6 +93,13 @@ fn uniform_oblique_field_gives_thickness_over_sine() {
             assert!((origin.y - THICKNESS).abs() < 1e-9 && insertion.y.abs() < 1e-9);
             assert_eq!(tract.points.first(), Some(&origin));
             assert_eq!(tract.points.last(), Some(&insertion));
+            // Pennation at both ends: the angle between the tract and the surface is θ.
+            let tangent = (tract.points[1] - tract.points[0]).normalize();
+            for (point, label) in [(origin, 1), (insertion, 2)] {
+                let normal = field.surface_normal_at(point, label).expect("end face");
+                assert!((tangent.dot(&normal).abs().asin() - theta).abs() < 1e-9);
+            }
+            assert!(field.surface_normal_at(origin, 2).is_none());
             // The tract is the straight line through the seed.
             for p in &tract.points {
                 assert!((p - seed).cross(&d).norm() < 1e-9);

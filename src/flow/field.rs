@@ -217,6 +217,20 @@ impl FibreField {
         self.locator.ray_exit(tet, start, direction)
     }
 
+    /// The boundary face carrying `label` that `p` lies on (within 1e-9 mm of its plane), for
+    /// example the face where a tract ended.
+    pub fn boundary_face_at(&self, p: Vector3<f64>, label: u32) -> Option<usize> {
+        self.locator
+            .boundary_face_at(&p, 1e-9, |f| self.mesh.faces[f].label == label)
+    }
+
+    /// The outward unit normal of the face carrying `label` at `p` (for pennation angles at the
+    /// ends of tracts: the angle to the surface is `asin |t·n|` for a unit tangent `t`).
+    pub fn surface_normal_at(&self, p: Vector3<f64>, label: u32) -> Option<Vector3<f64>> {
+        self.boundary_face_at(p, label)
+            .map(|f| self.mesh.face_normal(f))
+    }
+
     /// The unit fibre direction at a located point (`None` where the interpolant vanishes).
     pub fn direction_in(&self, location: &Location) -> Option<Vector3<f64>> {
         let tet = &self.mesh.tets[location.tet];

@@ -166,26 +166,73 @@ impl PointLocator {
         bary.iter().all(|&l| l >= -BARYCENTRIC_TOLERANCE)
     }
 
-    /// The tetrahedron holding `p` (the first in index order among the candidates), or `None`.
-    pub fn locate(&self, p: Vector3<f64>) -> Option<Location> {
+    /// The tetrahedra whose bounding boxes share `p`'s bucket, in increasing order (empty when
+    /// `p` is outside the mesh's bounding box).
+    pub fn candidates(&self, p: &Vector3<f64>) -> &[usize] {
         if self.bucket_tets.is_empty() || !p.iter().all(|x| x.is_finite()) {
-            return None;
+            return &[];
         }
         let pad = 1e-9 * (self.hi - self.lo).norm();
         if (0..3).any(|a| p[a] < self.lo[a] - pad || p[a] > self.hi[a] + pad) {
-            return None;
+            return &[];
         }
-        let r = self.bucket_range(&p, &p);
+        let r = self.bucket_range(p, p);
         let b = self.bucket_index(r[0][0], r[1][0], r[2][0]);
-        self.bucket_tets[self.bucket_start[b]..self.bucket_start[b + 1]]
-            .iter()
-            .find_map(|&t| {
-                let barycentric = self.barycentric(t, &p);
-                Self::is_inside(&barycentric).then_some(Location {
-                    tet: t,
-                    barycentric,
-                })
+        &self.bucket_tets[self.bucket_start[b]..self.bucket_start[b + 1]]
+    }
+
+    /// The tetrahedron holding `p` (the first in index order among the candidates), or `None`.
+    pub fn locate(&self, p: Vector3<f64>) -> Option<Location> {
+        self.candidates(&p).iter().find_map(|&t| {
+            let barycentric = self.barycentric(t, &p);
+            Self::is_inside(&barycentric).then_some(Location {
+                tet: t,
+                barycentric,
             })
+        })
+    }
+
+    /// The boundary face (index into `TetMesh::faces`) on local face `i` of tetrahedron `t`.
+    pub fn boundary_face(&self, t: usize, i: usize) -> Option<usize> {
+        self.boundary_faces[t][i]
+    }
+
+    /// The boundary face that `p` lies on (within `tolerance` of its plane, inside the triangle
+    /// to the barycentric tolerance) among those `accept` admits, the nearest if several, ties to
+    /// the lowest face index.
+    pub fn boundary_face_at(
+        &self,
+        p: &Vector3<f64>,
+        tolerance: f64,
+        accept: impl Fn(usize) -> bool,
+    ) -> Option<usize> {
+        let mut best: Option<(f64, usize)> = None;
+        for &t in self.candidates(p) {
+            let lambda = self.barycentric(t, p);
+            for i in 0..4 {
+                let Some(f) = self.boundary_faces[t][i].filter(|&f| accept(f)) else {
+                    continue;
+                };
+                if (0..4).any(|j| j != i && lambda[j] < -BARYCENTRIC_TOLERANCE) {
+                    continue;
+                }
+                // Distance to the face plane: |λᵢ| / |∇λᵢ|.
+                let grad = self.shape_gradient(t, i);
+                let distance = lambda[i].abs() / grad.norm();
+                if distance <= tolerance && best.is_none_or(|(d, bf)| (distance, f) < (d, bf)) {
+                    best = Some((distance, f));
+                }
+            }
+        }
+        best.map(|(_, f)| f)
+    }
+
+    fn shape_gradient(&self, t: usize, i: usize) -> Vector3<f64> {
+        let inv = &self.inverse[t];
+        match i {
+            0 => -(inv.row(0) + inv.row(1) + inv.row(2)).transpose(),
+            _ => inv.row(i - 1).transpose(),
+        }
     }
 
     /// Locates `p` by walking from tetrahedron `hint`, falling back to [`PointLocator::locate`].
