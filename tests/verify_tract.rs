@@ -480,3 +480,73 @@ fn seeds_on_the_origin_surface_start_there() {
         assert!((end_point(&tract.insertion_end).y).abs() < 1e-9 && seed.y == BLOCK_MM[1]);
     }
 }
+
+/// A slice of the quarter shell 1 ≤ r ≤ 3, 0 ≤ θ ≤ π/2 with φ = 1 on θ = π/2 and 0 on θ = 0:
+/// φ = 2θ/π, whose streamlines are circular arcs (the curved faces r = 1, 3 are slip walls).
+fn circular_flow(n: usize) -> FibreField {
+    let r = linspace(1.0, 3.0, n);
+    let theta = linspace(0.0, PI / 2.0, 2 * n);
+    let z = linspace(0.0, 2.0 / n as f64, 1);
+    let mut mesh = mapped_grid(
+        &r,
+        &theta,
+        &z,
+        |p| Vector3::new(p.x * p.y.cos(), p.x * p.y.sin(), p.z),
+        |_, _| true,
+        |_, _| 0,
+    )
+    .to_tets();
+    mesh.label_faces(|c, n| {
+        if c.x < 1e-9 && n.x < -0.99 {
+            1
+        } else if c.y < 1e-9 && n.y < -0.99 {
+            2
+        } else {
+            3
+        }
+    });
+    let potential = solve_laplace(&mesh, &[(1, 1.0), (2, 0.0)], 1e-12).unwrap();
+    FibreField::new(&mesh, &potential.phi)
+}
+
+#[test]
+fn circular_streamlines_converge_to_arcs() {
+    let radius = 2.0;
+    let seed = Vector3::new(
+        radius * (PI / 4.0).cos(),
+        radius * (PI / 4.0).sin(),
+        0.5 / 32.0,
+    );
+    // Short steps: a chord of length h on radius R is shorter than its arc by h³/(24 R²).
+    let fine = TractSettings {
+        max_step_mm: 0.02,
+        ..settings()
+    };
+    let mut errors = Vec::new();
+    for n in [8, 16, 32] {
+        let tract = trace(&circular_flow(n), seed, &fine);
+        assert!(
+            tract.is_complete(1, 2),
+            "n = {n}: {:?} {:?}",
+            tract.origin_end,
+            tract.insertion_end
+        );
+        let radial_error = tract
+            .points
+            .iter()
+            .map(|p| (p.xy().norm() - radius).abs())
+            .fold(0.0, f64::max);
+        errors.push(((tract.length() - radius * PI / 2.0).abs(), radial_error));
+    }
+    println!("(length error, radius error) {errors:?}");
+    for w in errors.windows(2) {
+        assert!(
+            w[1].0 < w[0].0 && w[1].1 < w[0].1,
+            "no convergence: {errors:?}"
+        );
+    }
+    assert!(
+        errors[2].0 < 5e-3 && errors[2].1 < 5e-3,
+        "errors {errors:?}"
+    );
+}

@@ -92,7 +92,9 @@ pub struct Tract {
 }
 
 impl Tract {
-    /// Arc length of the polyline.
+    /// Arc length of the polyline. Points are the accepted steps, so on a curve of radius `R` a
+    /// step `h` loses `h³/(24 R²)` to its chord: bound `max_step_mm` where that matters (2 mm
+    /// steps on a fascicle curved to a 50 mm radius lose 1.3·10⁻⁴ mm each).
     pub fn length(&self) -> f64 {
         polyline_length(&self.points)
     }
