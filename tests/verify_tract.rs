@@ -67,7 +67,8 @@ fn uniform_oblique_field_gives_thickness_over_sine() {
         let d = Vector3::new(0.0, -theta.sin(), -theta.cos());
         // φ = −d·x, so −∇φ = d; P1 interpolates it exactly.
         let phi: Vec<f64> = mesh.nodes.iter().map(|p| -d.dot(p)).collect();
-        let field = FibreField::new(&mesh, &phi);
+        // A prescribed potential: its slab faces are not zero-flux walls.
+        let field = FibreField::without_walls(&mesh, &phi);
         for seed in [
             Vector3::new(40.0, THICKNESS / 2.0, 30.0),
             Vector3::new(23.0, 2.0, 12.0),
@@ -92,6 +93,13 @@ fn uniform_oblique_field_gives_thickness_over_sine() {
             assert!((origin.y - THICKNESS).abs() < 1e-9 && insertion.y.abs() < 1e-9);
             assert_eq!(tract.points.first(), Some(&origin));
             assert_eq!(tract.points.last(), Some(&insertion));
+            // Pennation at both ends: the angle between the tract and the surface is θ.
+            let tangent = (tract.points[1] - tract.points[0]).normalize();
+            for (point, label) in [(origin, 1), (insertion, 2)] {
+                let normal = field.surface_normal_at(point, label).expect("end face");
+                assert!((tangent.dot(&normal).abs().asin() - theta).abs() < 1e-9);
+            }
+            assert!(field.surface_normal_at(origin, 2).is_none());
             // The tract is the straight line through the seed.
             for p in &tract.points {
                 assert!((p - seed).cross(&d).norm() < 1e-9);
@@ -174,7 +182,7 @@ fn slit_field(walls: bool) -> FibreField {
     if walls {
         FibreField::with_walls(&mesh, &potential.phi, &[1, 2])
     } else {
-        FibreField::new(&mesh, &potential.phi)
+        FibreField::without_walls(&mesh, &potential.phi)
     }
 }
 
@@ -349,4 +357,196 @@ fn trace_all_is_identical_for_any_thread_count() {
         let on_or_in_slit = (3.0..=7.0).contains(&seed.x) && (5.0..=5.5).contains(&seed.z);
         assert!(on_or_in_slit || tract.is_complete(1, 2), "seed {seed:?}");
     }
+}
+
+#[test]
+fn every_tract_of_a_pennate_block_runs_from_origin_to_insertion() {
+    use fascicle::mesh::samples::{pennate_block, BLOCK_MM, INSERTION, ORIGIN};
+    let mesh = pennate_block([12, 3, 40]);
+    let potential = solve_laplace(&mesh, &[(ORIGIN, 1.0), (INSERTION, 0.0)], 1e-10).unwrap();
+    let [lx, ly, lz] = BLOCK_MM;
+    let seeds: Vec<Vector3<f64>> = (0..6)
+        .flat_map(|i| {
+            (0..20).map(move |k| {
+                Vector3::new(
+                    lx * (i as f64 + 0.5) / 6.0,
+                    0.5 * ly,
+                    lz * (k as f64 + 0.5) / 20.0,
+                )
+            })
+        })
+        .collect();
+    let field = FibreField::new(&mesh, &potential.phi);
+    let tracts = trace_all(&field, &seeds, &settings());
+    // `new` finds the Dirichlet labels itself.
+    let explicit = FibreField::with_walls(&mesh, &potential.phi, &[ORIGIN, INSERTION]);
+    assert_eq!(tracts, trace_all(&explicit, &seeds, &settings()));
+    let complete = tracts
+        .iter()
+        .filter(|t| t.is_complete(ORIGIN, INSERTION))
+        .count();
+    assert_eq!(complete, seeds.len());
+    let shortest = tracts
+        .iter()
+        .map(|t| t.length())
+        .fold(f64::INFINITY, f64::min);
+    // No tract is shorter than the thickness.
+    assert!(shortest >= ly - 1e-9);
+    // The potential falls along every tract.
+    for t in &tracts {
+        let phi: Vec<f64> = t
+            .points
+            .iter()
+            .map(|p| field.potential_at(*p).unwrap())
+            .collect();
+        assert!(
+            phi.windows(2).all(|w| w[1] <= w[0] + 1e-9),
+            "potential rises along a tract"
+        );
+    }
+}
+
+#[test]
+fn tracts_beside_a_flow_guide_stay_on_their_side() {
+    // Box 10 × 1 × 10, flow from z = 10 to z = 0, a slit along the flow at 5 ≤ x ≤ 5.25 from z = 2
+    // to z = 8 (a chapter 3 "flow guide").
+    let u = linspace(0.0, 10.0, 40);
+    let w = linspace(0.0, 10.0, 40);
+    let in_slit = |c: Vector3<f64>| c.x > 5.0 && c.x < 5.25 && c.z > 2.0 && c.z < 8.0;
+    let mut mesh = mapped_grid(
+        &u,
+        &linspace(0.0, 1.0, 2),
+        &w,
+        |p| p,
+        |_, c| !in_slit(c),
+        |_, _| 0,
+    )
+    .to_tets();
+    mesh.label_faces(|c, n| {
+        if n.z > 0.99 && c.z > 9.99 {
+            1
+        } else if n.z < -0.99 && c.z < 0.01 {
+            2
+        } else {
+            3
+        }
+    });
+    let potential = solve_laplace(&mesh, &[(1, 1.0), (2, 0.0)], 1e-12).unwrap();
+    let field = FibreField::new(&mesh, &potential.phi);
+    for (x, left) in [(4.9, true), (4.99, true), (5.26, false), (5.4, false)] {
+        let tract = trace(&field, Vector3::new(x, 0.5, 5.0), &settings());
+        assert!(
+            tract.is_complete(1, 2),
+            "seed x = {x}: {:?} {:?}",
+            tract.origin_end,
+            tract.insertion_end
+        );
+        for p in tract.points.iter().filter(|p| p.z > 2.0 && p.z < 8.0) {
+            assert!(
+                if left { p.x <= 5.0 } else { p.x >= 5.25 },
+                "seed x = {x} crossed to {p:?}"
+            );
+        }
+        // The guide is thin and along the flow: the tract is nearly straight down (the blunt ends
+        // of the 0.25 mm wall push the flow aside a little).
+        assert!(
+            (tract.length() - 10.0).abs() < 1e-2,
+            "seed x = {x}: length {}",
+            tract.length()
+        );
+    }
+}
+
+#[test]
+fn seeds_on_the_origin_surface_start_there() {
+    use fascicle::mesh::samples::{pennate_block, BLOCK_MM, INSERTION, ORIGIN};
+    let mesh = pennate_block([12, 3, 40]);
+    let potential = solve_laplace(&mesh, &[(ORIGIN, 1.0), (INSERTION, 0.0)], 1e-10).unwrap();
+    let field = FibreField::new(&mesh, &potential.phi);
+    let seeds: Vec<Vector3<f64>> = mesh
+        .face_centroids(ORIGIN)
+        .into_iter()
+        .step_by(17)
+        .collect();
+    assert!(seeds.len() > 10);
+    for (tract, seed) in trace_all(&field, &seeds, &settings()).iter().zip(&seeds) {
+        assert!(tract.is_complete(ORIGIN, INSERTION));
+        assert_eq!(tract.points[0], *seed);
+        assert!(
+            tract.points.windows(2).all(|w| w[0] != w[1]),
+            "repeated point"
+        );
+        assert_eq!(end_point(&tract.origin_end), *seed);
+        assert!((end_point(&tract.insertion_end).y).abs() < 1e-9 && seed.y == BLOCK_MM[1]);
+    }
+}
+
+/// A slice of the quarter shell 1 ≤ r ≤ 3, 0 ≤ θ ≤ π/2 with φ = 1 on θ = π/2 and 0 on θ = 0:
+/// φ = 2θ/π, whose streamlines are circular arcs (the curved faces r = 1, 3 are slip walls).
+fn circular_flow(n: usize) -> FibreField {
+    let r = linspace(1.0, 3.0, n);
+    let theta = linspace(0.0, PI / 2.0, 2 * n);
+    let z = linspace(0.0, 2.0 / n as f64, 1);
+    let mut mesh = mapped_grid(
+        &r,
+        &theta,
+        &z,
+        |p| Vector3::new(p.x * p.y.cos(), p.x * p.y.sin(), p.z),
+        |_, _| true,
+        |_, _| 0,
+    )
+    .to_tets();
+    mesh.label_faces(|c, n| {
+        if c.x < 1e-9 && n.x < -0.99 {
+            1
+        } else if c.y < 1e-9 && n.y < -0.99 {
+            2
+        } else {
+            3
+        }
+    });
+    let potential = solve_laplace(&mesh, &[(1, 1.0), (2, 0.0)], 1e-12).unwrap();
+    FibreField::new(&mesh, &potential.phi)
+}
+
+#[test]
+fn circular_streamlines_converge_to_arcs() {
+    let radius = 2.0;
+    let seed = Vector3::new(
+        radius * (PI / 4.0).cos(),
+        radius * (PI / 4.0).sin(),
+        0.5 / 32.0,
+    );
+    // Short steps: a chord of length h on radius R is shorter than its arc by h³/(24 R²).
+    let fine = TractSettings {
+        max_step_mm: 0.02,
+        ..settings()
+    };
+    let mut errors = Vec::new();
+    for n in [8, 16, 32] {
+        let tract = trace(&circular_flow(n), seed, &fine);
+        assert!(
+            tract.is_complete(1, 2),
+            "n = {n}: {:?} {:?}",
+            tract.origin_end,
+            tract.insertion_end
+        );
+        let radial_error = tract
+            .points
+            .iter()
+            .map(|p| (p.xy().norm() - radius).abs())
+            .fold(0.0, f64::max);
+        errors.push(((tract.length() - radius * PI / 2.0).abs(), radial_error));
+    }
+    println!("(length error, radius error) {errors:?}");
+    for w in errors.windows(2) {
+        assert!(
+            w[1].0 < w[0].0 && w[1].1 < w[0].1,
+            "no convergence: {errors:?}"
+        );
+    }
+    assert!(
+        errors[2].0 < 5e-3 && errors[2].1 < 5e-3,
+        "errors {errors:?}"
+    );
 }
