@@ -47,7 +47,6 @@ pub struct Model {
 pub struct Mesh {
     pub cells_across: usize,
     pub cells_through: usize,
-    pub cells_along: usize,
     pub convergence_scales: Vec<f64>,
 }
 
@@ -145,7 +144,6 @@ impl Validate for Mesh {
         for (key, n, min) in [
             ("cells_across", self.cells_across, 4),
             ("cells_through", self.cells_through, 2),
-            ("cells_along", self.cells_along, 20),
         ] {
             if n < min || n > 2000 {
                 return Err(Check::fail(p, key, format!("a cell count in [{min}, 2000], got {n}")));

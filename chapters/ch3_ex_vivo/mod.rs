@@ -86,7 +86,7 @@ fn run_spec(inputs: &Inputs, guides: Guides, scale: f64, keep_polylines: bool) -
     let cells = |n: usize| ((n as f64 * scale).round() as usize).max(2);
     RunSpec {
         solid: solid_spec(inputs, guides),
-        cells: [cells(m.cells_across), cells(m.cells_through), cells(m.cells_along)],
+        cells: [cells(m.cells_across), cells(m.cells_through)],
         seed_spacing_mm: inputs.tracts.seed_spacing_mm,
         tract: TractSpec::from_inputs(inputs),
         region_length_fraction: inputs.regions.length_fraction,
@@ -359,7 +359,7 @@ fn run(ctx: &Context) -> Result<ChapterReport, ChapterError> {
     let published = Published::parse(&published_path, &published_text)?;
     let (_, narrative, narrative_hash) = read_chapter_file(&dir, "chapter.md.tera")?;
     let settings = serde_json::json!({
-        "mesh_cells": [inputs.mesh.cells_across, inputs.mesh.cells_through, inputs.mesh.cells_along],
+        "mesh_cells": [inputs.mesh.cells_across, inputs.mesh.cells_through],
         "laplace": {"method": "Jacobi-preconditioned conjugate gradients", "relative_tolerance": 1e-10},
         "tracts": inputs.tracts,
     });
@@ -380,4 +380,9 @@ fn run(ctx: &Context) -> Result<ChapterReport, ChapterError> {
         inputs: vec![inputs_hash, published_hash, narrative_hash],
         settings,
     })
+}
+
+/// The run specification of the model at a mesh scale (for examples and benchmarks).
+pub fn run_spec_pub(inputs: &Inputs, guides: Guides, scale: f64) -> RunSpec {
+    run_spec(inputs, guides, scale, false)
 }

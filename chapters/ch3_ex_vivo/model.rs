@@ -16,7 +16,9 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RunSpec {
     pub solid: SolidSpec,
-    pub cells: [usize; 3],
+    /// Cells across the width and layers through the thickness (the spacing along the muscle
+    /// follows from them, see [`Solid::grid`]).
+    pub cells: [usize; 2],
     pub seed_spacing_mm: f64,
     pub tract: TractSpec,
     pub region_length_fraction: f64,
@@ -64,6 +66,8 @@ pub struct TractRecord {
     pub seed: [f64; 3],
     /// Reached the proximal tendon one way and the distal tendon the other.
     pub complete: bool,
+    /// How each end stopped: the label of the surface reached, or 0 when it did not reach one.
+    pub end_labels: [u32; 2],
     pub length_mm: f64,
     /// Angle of the origin-to-insertion chord to the coronal face (degrees).
     pub chord_angle_deg: f64,
@@ -98,6 +102,9 @@ pub struct RunResult {
     pub guide_angle_deg: f64,
     pub laplace_iterations: usize,
     pub laplace_residual: f64,
+    /// Largest excursion of the discrete potential outside [0, 1] (0 when the discrete maximum
+    /// principle holds).
+    pub potential_overshoot: f64,
     pub regions: Vec<RegionBox>,
     pub tracts: Vec<TractRecord>,
     /// Fibre directions sampled on the mid-width sagittal section: (y, z, dy, dz).
@@ -168,6 +175,17 @@ fn seeds(solid: &Solid, spacing: f64) -> Vec<Vector3<f64>> {
     out
 }
 
+/// Tract ends within this distance of a tendon face, on a wall, count as reaching the tendon
+/// (see [`Solid::end_tendon`]).
+pub const END_SNAP_MM: f64 = 0.05;
+
+fn end_label(solid: &Solid, e: &crate::tract::TractEnd) -> u32 {
+    match e {
+        crate::tract::TractEnd::Surface { label, point } => solid.end_tendon(*label, *point, END_SNAP_MM),
+        _ => 0,
+    }
+}
+
 fn measure(t: &Tract) -> (f64, f64, f64) {
     let coronal_normal = Vector3::y();
     let pts = &t.points;
@@ -187,19 +205,19 @@ fn measure(t: &Tract) -> (f64, f64, f64) {
 /// Runs the model.
 pub fn run(spec: &RunSpec) -> Result<RunResult, RunError> {
     let solid = Solid::new(spec.solid.clone())?;
-    let [u, v, w] = solid.grid(spec.cells[0], spec.cells[1], spec.cells[2]);
+    let [u, v, w] = solid.grid(spec.cells[0], spec.cells[1]);
     let hex = crate::mesh::mapped_grid(
         &u,
         &v,
         &w,
         |p| solid.map(p),
-        |_, c| !solid.in_cut(c.z),
+        |_, c| !solid.in_cut(solid.zeta_of(c)),
         |_, _| 0,
     );
     let mut mesh = hex.to_tets();
     mesh.label_faces(|c, n| solid.face_label(c, n));
     let potential = crate::flow::solve_laplace(&mesh, &[(PROXIMAL_TENDON, 1.0), (DISTAL_TENDON, 0.0)], 1e-10)?;
-    let field = FibreField::new(&mesh, &potential.phi);
+    let field = FibreField::with_walls(&mesh, &potential.phi, &[PROXIMAL_TENDON, DISTAL_TENDON]);
     let boxes = region_boxes(&solid, spec.region_length_fraction, spec.region_width_fraction);
     let seeds: Vec<Vector3<f64>> = seeds(&solid, spec.seed_spacing_mm)
         .into_iter()
@@ -210,16 +228,18 @@ pub fn run(spec: &RunSpec) -> Result<RunResult, RunError> {
         .iter()
         .zip(&tracts)
         .map(|(seed, t)| {
-            let complete = t.is_complete(PROXIMAL_TENDON, DISTAL_TENDON);
+            let end_labels = [end_label(&solid, &t.origin_end), end_label(&solid, &t.insertion_end)];
+            let complete = end_labels == [PROXIMAL_TENDON, DISTAL_TENDON];
             let (length_mm, chord_angle_deg, mean_angle_deg) = measure(t);
             TractRecord {
                 seed: [seed.x, seed.y, seed.z],
                 complete,
+                end_labels,
                 length_mm,
                 chord_angle_deg,
                 mean_angle_deg,
                 region: region_of(&solid, &boxes, *seed),
-                polyline: if spec.keep_polylines && complete {
+                polyline: if spec.keep_polylines {
                     crate::tract::resample(&t.points, 16)
                         .iter()
                         .map(|p| [p.x, p.y, p.z])
@@ -252,6 +272,11 @@ pub fn run(spec: &RunSpec) -> Result<RunResult, RunError> {
         guide_angle_deg: s.guides.angle(s.thickness_mm).to_degrees(),
         laplace_iterations: potential.iterations,
         laplace_residual: potential.relative_residual,
+        potential_overshoot: potential
+            .phi
+            .iter()
+            .map(|&p| (p - 1.0).max(-p).max(0.0))
+            .fold(0.0, f64::max),
         regions: boxes,
         tracts: records,
         sagittal_vectors,

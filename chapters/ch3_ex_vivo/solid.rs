@@ -17,7 +17,15 @@
 //!
 //! with `b = 1` across both guides and tapering linearly to 0 at the ends, so the end faces stay
 //! planar (`z = 0`, `z = L_M`). The map is injective while `1 − s (T/2) |b'| > 0`; the solid checks
-//! it. Each cut is the band of cells `|ζ − ζ_g| < h`, `h = (width/2) · √(T² + run²) / T`, removed
+//! it.
+//!
+//! The grid is chosen so that P1 keeps the discrete maximum principle (no spurious extrema of φ,
+//! which would trap streamlines): with `n` layers through the thickness (`Δy = T/n`), the spacing
+//! along the muscle is `Δζ = max(s b(ζ) Δy, Δy)`, so one layer shifts by exactly one cell where the
+//! shear is full. Each sheared cell, seen in the sagittal plane, is then the parallelogram spanned by
+//! `(Δy, s Δy)` and `(0, −Δζ)`, whose diagonal `(Δy, 0)` is perpendicular to the faces; split along
+//! it, it gives two right triangles. The parameter `w = −ζ` runs distally (and `u = −ξ`, to keep
+//! the orientation) so that the Kuhn split of the mesher takes that diagonal. Each cut is the band of cells `|ζ − ζ_g| < h`, `h = (width/2) · √(T² + run²) / T`, removed
 //! from the mesh: its walls are internal zero-flux boundaries.
 
 use super::inputs::Inputs;
@@ -182,13 +190,20 @@ impl Solid {
         }
     }
 
-    /// The map from parameters (ξ, η, ζ) to space (see the module documentation).
+    /// The map from grid parameters `(u, v, w) = (−ξ, η, −ζ)` to space (see the module
+    /// documentation).
     pub fn map(&self, p: nalgebra::Vector3<f64>) -> nalgebra::Vector3<f64> {
         let t = self.spec.thickness_mm;
+        let (xi, zeta) = (-p.x, -p.z);
         let y = p.y * t;
-        let z = p.z + self.slope * self.shear(p.z) * (y - 0.5 * t);
-        let x = p.x * 0.5 * self.width_at(z);
+        let z = zeta + self.slope * self.shear(zeta) * (y - 0.5 * t);
+        let x = xi * 0.5 * self.width_at(z);
         nalgebra::Vector3::new(x, y, z)
+    }
+
+    /// ζ of a grid cell centre given in grid parameters.
+    pub fn zeta_of(&self, centre_param: nalgebra::Vector3<f64>) -> f64 {
+        -centre_param.z
     }
 
     /// ζ at which the face `η` (0 deep, 1 superficial) reaches physical `z` (bisection).
@@ -221,22 +236,59 @@ impl Solid {
         self.bands().iter().any(|&(a, b)| zeta > a && zeta < b)
     }
 
-    /// Grid breakpoints for a resolution: uniform cells plus the lines the geometry needs (cut
-    /// walls, tendon edges and ends), with uniform lines too close to those dropped.
-    pub fn grid(&self, across: usize, through: usize, along: usize) -> [Vec<f64>; 3] {
+    /// Grid parameters `(u, v, w)` for `across` cells across the width and `through` layers
+    /// through the thickness: uniform in η, uniform in ξ with the tendon edges on grid lines, and in
+    /// ζ the right-angle spacing of the module documentation, with the cut walls and the tendon ends
+    /// on grid lines.
+    pub fn grid(&self, across: usize, through: usize) -> [Vec<f64>; 3] {
         let f = self.spec.tendon_width_fraction;
-        let u = with_breaks(uniform(-1.0, 1.0, across), &[-f, f]);
+        let xi = with_breaks(uniform(-1.0, 1.0, across), &[-f, f]);
+        let u: Vec<f64> = xi.iter().rev().map(|x| -x).collect();
         let v = uniform(0.0, 1.0, through);
         let c = &self.spec;
-        let mut breaks = Vec::new();
+        let l = c.muscle_length_mm;
+        let mut breaks = vec![0.0, l];
         for (a, b) in self.bands() {
             breaks.push(a);
             breaks.push(b);
         }
-        breaks.push(self.zeta_on_face(1.0, c.muscle_length_mm - c.proximal_tendon_length_mm));
+        breaks.push(self.zeta_on_face(1.0, l - c.proximal_tendon_length_mm));
         breaks.push(self.zeta_on_face(0.0, c.distal_tendon_length_mm));
-        let w = with_breaks(uniform(0.0, c.muscle_length_mm, along), &breaks);
+        breaks.sort_by(|a, b| a.total_cmp(b));
+        breaks.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+        let dy = c.thickness_mm / through as f64;
+        let spacing = |zeta: f64| (self.slope * self.shear(zeta) * dy).max(dy);
+        let mut zeta = vec![0.0];
+        for pair in breaks.windows(2) {
+            let (a, b) = (pair[0], pair[1]);
+            if self.in_cut(0.5 * (a + b)) {
+                zeta.push(b);
+                continue;
+            }
+            zeta.extend(graded(a, b, &spacing).into_iter().skip(1));
+        }
+        let w: Vec<f64> = zeta.iter().rev().map(|z| -z).collect();
         [u, v, w]
+    }
+
+    /// Which tendon a tract end at `p` reaches: the label of the tendon face it lies on, or, for an
+    /// end that left through a wall within `snap_mm` of a tendon face and inside that tendon's
+    /// footprint, that tendon. A streamline that follows a cut wall into the edge where the wall
+    /// meets a tendon leaves through the wall a hair short of the tendon (the wall's zero-flux
+    /// direction and the tendon's Dirichlet value meet at that edge); it has reached the tendon.
+    pub fn end_tendon(&self, label: u32, p: nalgebra::Vector3<f64>, snap_mm: f64) -> u32 {
+        if label == PROXIMAL_TENDON || label == DISTAL_TENDON {
+            return label;
+        }
+        let c = &self.spec;
+        let in_width = p.x.abs() <= c.tendon_width_fraction * 0.5 * self.width_at(p.z) + snap_mm;
+        if in_width && (p.y - c.thickness_mm).abs() <= snap_mm && p.z >= c.muscle_length_mm - c.proximal_tendon_length_mm - snap_mm {
+            return PROXIMAL_TENDON;
+        }
+        if in_width && p.y.abs() <= snap_mm && p.z <= c.distal_tendon_length_mm + snap_mm {
+            return DISTAL_TENDON;
+        }
+        label
     }
 
     /// The label of a boundary face from its centroid and outward normal.
@@ -257,14 +309,41 @@ impl Solid {
             }
             return OUTER_SURFACE;
         }
-        // A cut wall: its normal lies in the sagittal plane along ±(run, −T) (up to the outline's
-        // taper, which tilts it slightly in x).
-        let g = nalgebra::Vector3::new(0.0, -c.thickness_mm, c.guides.run_mm).normalize();
+        // A cut wall: its normal lies in the sagittal plane along ±(0, run, −T), perpendicular to
+        // the cut's direction (0, T, run) (up to the outline's taper, which tilts it slightly in x).
+        let g = nalgebra::Vector3::new(0.0, c.guides.run_mm, -c.thickness_mm).normalize();
         if normal.dot(&g).abs() > 0.95 && centroid.z > 1e-6 && centroid.z < c.muscle_length_mm - 1e-6 {
             return GUIDE_WALL;
         }
         OUTER_SURFACE
     }
+}
+
+/// Points from `a` to `b` whose spacing follows `spacing(ζ)`: the cell count is the rounded
+/// ∫ dζ / spacing, and the points split that integral evenly.
+fn graded(a: f64, b: f64, spacing: &dyn Fn(f64) -> f64) -> Vec<f64> {
+    let samples = 400;
+    let mut cumulative = vec![0.0];
+    for k in 0..samples {
+        let z0 = a + (b - a) * k as f64 / samples as f64;
+        let z1 = a + (b - a) * (k + 1) as f64 / samples as f64;
+        let mid = 0.5 * (z0 + z1);
+        cumulative.push(cumulative[k] + (z1 - z0) / spacing(mid));
+    }
+    let total = cumulative[samples];
+    let n = (total.round() as usize).max(1);
+    let mut out = vec![a];
+    let mut k = 0;
+    for j in 1..n {
+        let target = total * j as f64 / n as f64;
+        while cumulative[k + 1] < target {
+            k += 1;
+        }
+        let t = (target - cumulative[k]) / (cumulative[k + 1] - cumulative[k]);
+        out.push(a + (b - a) * (k as f64 + t) / samples as f64);
+    }
+    out.push(b);
+    out
 }
 
 fn uniform(a: f64, b: f64, n: usize) -> Vec<f64> {
