@@ -709,13 +709,7 @@ fn bad_inputs_are_errors_that_name_the_problem() {
         ..Probe::clark_franz([0.0, 0.0])
     };
     let err = ProbeFrame::new(&probe, v(0.0, 0.0, 0.0)).unwrap_err();
-    assert!(matches!(
-        err,
-        UltrasoundError::InvalidProbe {
-            field: "width_mm",
-            ..
-        }
-    ));
+    assert!(matches!(&err, UltrasoundError::InvalidProbe { field, .. } if field == "width_mm"));
     assert!(err.to_string().contains("width_mm"));
     let f = frame([0.0, 0.0]);
     assert!(matches!(
@@ -754,4 +748,29 @@ fn bad_inputs_are_errors_that_name_the_problem() {
         measure_pair(&far, v(0.0, 0.0, 0.0), &r, &r, &PairOptions::default()),
         Err(UltrasoundError::TooFewAponeurosisVertices { .. })
     ));
+}
+
+#[test]
+fn probe_inputs_are_parsed_and_validated_and_the_reference_is_the_bounding_box_middle() {
+    use std::path::Path;
+    let file = Path::new("chapters/ch5/inputs.toml");
+    let ok = "length_mm = 60.0\nwidth_mm = 15.0\noffset_mm = [15.0, 5.0]\nroll_deg = 0.0\npitch_deg = 0.0\nyaw_deg = 10.0\n";
+    let probe: Probe = fascicle::inputs::parse(file, ok).unwrap();
+    assert_eq!(
+        probe,
+        Probe {
+            yaw_deg: 10.0,
+            ..Probe::clark_franz([15.0, 5.0])
+        }
+    );
+    let bad = ok.replace("width_mm = 15.0", "width_mm = -1.0");
+    let err = fascicle::inputs::parse::<Probe>(file, &bad).unwrap_err();
+    assert_eq!(err.key, "width_mm");
+    let reference = reference_point(&[
+        v(-10.0, 0.0, -100.0),
+        v(30.0, 20.0, 140.0),
+        v(0.0, 5.0, 0.0),
+    ]);
+    assert_eq!(reference, Some(v(10.0, 10.0, 20.0)));
+    assert_eq!(reference_point(&[]), None);
 }

@@ -14,7 +14,7 @@ use super::probe::ProbeFrame;
 use nalgebra::Vector2;
 
 /// A fascicle's in-FOV part in the image plane: `Vector2 { x: a, y: d }`, mm.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Curved2d {
     pub pieces: Vec<Vec<Vector2<f64>>>,
     /// 2D arc length of all pieces, mm.

@@ -24,7 +24,7 @@ use super::UltrasoundError;
 use nalgebra::Vector3;
 
 /// The in-FOV part of one fascicle (world coordinates).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct FovClip {
     /// Contiguous inside pieces, each at least two points, in polyline order.
     pub pieces: Vec<Vec<Vector3<f64>>>,

@@ -34,7 +34,7 @@ pub struct StateGeometry<'a> {
 }
 
 /// One fascicle seen by one image.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct FascicleMeasurement {
     /// Index of the fascicle in the input.
     pub id: usize,
@@ -47,7 +47,7 @@ pub struct FascicleMeasurement {
 }
 
 /// One simulated image: its aponeurosis lines and every fascicle, in input order.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct StateMeasurement {
     pub lines: AponeurosisPair,
     pub fascicles: Vec<FascicleMeasurement>,
@@ -102,7 +102,7 @@ pub struct PairOptions {
 }
 
 /// The relaxed and contracted images at one probe placement.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PairMeasurement {
     pub frame: ProbeFrame,
     pub contracted_lines: ContractedLines,

@@ -51,7 +51,7 @@ pub use measure::{
     PairOptions, StateGeometry, StateMeasurement,
 };
 pub use pennation3d::{angle_to_line_3d, angle_to_plane, end_tangent, FascicleEnd};
-pub use probe::{Probe, ProbeCoords, ProbeFrame};
+pub use probe::{reference_point, Probe, ProbeCoords, ProbeFrame};
 pub use table::{
     passes_filters, summarize, ArchitectureTable, Change, FascicleRecord, Filters, MethodTable,
     Pennation3d, StateRow,
@@ -61,10 +61,7 @@ pub use table::{
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum UltrasoundError {
     #[error("probe `{field}`: expected {expected}")]
-    InvalidProbe {
-        field: &'static str,
-        expected: String,
-    },
+    InvalidProbe { field: String, expected: String },
     #[error("option `{field}`: expected {expected}")]
     InvalidOption {
         field: &'static str,

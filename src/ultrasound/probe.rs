@@ -37,10 +37,12 @@
 //! `Vector2 { x: a, y: d }` in mm, depth increasing away from the skin as on an ultrasound screen.
 
 use super::UltrasoundError;
+use crate::inputs::{in_range, positive, Check, Validate};
 use nalgebra::{Rotation3, Vector2, Vector3};
 
 /// A virtual linear-array probe (see the module documentation for axes and angle conventions).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Probe {
     /// Footprint length along the muscle (z before rotation); 60 mm in §4.3.5.
     pub length_mm: f64,
@@ -75,28 +77,48 @@ impl Probe {
     }
 
     fn validate(&self) -> Result<(), UltrasoundError> {
-        let bad = |field: &'static str, expected: &str, value: f64| UltrasoundError::InvalidProbe {
-            field,
-            expected: format!("{expected}, got {value}"),
-        };
-        for (field, value) in [("length_mm", self.length_mm), ("width_mm", self.width_mm)] {
-            if !(value.is_finite() && value > 0.0) {
-                return Err(bad(field, "a finite length > 0 mm", value));
-            }
-        }
-        for (field, value) in [
-            ("offset_mm[0]", self.offset_mm[0]),
-            ("offset_mm[1]", self.offset_mm[1]),
-            ("roll_deg", self.roll_deg),
-            ("pitch_deg", self.pitch_deg),
-            ("yaw_deg", self.yaw_deg),
-        ] {
-            if !value.is_finite() {
-                return Err(bad(field, "a finite number", value));
-            }
-        }
-        Ok(())
+        Validate::validate(self, "").map_err(|c| UltrasoundError::InvalidProbe {
+            field: c.key,
+            expected: c.expected,
+        })
     }
+}
+
+/// A probe read from a chapter's `inputs.toml` is checked on load: positive finite footprint,
+/// finite offsets, angles in [−180°, 180°].
+impl Validate for Probe {
+    fn validate(&self, prefix: &str) -> Result<(), Check> {
+        positive(prefix, "length_mm", self.length_mm)?;
+        positive(prefix, "width_mm", self.width_mm)?;
+        for (i, value) in self.offset_mm.iter().enumerate() {
+            if !value.is_finite() {
+                return Err(Check::fail(
+                    prefix,
+                    &format!("offset_mm[{i}]"),
+                    format!("a finite offset in mm, got {value}"),
+                ));
+            }
+        }
+        in_range(prefix, "roll_deg", self.roll_deg, -180.0, 180.0)?;
+        in_range(prefix, "pitch_deg", self.pitch_deg, -180.0, 180.0)?;
+        in_range(prefix, "yaw_deg", self.yaw_deg, -180.0, 180.0)
+    }
+}
+
+/// The reference point of §4.3.5: the middle of the model's bounding box (mid-width, half of the
+/// x range; mid-length, half of the z range; and mid-depth, half of the y range, which sets the
+/// depth of the probe's rotation centre). `None` for an empty or non-finite vertex set.
+pub fn reference_point(vertices: &[Vector3<f64>]) -> Option<Vector3<f64>> {
+    let first = vertices.first()?;
+    let (mut lo, mut hi) = (*first, *first);
+    for v in vertices {
+        if !v.iter().all(|c| c.is_finite()) {
+            return None;
+        }
+        lo = lo.inf(v);
+        hi = hi.sup(v);
+    }
+    Some((lo + hi) * 0.5)
 }
 
 /// Coordinates of a point in the probe frame, mm.
@@ -111,7 +133,7 @@ pub struct ProbeCoords {
 }
 
 /// A probe placed over a model: its centre, axes and half-extents.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ProbeFrame {
     pub centre: Vector3<f64>,
     pub e_a: Vector3<f64>,
@@ -127,7 +149,7 @@ impl ProbeFrame {
         probe.validate()?;
         if !reference.iter().all(|v| v.is_finite()) {
             return Err(UltrasoundError::InvalidProbe {
-                field: "reference",
+                field: "reference".to_string(),
                 expected: format!("a finite point, got {reference:?}"),
             });
         }
