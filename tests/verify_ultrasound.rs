@@ -774,3 +774,56 @@ fn probe_inputs_are_parsed_and_validated_and_the_reference_is_the_bounding_box_m
     assert_eq!(reference, Some(v(10.0, 10.0, 20.0)));
     assert_eq!(reference_point(&[]), None);
 }
+
+mod clipping_property {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// Fraction in the FOV estimated by dense sampling of each segment (midpoint rule).
+    fn sampled_fraction(f: &ProbeFrame, poly: &[Vector3<f64>]) -> f64 {
+        let (mut inside, mut total) = (0.0, 0.0);
+        for w in poly.windows(2) {
+            let n = 4000;
+            let len = (w[1] - w[0]).norm() / n as f64;
+            for j in 0..n {
+                let p = w[0] + (w[1] - w[0]) * ((j as f64 + 0.5) / n as f64);
+                total += len;
+                if f.contains(&p) {
+                    inside += len;
+                }
+            }
+        }
+        inside / total
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig {
+            cases: 64,
+            // A fixed seed keeps the test deterministic; nothing is persisted.
+            rng_seed: proptest::test_runner::RngSeed::Fixed(0x5eed),
+            failure_persistence: None,
+            ..ProptestConfig::default()
+        })]
+        #[test]
+        fn exact_clip_agrees_with_dense_sampling(
+            coords in proptest::collection::vec((-20.0f64..20.0, -10.0f64..10.0, -50.0f64..50.0), 2..6),
+            yaw in -40.0f64..40.0,
+            pitch in -20.0f64..20.0,
+        ) {
+            let poly: Vec<_> = coords.iter().map(|&(x, y, z)| v(x, y, z)).collect();
+            prop_assume!(polyline_length(&poly) > 1.0);
+            let probe = Probe { yaw_deg: yaw, pitch_deg: pitch, ..Probe::clark_franz([1.0, -2.0]) };
+            let f = ProbeFrame::new(&probe, v(0.0, 0.0, 0.0)).unwrap();
+            let clip = clip_to_fov(&f, 0, &poly).unwrap();
+            prop_assert!((0.0..=1.0).contains(&clip.fraction_in_fov));
+            prop_assert!((clip.fraction_in_fov - sampled_fraction(&f, &poly)).abs() < 2e-3);
+            // Every piece point is in the FOV (up to rounding on the boundary).
+            for piece in &clip.pieces {
+                for p in piece {
+                    let q = f.to_probe(p);
+                    prop_assert!(q.a.abs() <= 30.0 + 1e-9 && q.c.abs() <= 7.5 + 1e-9);
+                }
+            }
+        }
+    }
+}
