@@ -7,10 +7,10 @@
 //! statrs 0.19 supplies the distributions (normal, Student's t); the tests and the regression are
 //! written here, each in its own module with its maths in the module comment:
 //!
-//! - [`summary`]: n, mean, sample SD (n − 1), median, min, max;
+//! - [`mod@summary`]: n, mean, sample SD (n − 1), median, min, max;
 //! - [`wilcoxon`]: the signed-rank test, exact for small samples without ties, normal
 //!   approximation with tie and continuity corrections otherwise;
-//! - [`ols`]: the least-squares line `y = a + b x` with standard errors, r, r² and the t-test of
+//! - [`mod@ols`]: the least-squares line `y = a + b x` with standard errors, r, r² and the t-test of
 //!   the slope;
 //! - [`percent_error`]: Equation 7 (absolute) and the signed convention Table 5 prints.
 

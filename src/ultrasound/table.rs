@@ -4,7 +4,7 @@
 //! **Filters (step 6).** A fascicle enters the analysis when its *relaxed* 3D length is
 //! `≤ 75 mm` (the physiological maximum of §4.3.6) and its relaxed 3D pennation is `≤ 90°`; the
 //! filter is decided once, on the relaxed state, and applies to both states (§4.4.1: fascicles
-//! "75 mm or shorter … when relaxed"; Table 5's single contracted fascicle at [15,5] is 76.79 mm
+//! "75 mm or shorter … when relaxed"; Table 5's single contracted fascicle at `[15,5]` is 76.79 mm
 //! long, so the contracted length was not filtered). A NaN pennation fails the filter. In one
 //! state, a filtered fascicle is *present* when `fraction in FOV ≥ 75 %`, and *in the FOV* when
 //! the fraction is `> 0`.
