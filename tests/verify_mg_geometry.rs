@@ -1,0 +1,443 @@
+//! Verification of the reconstructed MG solid (src/geometry/mg): Table 4.2 A dimensions met within
+//! 2 %, volumes by independent methods, exact volumes of a cuboid special case, injectivity of the
+//! map (aponeuroses included), rejection of bad inputs with the key named, and the labelled
+//! boundary (closed, each label where it belongs).
+
+use fascicle::geometry::mg::surface::{write_stl_ascii, write_stl_binary};
+use fascicle::geometry::mg::{
+    MgParams, MgSolid, PartDimensions, Region, Resolution, SurfaceLabel, APO_DEPTH,
+};
+use fascicle::inputs::Validate;
+use nalgebra::Vector3;
+
+/// The reconstruction of Table 4.2 A (the values to go into chapters/ch4_fe_ultrasound/inputs.toml).
+const TABLE_4_2A: &str = r#"
+length_mm = 314.24
+max_width_mm = 85.63
+mid_thickness_mm = 27.1
+width_profile = [[0.0, 0.22], [0.1, 0.4], [0.25, 0.7], [0.4, 0.95], [0.55, 1.0], [0.7, 0.95], [0.85, 0.7], [1.0, 0.48]]
+thickness_profile = [[0.0, 0.05], [0.1, 0.13], [0.25, 0.4], [0.4, 0.8], [0.5, 1.0], [0.6, 0.92], [0.75, 0.57], [0.9, 0.25], [1.0, 0.1]]
+posterior_fraction = 0.3
+posterior_exponent = 2.5
+anterior_exponent = 2.0
+edge_thickness_fraction = 0.15
+
+[superficial_aponeurosis]
+length_mm = 213.77
+max_width_mm = 49.51
+thickness_mm = 1.5
+width_profile = [[0.0, 0.08], [0.3, 0.32], [0.7, 1.0], [0.9, 0.72], [1.0, 0.45]]
+
+[deep_aponeurosis]
+length_mm = 228.90
+max_width_mm = 84.65
+thickness_mm = 1.5
+width_profile = [[0.0, 0.18], [0.25, 0.45], [0.5, 0.78], [0.755, 1.0], [0.9, 0.65], [1.0, 0.22]]
+"#;
+
+fn params() -> MgParams {
+    fascicle::inputs::parse(std::path::Path::new("inputs.toml"), TABLE_4_2A).expect("valid inputs")
+}
+
+fn solid() -> MgSolid {
+    MgSolid::new(&params()).expect("a valid solid")
+}
+
+fn rel(a: f64, b: f64) -> f64 {
+    (a - b).abs() / b.abs()
+}
+
+fn print_part(name: &str, q: &PartDimensions) {
+    println!(
+        "{name:12} length {:8.3} mm  max width {:7.3} mm  thickness {:6.3} mm ({:.3}..{:.3})  \
+         volume {:9.1} mm³ (surface {:9.1})",
+        q.length_mm,
+        q.max_width_mm,
+        q.thickness_mm,
+        q.thickness_range_mm.0,
+        q.thickness_range_mm.1,
+        q.volume_mm3,
+        q.volume_surface_mm3
+    );
+}
+
+#[test]
+fn table_4_2a_dimensions_are_met_within_two_percent() {
+    let d = solid().dimensions();
+    for (name, q) in [
+        ("muscle", &d.muscle),
+        ("superficial", &d.superficial),
+        ("deep", &d.deep),
+    ] {
+        print_part(name, q);
+    }
+    // (measured, published) pairs, Table 4.2 A; volumes in mm³.
+    let checks = [
+        ("muscle length", d.muscle.length_mm, 314.24),
+        ("muscle max width", d.muscle.max_width_mm, 85.63),
+        ("muscle mid-length thickness", d.muscle.thickness_mm, 27.1),
+        ("muscle volume", d.muscle.volume_mm3, 240_220.0),
+        ("superficial length", d.superficial.length_mm, 213.77),
+        ("superficial max width", d.superficial.max_width_mm, 49.51),
+        ("superficial thickness", d.superficial.thickness_mm, 1.5),
+        ("superficial volume", d.superficial.volume_mm3, 9_110.0),
+        ("deep length", d.deep.length_mm, 228.90),
+        ("deep max width", d.deep.max_width_mm, 84.65),
+        ("deep thickness", d.deep.thickness_mm, 1.5),
+        ("deep volume", d.deep.volume_mm3, 19_700.0),
+    ];
+    for (what, got, published) in checks {
+        let e = rel(got, published);
+        println!(
+            "{what:28} {got:12.3} vs {published:10.2}: {:+.3} %",
+            100.0 * (got - published) / published
+        );
+        assert!(
+            e < 0.02,
+            "{what}: {got} vs {published} ({:.2} %)",
+            100.0 * e
+        );
+    }
+    // "1.5 mm (uniform)": the same thickness over the whole footprint.
+    for q in [&d.superficial, &d.deep] {
+        assert!(
+            (q.thickness_range_mm.0 - 1.5).abs() < 1e-6
+                && (q.thickness_range_mm.1 - 1.5).abs() < 1e-6
+        );
+    }
+}
+
+#[test]
+fn the_thirteen_millimetre_reading_scales_the_muscle_volume() {
+    let p = params().with_mid_thickness(13.0);
+    p.validate("geometry").expect("still valid");
+    let thin = MgSolid::new(&p).unwrap().dimensions();
+    let full = solid().dimensions();
+    println!("thickness scaled to 13 mm (§4.3.2):");
+    for (name, q) in [
+        ("muscle", &thin.muscle),
+        ("superficial", &thin.superficial),
+        ("deep", &thin.deep),
+    ] {
+        print_part(name, q);
+    }
+    assert!((thin.muscle.thickness_mm - 13.0).abs() < 1e-9);
+    // The section area is W T Ḡ: the muscle volume scales with the thickness exactly.
+    assert!(rel(thin.muscle.volume_mm3, full.muscle.volume_mm3 * 13.0 / 27.1) < 1e-8);
+    assert!(rel(thin.muscle.max_width_mm, full.muscle.max_width_mm) < 1e-12);
+}
+
+#[test]
+fn volumes_by_quadrature_surface_and_section_agree() {
+    let s = solid();
+    for region in [Region::Muscle, Region::SuperficialApo, Region::DeepApo] {
+        let q = s.volume_by_quadrature(region);
+        let t = s.volume_by_surface(region, 60);
+        assert!(rel(t, q) < 2e-5, "{region:?}: quadrature {q}, surface {t}");
+    }
+    // The muscle from its section areas, A(w) = W T Ḡ (composite Simpson, fine).
+    let p = s.params();
+    let (beta, e) = (p.posterior_fraction, p.edge_thickness_fraction);
+    let (np, na) = (p.posterior_exponent, p.anterior_exponent);
+    let g_bar = e + (1.0 - e) * (beta * np / (np + 1.0) + (1.0 - beta) * na / (na + 1.0));
+    let n = 20_000;
+    let mut sum = 0.0;
+    for k in 0..=n {
+        let w = k as f64 / n as f64;
+        let c = if k == 0 || k == n {
+            1.0
+        } else if k % 2 == 1 {
+            4.0
+        } else {
+            2.0
+        };
+        sum += c * s.width_at(w) * s.thickness_at(w);
+    }
+    let by_section = p.length_mm * g_bar * sum / (3.0 * n as f64);
+    let q = s.volume_by_quadrature(Region::Muscle);
+    assert!(
+        rel(q, by_section) < 1e-8,
+        "quadrature {q}, sections {by_section}"
+    );
+}
+
+/// A cuboid: constant width and thickness, flat faces (`e = 1`): every volume is exact.
+#[test]
+fn a_cuboid_has_exact_dimensions() {
+    let text = TABLE_4_2A
+        .replace(
+            "width_profile = [[0.0, 0.22], [0.1, 0.4], [0.25, 0.7], [0.4, 0.95], [0.55, 1.0], [0.7, 0.95], [0.85, 0.7], [1.0, 0.48]]",
+            "width_profile = [[0.0, 1.0], [1.0, 1.0]]",
+        )
+        .replace(
+            "thickness_profile = [[0.0, 0.05], [0.1, 0.13], [0.25, 0.4], [0.4, 0.8], [0.5, 1.0], [0.6, 0.92], [0.75, 0.57], [0.9, 0.25], [1.0, 0.1]]",
+            "thickness_profile = [[0.0, 1.0], [1.0, 1.0]]",
+        )
+        .replace("edge_thickness_fraction = 0.15", "edge_thickness_fraction = 1.0")
+        .replace(
+            "width_profile = [[0.0, 0.08], [0.3, 0.32], [0.7, 1.0], [0.9, 0.72], [1.0, 0.45]]",
+            "width_profile = [[0.0, 1.0], [1.0, 1.0]]",
+        )
+        .replace(
+            "width_profile = [[0.0, 0.18], [0.25, 0.45], [0.5, 0.78], [0.755, 1.0], [0.9, 0.65], [1.0, 0.22]]",
+            "width_profile = [[0.0, 1.0], [1.0, 1.0]]",
+        );
+    let p: MgParams = toml::from_str(&text).unwrap();
+    let d = MgSolid::new(&p).unwrap().dimensions();
+    let cases = [
+        (d.muscle, 314.24, 85.63, 27.1),
+        (d.superficial, 213.77, 49.51, 1.5),
+        (d.deep, 228.90, 84.65, 1.5),
+    ];
+    for (q, length, width, thickness) in cases {
+        assert!((q.length_mm - length).abs() < 1e-9, "{q:?}");
+        assert!((q.max_width_mm - width).abs() < 1e-9, "{q:?}");
+        assert!((q.thickness_mm - thickness).abs() < 1e-9, "{q:?}");
+        let exact = length * width * thickness;
+        assert!(
+            rel(q.volume_mm3, exact) < 1e-9,
+            "{} vs {exact}",
+            q.volume_mm3
+        );
+        assert!(
+            rel(q.volume_surface_mm3, exact) < 1e-9,
+            "{} vs {exact}",
+            q.volume_surface_mm3
+        );
+    }
+    // The muscle is the box [−W/2, W/2] × [−(1−β)T, βT] × [−L/2, L/2].
+    let m = d.muscle;
+    assert!((m.bbox_min - Vector3::new(-42.815, -0.7 * 27.1, -157.12)).norm() < 1e-9);
+    assert!((m.bbox_max - Vector3::new(42.815, 0.3 * 27.1, 157.12)).norm() < 1e-9);
+}
+
+#[test]
+fn the_map_is_injective_including_the_aponeuroses() {
+    for mid in [27.1, 13.0] {
+        let s = MgSolid::new(&params().with_mid_thickness(mid)).unwrap();
+        let grid = s.grid(Resolution {
+            cell_mm: 3.0,
+            thickness_cells: 8,
+            aponeurosis_cells: 2,
+        });
+        let (d, at) = s.min_jacobian(&grid);
+        assert!(d > 0.0, "mid thickness {mid}: det J = {d} at {at:?}");
+        // And at a grid of points inside each aponeurosis, away from the cells.
+        for region in [Region::SuperficialApo, Region::DeepApo] {
+            let bx = s.region_box(region).unwrap();
+            for i in 0..=20 {
+                for k in 0..=40 {
+                    for j in 0..=2 {
+                        let t = Vector3::new(
+                            0.001 + 0.998 * i as f64 / 20.0,
+                            0.001 + 0.998 * j as f64 / 2.0,
+                            0.001 + 0.998 * k as f64 / 40.0,
+                        );
+                        let p = bx.lo + (bx.hi - bx.lo).component_mul(&t);
+                        let det = s.jacobian(p).determinant();
+                        assert!(det > 0.0, "{region:?}: det J = {det} at {p:?}");
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn the_solid_is_centred_and_the_layers_share_the_muscle_surface() {
+    let s = solid();
+    for v in [0.0, 0.3, 1.0] {
+        let p = s.map(Vector3::new(0.0, v, 0.5));
+        assert!(p.x.abs() < 1e-12 && p.z.abs() < 1e-12, "{p:?}");
+    }
+    for &(u, w) in &[(0.1, 0.9), (-0.3, 0.5), (0.45, 0.7)] {
+        // Continuous across v = 1 and v = 0; the layers lie outside the muscle.
+        let inner = s.map(Vector3::new(u, 1.0, w));
+        let outer = s.map(Vector3::new(u, 1.0 + 1e-9, w));
+        assert!((inner - outer).norm() < 1e-6);
+        let top = s.map(Vector3::new(u, 1.0 + APO_DEPTH, w));
+        assert!(top.y > inner.y && ((top - inner).norm() - 1.5).abs() < 1e-9);
+        let w = 1.0 - w;
+        let inner = s.map(Vector3::new(u, 0.0, w));
+        let bottom = s.map(Vector3::new(u, -APO_DEPTH, w));
+        assert!(bottom.y < inner.y && ((bottom - inner).norm() - 1.5).abs() < 1e-9);
+    }
+    // Symmetric about x = 0.
+    let a = s.map(Vector3::new(0.37, 0.4, 0.61));
+    let b = s.map(Vector3::new(-0.37, 0.4, 0.61));
+    assert!((a.x + b.x).abs() < 1e-12 && (a.y - b.y).abs() < 1e-12 && (a.z - b.z).abs() < 1e-12);
+}
+
+fn rejected(edit: impl Fn(&mut MgParams)) -> String {
+    let mut p = params();
+    edit(&mut p);
+    let err = p.validate("geometry").expect_err("should be rejected");
+    assert!(!err.expected.is_empty());
+    err.key
+}
+
+#[test]
+fn bad_parameters_are_rejected_with_the_key_named() {
+    assert_eq!(
+        rejected(|p| p.superficial_aponeurosis.length_mm = 400.0),
+        "geometry.superficial_aponeurosis.length_mm"
+    );
+    assert_eq!(
+        rejected(|p| p.deep_aponeurosis.thickness_mm = -1.5),
+        "geometry.deep_aponeurosis.thickness_mm"
+    );
+    assert_eq!(
+        rejected(|p| p.mid_thickness_mm = 0.0),
+        "geometry.mid_thickness_mm"
+    );
+    assert_eq!(rejected(|p| p.length_mm = f64::NAN), "geometry.length_mm");
+    assert_eq!(
+        rejected(|p| p.width_profile[0][0] = 0.1),
+        "geometry.width_profile"
+    );
+    assert_eq!(
+        rejected(|p| p.thickness_profile[2][1] = -0.4),
+        "geometry.thickness_profile"
+    );
+    assert_eq!(
+        rejected(|p| p.thickness_profile.truncate(1)),
+        "geometry.thickness_profile"
+    );
+    assert_eq!(
+        rejected(|p| p.posterior_exponent = 1.0),
+        "geometry.posterior_exponent"
+    );
+    assert_eq!(
+        rejected(|p| p.posterior_fraction = 1.2),
+        "geometry.posterior_fraction"
+    );
+    assert_eq!(
+        rejected(|p| p.edge_thickness_fraction = 0.0),
+        "geometry.edge_thickness_fraction"
+    );
+    assert_eq!(
+        rejected(|p| p.deep_aponeurosis.max_width_mm = 90.0),
+        "geometry.deep_aponeurosis.max_width_mm"
+    );
+    assert_eq!(
+        rejected(|p| p.superficial_aponeurosis.width_profile[1][0] = 0.0),
+        "geometry.superficial_aponeurosis.width_profile"
+    );
+    // MgSolid::new refuses what validate refuses.
+    let mut p = params();
+    p.max_width_mm = -3.0;
+    assert_eq!(MgSolid::new(&p).unwrap_err().0.key, "max_width_mm");
+    // Unknown and missing keys are named by the parser.
+    let file = std::path::Path::new("inputs.toml");
+    let typo = TABLE_4_2A.replace("mid_thickness_mm", "mid_thickness");
+    let err = fascicle::inputs::parse::<MgParams>(file, &typo).unwrap_err();
+    assert_eq!(err.key, "mid_thickness");
+}
+
+#[test]
+fn the_labelled_boundary_is_closed_and_each_label_is_where_it_belongs() {
+    let s = solid();
+    let res = Resolution {
+        cell_mm: 4.0,
+        thickness_cells: 6,
+        aponeurosis_cells: 1,
+    };
+    let grid = s.grid(res);
+    let faces = s.labelled_faces(&grid);
+    let half = 0.5 * s.params().length_mm;
+    // Interfaces: one face per footprint cell.
+    let cells_in = |axis: usize, lo: f64, hi: f64| {
+        grid[axis]
+            .windows(2)
+            .filter(|c| 0.5 * (c[0] + c[1]) > lo && 0.5 * (c[0] + c[1]) < hi)
+            .count()
+    };
+    for (label, region) in [
+        (SurfaceLabel::SuperficialInterface, Region::SuperficialApo),
+        (SurfaceLabel::DeepInterface, Region::DeepApo),
+    ] {
+        let bx = s.region_box(region).unwrap();
+        let expected = cells_in(0, bx.lo.x, bx.hi.x) * cells_in(2, bx.lo.z, bx.hi.z);
+        let count = faces.iter().filter(|f| f.label == label).count();
+        assert_eq!(count, expected, "{label:?}");
+    }
+    for f in &faces {
+        let c = f.corners.iter().sum::<Vector3<f64>>() / 4.0;
+        match f.label {
+            SurfaceLabel::ProximalEnd => assert!(c.z > half - 0.5, "{c:?}"),
+            SurfaceLabel::DistalEnd => assert!(c.z < -half + 0.5, "{c:?}"),
+            SurfaceLabel::SuperficialInterface => assert!(c.y > 0.0),
+            SurfaceLabel::DeepInterface => assert!(c.y < 0.0),
+            SurfaceLabel::Skin => {}
+        }
+    }
+    // Both ends are labelled on the muscle and on the aponeurosis that reaches them.
+    let ends = |label: SurfaceLabel| {
+        let mut regions: Vec<Region> = faces
+            .iter()
+            .filter(|f| f.label == label)
+            .map(|f| {
+                let c = f.cell;
+                s.region_of(Vector3::new(
+                    0.5 * (grid[0][c[0]] + grid[0][c[0] + 1]),
+                    0.5 * (grid[1][c[1]] + grid[1][c[1] + 1]),
+                    0.5 * (grid[2][c[2]] + grid[2][c[2] + 1]),
+                ))
+            })
+            .collect();
+        regions.sort();
+        regions.dedup();
+        regions
+    };
+    assert_eq!(
+        ends(SurfaceLabel::ProximalEnd),
+        vec![Region::Muscle, Region::SuperficialApo]
+    );
+    assert_eq!(
+        ends(SurfaceLabel::DistalEnd),
+        vec![Region::Muscle, Region::DeepApo]
+    );
+    // The outer faces close: their enclosed volume is the polyhedral volume of the solid, close to
+    // the exact volume at this resolution.
+    let outer: Vec<[Vector3<f64>; 3]> = faces
+        .iter()
+        .filter(|f| {
+            !matches!(
+                f.label,
+                SurfaceLabel::SuperficialInterface | SurfaceLabel::DeepInterface
+            )
+        })
+        .flat_map(|f| f.triangles())
+        .collect();
+    let enclosed = fascicle::geometry::mg::measure::signed_volume(&outer);
+    let exact: f64 = [Region::Muscle, Region::SuperficialApo, Region::DeepApo]
+        .iter()
+        .map(|&r| s.volume_by_quadrature(r))
+        .sum();
+    assert!(
+        rel(enclosed, exact) < 0.01,
+        "enclosed {enclosed}, exact {exact}"
+    );
+    // The interface points are the footprint's grid nodes.
+    let points = s.labelled_points(&grid, SurfaceLabel::SuperficialInterface);
+    let bx = s.region_box(Region::SuperficialApo).unwrap();
+    let nodes_in = |axis: usize, lo: f64, hi: f64| {
+        grid[axis]
+            .iter()
+            .filter(|&&x| x >= lo - 1e-12 && x <= hi + 1e-12)
+            .count()
+    };
+    assert_eq!(
+        points.len(),
+        nodes_in(0, bx.lo.x, bx.hi.x) * nodes_in(2, bx.lo.z, bx.hi.z)
+    );
+    // STL export.
+    let mut binary = Vec::new();
+    write_stl_binary(&mut binary, "mg", &outer).unwrap();
+    assert_eq!(binary.len(), 84 + 50 * outer.len());
+    let mut ascii = Vec::new();
+    write_stl_ascii(&mut ascii, "mg", &outer).unwrap();
+    let text = String::from_utf8(ascii).unwrap();
+    assert!(text.starts_with("solid mg\n") && text.trim_end().ends_with("endsolid mg"));
+    assert_eq!(text.matches("facet normal").count(), outer.len());
+}
