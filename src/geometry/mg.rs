@@ -6,18 +6,22 @@
 //! - [`measure`]: the dimensions of Table 4.2 A measured from the map (extents, volumes by two
 //!   methods);
 //! - [`surface`]: the labelled boundary faces (muscle-aponeurosis interfaces, skin, the fixed
-//!   proximal ends, the displaced distal ends = MTJ) and STL export.
+//!   proximal ends, the displaced distal ends = MTJ) and STL export;
+//! - [`meshing`]: the hexahedral mesh (`crate::mesh::mapped_grid`) and its labelled tetrahedral
+//!   split.
 //!
 //! Axes: x mediolateral (+ lateral), y anteroposterior (+ posterior = superficial, where the probe
 //! sits), z proximodistal (+ proximal); the muscle's mid-width, mid-length point is at `x = z = 0`,
 //! and `y = 0` separates the posterior share `β` of the mid-width thickness from the anterior one.
 
 pub mod measure;
+pub mod meshing;
 pub mod params;
 pub mod solid;
 pub mod surface;
 
 pub use measure::{Dimensions, PartDimensions};
+pub use meshing::MgMesh;
 pub use params::{AponeurosisParams, MgParams};
 pub use solid::{Face, MgError, MgSolid, ParamBox, Region, Resolution, APO_DEPTH};
 pub use surface::{CellFace, LabelledFace, SurfaceLabel};

@@ -19,18 +19,15 @@
 //! area is `W T Ḡ`, `Ḡ = e + (1 − e)(β n_p/(n_p + 1) + (1 − β) n_a/(n_a + 1))`, so the muscle volume
 //! is `L ∫₀¹ W T Ḡ dw`.
 //!
-//! **Lateral parametrisation.** So that each aponeurosis edge lies on a grid line `u = ±b`, each
-//! face has its own piecewise-linear map from `u` to `ξ`, with a kink at `|u| = b` that sends it to
-//! the aponeurosis edge `f(w) = A(w)/W(w)`:
-//!
-//! ```text
-//! ξ(u) = sign(u) · { |u| f / b                          |u| ≤ b
-//!                  { f + (|u| − b)(1 − f)/(1 − b)        |u| > b
-//! ```
-//!
-//! with `b` the ratio of the aponeurosis's maximum width to the muscle's (`b_s`, `b_d`). Beyond the
-//! end of an aponeurosis `f` relaxes smoothly (smoothstep) to `b`, where `ξ = u`. The geometry does
-//! not depend on this choice; only the cells do.
+//! **Lateral parametrisation.** So that both aponeurosis edges lie on grid lines `u = ±b_s`,
+//! `u = ±b_d` (`b` the ratio of the aponeurosis's maximum width to the muscle's), each face maps
+//! `|u|` to `|ξ|` piecewise linearly through the knots `(0, 0)`, `(b_s, ξ_s)`, `(b_d, ξ_d)`,
+//! `(1, 1)`, with its own aponeurosis edge `f(w) = A(w)/W(w)` at its own knot. The other knot takes
+//! the other face's edge too, so that the two faces share their knots and the lines of constant
+//! `u` run straight through the thickness, clamped to keep at least a fifth of each neighbouring
+//! interval's default length where the other edge lies on the wrong side. Beyond the end of an
+//! aponeurosis `f` relaxes smoothly (smoothstep) to `b`, where the map is `ξ = u`. The geometry
+//! does not depend on this choice; only the cells do.
 //!
 //! **Muscle map.** `ξ(u, v, w) = (1 − v) ξ_d(u, w) + v ξ_s(u, w)`, and
 //!
@@ -239,13 +236,48 @@ impl MgSolid {
 
     /// The lateral fraction `ξ` on `face` at parameters `(u, w)`.
     pub fn lateral_fraction(&self, face: Face, u: f64, w: f64) -> f64 {
-        let b = self.apo(face).b;
-        let f = self.edge_fraction(face, w);
+        let (own, other) = match face {
+            Face::Deep => (&self.deep, &self.superficial),
+            Face::Superficial => (&self.superficial, &self.deep),
+        };
+        let other_face = match face {
+            Face::Deep => Face::Superficial,
+            Face::Superficial => Face::Deep,
+        };
+        let (b, f) = (own.b, self.edge_fraction(face, w));
+        let mut knots = [(0.0, 0.0), (b, f), (b, f), (1.0, 1.0)];
+        let b_other = other.b;
+        if (b_other - b).abs() > 1e-9 {
+            // The other edge's knot, between the own knot and an end: its default (linear) value,
+            // and the other face's edge clamped to keep a fifth of each interval.
+            let target = self.edge_fraction(other_face, w);
+            let (lo, hi) = if b_other < b {
+                ((0.0, 0.0), (b, f))
+            } else {
+                ((b, f), (1.0, 1.0))
+            };
+            let t = (b_other - lo.0) / (hi.0 - lo.0);
+            let span = hi.1 - lo.1;
+            let value = target.clamp(lo.1 + 0.2 * t * span, hi.1 - 0.2 * (1.0 - t) * span);
+            knots = if b_other < b {
+                [(0.0, 0.0), (b_other, value), (b, f), (1.0, 1.0)]
+            } else {
+                [(0.0, 0.0), (b, f), (b_other, value), (1.0, 1.0)]
+            };
+        }
         let a = u.abs();
-        let xi = if a <= b {
-            a * f / b
+        let i = if a <= knots[1].0 {
+            0
+        } else if a <= knots[2].0 {
+            1
         } else {
-            f + (a - b) * (1.0 - f) / (1.0 - b)
+            2
+        };
+        let ((a0, x0), (a1, x1)) = (knots[i], knots[i + 1]);
+        let xi = if a1 > a0 {
+            x0 + (a - a0) * (x1 - x0) / (a1 - a0)
+        } else {
+            x1
         };
         xi.copysign(u)
     }
@@ -365,16 +397,24 @@ impl MgSolid {
     }
 
     /// The parameter values of a structured grid: every block of [`MgSolid::breakpoints`] cut into
-    /// equal cells, as many as `resolution` asks (at least one), so that the aponeurosis boundaries
-    /// fall on grid lines. Plug into `mesh::mapped_grid(u, v, w, map, keep, region)`.
+    /// equal cells (at least one), so that the aponeurosis boundaries fall on grid lines: along `w`
+    /// cells of about `cell_mm`, along `u` as many as the block's mean width over the length holds,
+    /// through the thickness the counts `resolution` names. Plug into `mesh::mapped_grid(u, v, w, map, keep, region)`.
     pub fn grid(&self, resolution: Resolution) -> [Vec<f64>; 3] {
         let [bu, bv, bw] = self.breakpoints();
         let cell = resolution.cell_mm.max(1e-3);
-        let w_widest = self.width.max().0;
+        // Along u: the block's mediolateral width at mid-thickness, averaged along the muscle
+        // (the aponeurosis edges move in x along w while the grid lines stay put).
         let u = refine(&bu, |a, b| {
-            let xa = self.map(Vector3::new(a, 0.5, w_widest)).x;
-            let xb = self.map(Vector3::new(b, 0.5, w_widest)).x;
-            ((xb - xa) / cell).ceil() as usize
+            let n = 200;
+            let mean = (0..n)
+                .map(|k| {
+                    let w = (k as f64 + 0.5) / n as f64;
+                    self.map(Vector3::new(b, 0.5, w)).x - self.map(Vector3::new(a, 0.5, w)).x
+                })
+                .sum::<f64>()
+                / n as f64;
+            (mean / cell).round() as usize
         });
         let v = refine(&bv, |a, _| {
             if !(0.0..1.0).contains(&a) {

@@ -103,6 +103,8 @@ impl CellFace {
 #[derive(Debug, Clone, PartialEq)]
 pub struct LabelledFace {
     pub label: SurfaceLabel,
+    /// The region of `cell`.
+    pub region: Region,
     pub cell: [usize; 3],
     pub face: CellFace,
     pub nodes: [[usize; 3]; 4],
@@ -188,6 +190,7 @@ impl MgSolid {
                             nodes.map(|[a, b, c]| self.map(Vector3::new(u[a], v[b], w[c])));
                         out.push(LabelledFace {
                             label,
+                            region,
                             cell,
                             face,
                             nodes,
