@@ -16,11 +16,12 @@ length_mm = 314.24
 max_width_mm = 85.63
 mid_thickness_mm = 27.1
 width_profile = [[0.0, 0.22], [0.1, 0.4], [0.25, 0.7], [0.4, 0.95], [0.55, 1.0], [0.7, 0.95], [0.85, 0.7], [1.0, 0.48]]
-thickness_profile = [[0.0, 0.05], [0.1, 0.13], [0.25, 0.4], [0.4, 0.8], [0.5, 1.0], [0.6, 0.92], [0.75, 0.57], [0.9, 0.25], [1.0, 0.1]]
+thickness_profile = [[0.0, 0.05], [0.1, 0.11], [0.25, 0.3], [0.4, 0.948], [0.5, 0.985], [0.6, 1.0], [0.75, 0.44], [0.9, 0.18], [1.0, 0.1]]
 posterior_fraction = 0.3
 posterior_exponent = 2.5
 anterior_exponent = 2.0
 edge_thickness_fraction = 0.15
+pitch_deg = 6.05
 
 [superficial_aponeurosis]
 length_mm = 213.77
@@ -170,7 +171,7 @@ fn a_cuboid_has_exact_dimensions() {
             "width_profile = [[0.0, 1.0], [1.0, 1.0]]",
         )
         .replace(
-            "thickness_profile = [[0.0, 0.05], [0.1, 0.13], [0.25, 0.4], [0.4, 0.8], [0.5, 1.0], [0.6, 0.92], [0.75, 0.57], [0.9, 0.25], [1.0, 0.1]]",
+            "thickness_profile = [[0.0, 0.05], [0.1, 0.11], [0.25, 0.3], [0.4, 0.948], [0.5, 0.985], [0.6, 1.0], [0.75, 0.44], [0.9, 0.18], [1.0, 0.1]]",
             "thickness_profile = [[0.0, 1.0], [1.0, 1.0]]",
         )
         .replace("edge_thickness_fraction = 0.15", "edge_thickness_fraction = 1.0")
@@ -245,26 +246,27 @@ fn the_map_is_injective_including_the_aponeuroses() {
 
 #[test]
 fn the_solid_is_centred_and_the_layers_share_the_muscle_surface() {
+    // In the muscle's own frame (before the pitch).
     let s = solid();
     for v in [0.0, 0.3, 1.0] {
-        let p = s.map(Vector3::new(0.0, v, 0.5));
+        let p = s.local_map(Vector3::new(0.0, v, 0.5));
         assert!(p.x.abs() < 1e-12 && p.z.abs() < 1e-12, "{p:?}");
     }
     for &(u, w) in &[(0.1, 0.9), (-0.3, 0.5), (0.45, 0.7)] {
         // Continuous across v = 1 and v = 0; the layers lie outside the muscle.
-        let inner = s.map(Vector3::new(u, 1.0, w));
-        let outer = s.map(Vector3::new(u, 1.0 + 1e-9, w));
+        let inner = s.local_map(Vector3::new(u, 1.0, w));
+        let outer = s.local_map(Vector3::new(u, 1.0 + 1e-9, w));
         assert!((inner - outer).norm() < 1e-6);
-        let top = s.map(Vector3::new(u, 1.0 + APO_DEPTH, w));
+        let top = s.local_map(Vector3::new(u, 1.0 + APO_DEPTH, w));
         assert!(top.y > inner.y && ((top - inner).norm() - 1.5).abs() < 1e-9);
         let w = 1.0 - w;
-        let inner = s.map(Vector3::new(u, 0.0, w));
-        let bottom = s.map(Vector3::new(u, -APO_DEPTH, w));
+        let inner = s.local_map(Vector3::new(u, 0.0, w));
+        let bottom = s.local_map(Vector3::new(u, -APO_DEPTH, w));
         assert!(bottom.y < inner.y && ((bottom - inner).norm() - 1.5).abs() < 1e-9);
     }
     // Symmetric about x = 0.
-    let a = s.map(Vector3::new(0.37, 0.4, 0.61));
-    let b = s.map(Vector3::new(-0.37, 0.4, 0.61));
+    let a = s.local_map(Vector3::new(0.37, 0.4, 0.61));
+    let b = s.local_map(Vector3::new(-0.37, 0.4, 0.61));
     assert!((a.x + b.x).abs() < 1e-12 && (a.y - b.y).abs() < 1e-12 && (a.z - b.z).abs() < 1e-12);
 }
 
@@ -336,7 +338,10 @@ fn bad_parameters_are_rejected_with_the_key_named() {
 
 #[test]
 fn the_labelled_boundary_is_closed_and_each_label_is_where_it_belongs() {
-    let s = solid();
+    // Unpitched, so that the ends lie at z = ±L/2.
+    let mut p = params();
+    p.pitch_deg = 0.0;
+    let s = MgSolid::new(&p).unwrap();
     let res = Resolution {
         cell_mm: 4.0,
         thickness_cells: 6,
@@ -526,4 +531,70 @@ fn the_mesh_has_the_solid_volume_and_its_labelled_faces() {
             "{label:?}"
         );
     }
+}
+
+/// Least-squares line `y = a + b z` through the muscle face points within the probe's field of view
+/// at the centroid (60 mm along z, 15 mm across x, §4.3.5): the angle to the probe's axis, degrees.
+fn face_angle_at_centroid(s: &MgSolid, v: f64) -> f64 {
+    let mut points = Vec::new();
+    for i in 0..=40 {
+        for k in 0..=400 {
+            let p = s.map(Vector3::new(
+                -0.4 + 0.8 * i as f64 / 40.0,
+                v,
+                0.3 + 0.4 * k as f64 / 400.0,
+            ));
+            if p.x.abs() <= 7.5 && p.z.abs() <= 30.0 {
+                points.push((p.z, p.y));
+            }
+        }
+    }
+    let n = points.len() as f64;
+    let (mz, my) = points
+        .iter()
+        .fold((0.0, 0.0), |(a, b), p| (a + p.0 / n, b + p.1 / n));
+    let sxy: f64 = points.iter().map(|p| (p.0 - mz) * (p.1 - my)).sum();
+    let sxx: f64 = points.iter().map(|p| (p.0 - mz) * (p.0 - mz)).sum();
+    (sxy / sxx).atan().to_degrees()
+}
+
+/// §4.5: "neither aponeurosis was perfectly vertical (e.g. deep: 6.7° and superficial: 5.7° at
+/// the centroid)": reconstructed by the pitch (their mean) and the thickness gradient at
+/// mid-length (their difference).
+#[test]
+fn the_aponeuroses_are_inclined_to_the_probe_as_section_4_5_says() {
+    let s = solid();
+    let deep = face_angle_at_centroid(&s, 0.0);
+    let superficial = face_angle_at_centroid(&s, 1.0);
+    println!("deep {deep:.3}°, superficial {superficial:.3}°");
+    assert!((deep + 6.7).abs() < 0.1, "deep {deep}");
+    assert!((superficial + 5.7).abs() < 0.1, "superficial {superficial}");
+    // Without the pitch only their difference remains (the thickness gradient).
+    let mut p = params();
+    p.pitch_deg = 0.0;
+    let flat = MgSolid::new(&p).unwrap();
+    let (d0, s0) = (
+        face_angle_at_centroid(&flat, 0.0),
+        face_angle_at_centroid(&flat, 1.0),
+    );
+    assert!(((s0 - d0) - (superficial - deep)).abs() < 0.05, "{d0} {s0}");
+    // The pitch is a rotation: the measured dimensions do not change.
+    let (a, b) = (s.dimensions(), flat.dimensions());
+    for (x, y) in [
+        (a.muscle, b.muscle),
+        (a.superficial, b.superficial),
+        (a.deep, b.deep),
+    ] {
+        assert!(
+            (x.length_mm - y.length_mm).abs() < 1e-9
+                && (x.max_width_mm - y.max_width_mm).abs() < 1e-9
+        );
+        assert!(
+            rel(x.volume_mm3, y.volume_mm3) < 1e-9
+                && (x.thickness_mm - y.thickness_mm).abs() < 1e-9
+        );
+    }
+    let q = Vector3::new(0.3, 0.6, 0.8);
+    assert!(((s.map(q) - flat.map(q)).norm() - 0.0).abs() > 1.0);
+    assert!((s.map(q).norm() - flat.map(q).norm()).abs() < 1e-9);
 }

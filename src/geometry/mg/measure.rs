@@ -7,7 +7,7 @@
 //! - **Volume by the divergence theorem**: `V = ∮ x · n dA / 3 = Σ_T a · (b × c) / 6` over a fine
 //!   triangulation of the region's closed, outward-oriented boundary (the six faces of its
 //!   parameter box, mapped). It converges as `h²` and checks the quadrature independently.
-//! - **Extents**: lengths and widths are the `z`- and `x`-extents of the mapped boundary (for an
+//! - **Extents**, in the muscle's own frame (before its pitch): lengths and widths are the `z`- and `x`-extents of the mapped boundary (for an
 //!   aponeurosis, of its face on the muscle: the sketched outline of §4.3.2, before thickening);
 //!   the muscle's thickness is the `y`-extent at mid-length and mid-width (`u = 0`, `w = ½`); an
 //!   aponeurosis's thickness is the distance between its two faces along the parameter line
@@ -34,7 +34,7 @@ pub struct PartDimensions {
     pub volume_mm3: f64,
     /// Volume by the divergence theorem over the triangulated boundary, mm³.
     pub volume_surface_mm3: f64,
-    /// Bounding box of the whole part (corners), mm.
+    /// Bounding box of the whole part (corners) in the muscle's own frame, mm.
     pub bbox_min: Vector3<f64>,
     pub bbox_max: Vector3<f64>,
 }
@@ -165,6 +165,15 @@ impl MgSolid {
     /// The closed, outward-oriented boundary of a region as triangles: each face of its parameter
     /// box cut at the block edges and then into `n` equal parts per block per axis.
     pub fn boundary_triangles(&self, region: Region, n: usize) -> Vec<[Vector3<f64>; 3]> {
+        self.boundary_triangles_by(region, n, |p| self.map(p))
+    }
+
+    fn boundary_triangles_by(
+        &self,
+        region: Region,
+        n: usize,
+        map: impl Fn(Vector3<f64>) -> Vector3<f64>,
+    ) -> Vec<[Vector3<f64>; 3]> {
         let Some(bx) = self.region_box(region) else {
             return Vec::new();
         };
@@ -179,7 +188,7 @@ impl MgSolid {
                     p[axis] = value;
                     p[a] = axes[a][i];
                     p[b] = axes[b][j];
-                    self.map(p)
+                    map(p)
                 };
                 for i in 0..axes[a].len() - 1 {
                     for j in 0..axes[b].len() - 1 {
@@ -251,7 +260,7 @@ impl MgSolid {
     pub fn part_dimensions(&self, region: Region) -> PartDimensions {
         const N: usize = 40;
         let bx = self.region_box(region).expect("a solid region");
-        let tris = self.boundary_triangles(region, N);
+        let tris = self.boundary_triangles_by(region, N, |p| self.local_map(p));
         let mut bbox_min = Vector3::repeat(f64::INFINITY);
         let mut bbox_max = Vector3::repeat(f64::NEG_INFINITY);
         for p in tris.iter().flatten() {
@@ -263,8 +272,8 @@ impl MgSolid {
         let [bu, _, bw] = self.quadrature_breaks(&bx).map(|b| refine(&b, |_, _| N));
         let line = |u: f64, w: f64| {
             (
-                self.map(Vector3::new(u, bx.lo.y, w)),
-                self.map(Vector3::new(u, bx.hi.y, w)),
+                self.local_map(Vector3::new(u, bx.lo.y, w)),
+                self.local_map(Vector3::new(u, bx.hi.y, w)),
             )
         };
         let (length_mm, max_width_mm, thickness_mm, thickness_range_mm) = match region {
@@ -294,7 +303,7 @@ impl MgSolid {
                 let face: Vec<Vector3<f64>> = bw
                     .iter()
                     .flat_map(|&w| bu.iter().map(move |&u| Vector3::new(u, v_face, w)))
-                    .map(|p| self.map(p))
+                    .map(|p| self.local_map(p))
                     .collect();
                 let xs: Vec<f64> = face.iter().map(|p| p.x).collect();
                 let zs: Vec<f64> = face.iter().map(|p| p.z).collect();

@@ -34,6 +34,7 @@ pub const MAX_COVER_FRACTION: f64 = 0.99;
 /// posterior_exponent = 4.0
 /// anterior_exponent = 2.0
 /// edge_thickness_fraction = 0.2
+/// pitch_deg = 0.0
 ///
 /// [superficial_aponeurosis]
 /// length_mm = 213.77
@@ -69,6 +70,12 @@ pub struct MgParams {
     pub anterior_exponent: f64,
     /// Thickness at the medial and lateral edges as a fraction `e` of the mid-width thickness.
     pub edge_thickness_fraction: f64,
+    /// Rotation of the muscle about the mediolateral (x) axis through its centroid, degrees
+    /// (0 if absent): positive turns its proximal end anterior (−y), so that its faces descend
+    /// proximally in the probe's frame. §4.5 finds the aponeuroses 6.7° (deep) and 5.7°
+    /// (superficial) from the probe's axis at the centroid.
+    #[serde(default)]
+    pub pitch_deg: f64,
     /// The origin (proximal) aponeurosis on the posterior face, from the proximal end distally.
     pub superficial_aponeurosis: AponeurosisParams,
     /// The insertion (distal) aponeurosis on the anterior face, from the distal end (the MTJ)

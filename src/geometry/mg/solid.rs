@@ -39,6 +39,11 @@
 //! Within each parameter block (between the kinks and the aponeurosis ends) it is smooth; across
 //! them it is continuous.
 //!
+//! **Pitch.** The whole solid is finally rotated about the x axis through the centroid by
+//! `pitch_deg` (the muscle's inclination to the probe, §4.5); its own-frame points are
+//! [`MgSolid::local_map`], and [`MgSolid::face_point`] and [`MgSolid::face_normal`] are in that
+//! frame.
+//!
 //! **Aponeuroses** are thickened outward along the unit outward normal `n` of the muscle face, as
 //! §4.3.2 thickens the sketched outlines: `p = S(u, w) + t (|v − v_face| / δ) n(u, w)`, so each layer
 //! is exactly `t` = 1.5 mm thick along the normal, and shares the muscle's face. The superficial
@@ -297,7 +302,7 @@ impl MgSolid {
         }
     }
 
-    /// The point of a muscle face at geometric coordinates `(ξ, w)`.
+    /// The point of a muscle face at geometric coordinates `(ξ, w)`, in the muscle's own frame.
     pub fn face_point(&self, face: Face, xi: f64, w: f64) -> Vector3<f64> {
         Vector3::new(
             0.5 * xi * self.width_at(w),
@@ -306,7 +311,7 @@ impl MgSolid {
         )
     }
 
-    /// The unit outward normal of a muscle face at `(ξ, w)` (central differences of
+    /// The unit outward normal of a muscle face at `(ξ, w)`, own frame (central differences of
     /// [`MgSolid::face_point`], which is smooth in `(ξ, w)`).
     pub fn face_normal(&self, face: Face, xi: f64, w: f64) -> Vector3<f64> {
         let h = 1e-6;
@@ -331,8 +336,20 @@ impl MgSolid {
     }
 
     /// The map from parameter space to space (see the module documentation); defined on
-    /// `[−1, 1] × [−δ, 1 + δ] × [0, 1]`.
+    /// `[−1, 1] × [−δ, 1 + δ] × [0, 1]`: [`MgSolid::local_map`] pitched by [`MgSolid::to_global`].
     pub fn map(&self, p: Vector3<f64>) -> Vector3<f64> {
+        self.to_global(self.local_map(p))
+    }
+
+    /// A point of the muscle's own frame in the global (probe's) frame: rotated by `pitch_deg`
+    /// about the x axis through the centroid, `y' = y cos φ − z sin φ`, `z' = y sin φ + z cos φ`.
+    pub fn to_global(&self, x: Vector3<f64>) -> Vector3<f64> {
+        let (s, c) = self.params.pitch_deg.to_radians().sin_cos();
+        Vector3::new(x.x, c * x.y - s * x.z, s * x.y + c * x.z)
+    }
+
+    /// The map in the muscle's own frame (before the pitch), where the dimensions are measured.
+    pub fn local_map(&self, p: Vector3<f64>) -> Vector3<f64> {
         let (u, v, w) = (p.x, p.y, p.z);
         if !(0.0..=1.0).contains(&v) {
             let (face, depth) = if v < 0.0 {
