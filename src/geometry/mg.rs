@@ -10,6 +10,19 @@
 //! - [`meshing`]: the hexahedral mesh (`crate::mesh::mapped_grid`) and its labelled tetrahedral
 //!   split.
 //!
+//! Use:
+//!
+//! ```text
+//! let solid = MgSolid::new(&params)?;                  // params: the chapter's [geometry]
+//! let table = solid.dimensions();                      // Table 4.2 A, measured
+//! let res = Resolution { cell_mm: 3.0, thickness_cells: 8, aponeurosis_cells: 1 };
+//! let [u, v, w] = solid.grid(res);                     // aponeurosis edges on grid lines
+//! let hex = mapped_grid(&u, &v, &w, |p| solid.map(p), |_, c| solid.keep(c),
+//!                       |_, c| solid.region_of(c).id());
+//! let mesh = solid.mesh(res, &[Region::Muscle]);       // or all three regions
+//! let tets = mesh.labelled_tets(&solid);               // boundary faces: SurfaceLabel::id()
+//! ```
+//!
 //! Axes: x mediolateral (+ lateral), y anteroposterior (+ posterior = superficial, where the probe
 //! sits), z proximodistal (+ proximal); the muscle's mid-width, mid-length point is at `x = z = 0`,
 //! and `y = 0` separates the posterior share `β` of the mid-width thickness from the anterior one.
