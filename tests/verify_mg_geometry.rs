@@ -244,6 +244,35 @@ fn the_map_is_injective_including_the_aponeuroses() {
     }
 }
 
+/// The corners of the admissible section parameters, thin and thick: still injective.
+#[test]
+fn the_map_stays_injective_across_the_admissible_sections() {
+    for beta in [0.0, 1.0] {
+        for n in [2.0, 16.0] {
+            for e in [0.01, 1.0] {
+                for mid in [5.0, 40.0] {
+                    let mut p = params().with_mid_thickness(mid);
+                    p.posterior_fraction = beta;
+                    p.posterior_exponent = n;
+                    p.anterior_exponent = 18.0 - n;
+                    p.edge_thickness_fraction = e;
+                    let s = MgSolid::new(&p).expect("admissible");
+                    let grid = s.grid(Resolution {
+                        cell_mm: 8.0,
+                        thickness_cells: 3,
+                        aponeurosis_cells: 1,
+                    });
+                    let (d, at) = s.min_jacobian(&grid);
+                    assert!(
+                        d > 0.0,
+                        "β {beta}, n {n}, e {e}, T {mid}: det J = {d} at {at:?}"
+                    );
+                }
+            }
+        }
+    }
+}
+
 #[test]
 fn the_solid_is_centred_and_the_layers_share_the_muscle_surface() {
     // In the muscle's own frame (before the pitch).
