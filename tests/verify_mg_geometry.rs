@@ -513,6 +513,35 @@ fn the_mesh_has_the_solid_volume_and_its_labelled_faces() {
         // the same areas as the grid's labelled faces.
         assert!(tets.faces.iter().all(|f| f.label != 0));
         let faces = s.labelled_faces(&mesh.grid);
+        // The hexahedral faces: the same labels, areas and interfaces, with mesh node indices.
+        let hex_faces = mesh.labelled_hex_faces(&s);
+        for label in SurfaceLabel::ALL {
+            let quads: Vec<_> = hex_faces.iter().filter(|f| f.label == label).collect();
+            let from_grid = faces.iter().filter(|f| f.label == label).count();
+            assert_eq!(quads.len(), from_grid, "{label:?}");
+            let area: f64 = quads
+                .iter()
+                .map(|f| {
+                    let [a, b, c, d] = f.nodes.map(|n| mesh.hex.nodes[n]);
+                    0.5 * ((b - a).cross(&(c - a)).norm() + (c - a).cross(&(d - a)).norm())
+                })
+                .sum();
+            if !matches!(
+                label,
+                SurfaceLabel::SuperficialInterface | SurfaceLabel::DeepInterface
+            ) {
+                assert!(rel(area, tets.surface_area(label.id())) < 1e-9, "{label:?}");
+            }
+        }
+        // The FE node sets: the MTJ (distal) and fixed (proximal) nodes lie on w = 0 and w = 1.
+        for f in &hex_faces {
+            let w: Vec<f64> = f.nodes.iter().map(|&n| mesh.node_params[n].z).collect();
+            match f.label {
+                SurfaceLabel::DistalEnd => assert!(w.iter().all(|&w| w == 0.0)),
+                SurfaceLabel::ProximalEnd => assert!(w.iter().all(|&w| w == 1.0)),
+                _ => {}
+            }
+        }
         for label in [
             SurfaceLabel::Skin,
             SurfaceLabel::ProximalEnd,
@@ -546,6 +575,7 @@ fn the_mesh_has_the_solid_volume_and_its_labelled_faces() {
     let muscle = s.mesh(res, &[Region::Muscle]);
     let tets = muscle.labelled_tets(&s);
     assert!(tets.region.iter().all(|&r| r == Region::Muscle.id()));
+    let hex_faces = muscle.labelled_hex_faces(&s);
     let faces = s.labelled_faces(&muscle.grid);
     for label in SurfaceLabel::ALL {
         let grid_area: f64 = faces
@@ -559,6 +589,12 @@ fn the_mesh_has_the_solid_volume_and_its_labelled_faces() {
             grid_area > 0.0 && rel(mesh_area, grid_area) < 1e-9,
             "{label:?}"
         );
+        let quads = hex_faces.iter().filter(|f| f.label == label).count();
+        let cells = faces
+            .iter()
+            .filter(|f| f.label == label && f.region == Region::Muscle)
+            .count();
+        assert_eq!(quads, cells, "{label:?}");
     }
 }
 

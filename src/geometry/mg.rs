@@ -34,7 +34,7 @@ pub mod solid;
 pub mod surface;
 
 pub use measure::{Dimensions, PartDimensions};
-pub use meshing::MgMesh;
+pub use meshing::{HexFace, MgMesh};
 pub use params::{AponeurosisParams, MgParams};
 pub use solid::{Face, MgError, MgSolid, ParamBox, Region, Resolution, APO_DEPTH};
 pub use surface::{CellFace, LabelledFace, SurfaceLabel};

@@ -10,7 +10,17 @@
 use nalgebra::Vector3;
 
 use super::solid::{MgSolid, Region, Resolution};
+use super::surface::{face_nodes, CellFace, SurfaceLabel};
 use crate::mesh::{mapped_grid, HexMesh, TetMesh};
+
+/// A labelled quadrilateral face of a hexahedral mesh: its hexahedron, its four mesh nodes
+/// (ordered so that their normal points out of the hexahedron) and its label.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct HexFace {
+    pub label: SurfaceLabel,
+    pub hex: usize,
+    pub nodes: [usize; 4],
+}
 
 /// A mesh of (some regions of) the MG solid.
 #[derive(Debug, Clone, PartialEq)]
@@ -64,6 +74,63 @@ impl MgSolid {
 }
 
 impl MgMesh {
+    /// The grid position `[i, j, k]` of each node.
+    pub fn node_grid_index(&self) -> Vec<[usize; 3]> {
+        let find = |axis: usize, x: f64| self.grid[axis].partition_point(|&g| g < x);
+        self.node_params
+            .iter()
+            .map(|p| [find(0, p.x), find(1, p.y), find(2, p.z)])
+            .collect()
+    }
+
+    /// The labelled faces of the hexahedral mesh: its boundary faces, and the muscle-aponeurosis
+    /// interfaces inside it (once, from the muscle side), in hexahedron order then
+    /// [`CellFace::ALL`] order. The node sets of the FE boundary conditions (§4.3.3) are the
+    /// nodes of the `ProximalEnd` and `DistalEnd` faces.
+    pub fn labelled_hex_faces(&self, solid: &MgSolid) -> Vec<HexFace> {
+        let [nu, nv, nw] = [0, 1, 2].map(|a| self.grid[a].len());
+        let index = self.node_grid_index();
+        let grid_id = |[i, j, k]: [usize; 3]| (k * nv + j) * nu + i;
+        let mut node_of = vec![usize::MAX; nu * nv * nw];
+        for (n, &g) in index.iter().enumerate() {
+            node_of[grid_id(g)] = n;
+        }
+        // The cell of a hexahedron is the grid index of its first (lowest) node.
+        let cells: Vec<[usize; 3]> = self.hex.hexes.iter().map(|h| index[h[0]]).collect();
+        let mut kept = vec![false; nu * nv * nw];
+        for &c in &cells {
+            kept[grid_id(c)] = true;
+        }
+        let mut out = Vec::new();
+        for (hex, &cell) in cells.iter().enumerate() {
+            for face in CellFace::ALL {
+                let Some(label) = solid.cell_face_label(&self.grid, cell, face) else {
+                    continue;
+                };
+                let mut next = cell;
+                let neighbour_kept = if face.plus {
+                    next[face.axis] += 1;
+                    next[face.axis] + 1 < self.grid[face.axis].len() && kept[grid_id(next)]
+                } else {
+                    next[face.axis] > 0 && {
+                        next[face.axis] -= 1;
+                        kept[grid_id(next)]
+                    }
+                };
+                let interface = matches!(
+                    label,
+                    SurfaceLabel::SuperficialInterface | SurfaceLabel::DeepInterface
+                );
+                let from_muscle = self.hex.region[hex] == Region::Muscle.id();
+                if !neighbour_kept || (interface && from_muscle) {
+                    let nodes = face_nodes(cell, face).map(|g| node_of[grid_id(g)]);
+                    out.push(HexFace { label, hex, nodes });
+                }
+            }
+        }
+        out
+    }
+
     /// The tetrahedral split (six Kuhn tetrahedra per hexahedron) with its boundary faces labelled.
     pub fn labelled_tets(&self, solid: &MgSolid) -> TetMesh {
         let mut tets = self.hex.to_tets();

@@ -243,7 +243,7 @@ pub fn face_centre(grid: &[Vec<f64>; 3], cell: [usize; 3], face: CellFace) -> Ve
 
 /// The grid node indices of a cell face, ordered so that their normal points out of the cell
 /// (for an orientation-preserving map).
-fn face_nodes(cell: [usize; 3], face: CellFace) -> [[usize; 3]; 4] {
+pub fn face_nodes(cell: [usize; 3], face: CellFace) -> [[usize; 3]; 4] {
     let (a, b) = ((face.axis + 1) % 3, (face.axis + 2) % 3);
     let node = |da: usize, db: usize| {
         let mut n = cell;
