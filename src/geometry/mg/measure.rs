@@ -359,3 +359,46 @@ fn min_max(values: &[f64]) -> (f64, f64) {
             (lo.min(v), hi.max(v))
         })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn gauss_legendre_integrates_polynomials_of_degree_2n_minus_1_exactly() {
+        let rule = gauss_legendre(8);
+        assert!((rule.iter().map(|r| r.1).sum::<f64>() - 2.0).abs() < 1e-14);
+        for degree in 0..16 {
+            let got: f64 = rule.iter().map(|&(x, w)| w * x.powi(degree)).sum();
+            let exact = if degree % 2 == 1 {
+                0.0
+            } else {
+                2.0 / (degree as f64 + 1.0)
+            };
+            assert!((got - exact).abs() < 1e-14, "x^{degree}: {got} vs {exact}");
+        }
+        // Degree 16 is not integrated exactly: the rule has 8 points, not more.
+        let got: f64 = rule.iter().map(|&(x, w)| w * x.powi(16)).sum();
+        assert!((got - 2.0 / 17.0).abs() > 1e-8);
+    }
+
+    #[test]
+    fn the_signed_volume_of_a_unit_cube_is_one() {
+        let c =
+            |i: usize| Vector3::new((i & 1) as f64, ((i >> 1) & 1) as f64, ((i >> 2) & 1) as f64);
+        // Six faces, outward, as two triangles each (corner indices: bit 0 = x, 1 = y, 2 = z).
+        let quads = [
+            [0, 2, 3, 1],
+            [4, 5, 7, 6],
+            [0, 1, 5, 4],
+            [2, 6, 7, 3],
+            [0, 4, 6, 2],
+            [1, 3, 7, 5],
+        ];
+        let tris: Vec<[Vector3<f64>; 3]> = quads
+            .iter()
+            .flat_map(|q| [[c(q[0]), c(q[1]), c(q[2])], [c(q[0]), c(q[2]), c(q[3])]])
+            .collect();
+        assert!((signed_volume(&tris) - 1.0).abs() < 1e-15);
+    }
+}

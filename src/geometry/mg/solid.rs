@@ -461,3 +461,16 @@ pub(crate) fn refine(breaks: &[f64], cells: impl Fn(f64, f64) -> usize) -> Vec<f
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::refine;
+
+    #[test]
+    fn refine_keeps_the_breakpoints_and_cuts_each_interval_evenly() {
+        let out = refine(&[0.0, 0.5, 2.0], |a, b| ((b - a) / 0.5) as usize);
+        assert_eq!(out, vec![0.0, 0.5, 1.0, 1.5, 2.0]);
+        // At least one cell per interval.
+        assert_eq!(refine(&[0.0, 1e-3, 1.0], |_, _| 0), vec![0.0, 1e-3, 1.0]);
+    }
+}
