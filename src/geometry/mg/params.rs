@@ -184,7 +184,8 @@ impl Validate for MgParams {
             0.0,
             1.0,
         )?;
-        let muscle_width = |s: f64| self.max_width_mm * width.eval(s) / width.max().1;
+        let width_peak = width.max().1;
+        let muscle_width = |s: f64| self.max_width_mm * width.eval(s) / width_peak;
         for (name, apo, proximal) in [
             (
                 "superficial_aponeurosis",
