@@ -36,6 +36,21 @@ thickness_mm = 1.5
 width_profile = [[0.0, 0.18], [0.25, 0.45], [0.5, 0.78], [0.755, 1.0], [0.9, 0.65], [1.0, 0.22]]
 "#;
 
+/// The example in `MgParams`'s documentation is this reconstruction.
+#[test]
+fn the_documented_example_is_the_reconstruction() {
+    let source = include_str!("../src/geometry/mg/params.rs");
+    let start = source.find("/// ```toml\n").expect("a TOML example") + 12;
+    let end = start + source[start..].find("/// ```\n").expect("its end");
+    let example: String = source[start..end]
+        .lines()
+        .map(|l| l.trim_start_matches("///").trim_start())
+        .collect::<Vec<_>>()
+        .join("\n");
+    let documented: MgParams = toml::from_str(&example).expect("the example parses");
+    assert_eq!(documented, params());
+}
+
 fn params() -> MgParams {
     fascicle::inputs::parse(std::path::Path::new("inputs.toml"), TABLE_4_2A).expect("valid inputs")
 }

@@ -22,31 +22,32 @@ use crate::inputs::{in_range, positive, Check, Validate};
 /// the bare strip of muscle beside it (a row of mesh cells) keeps a finite width.
 pub const MAX_COVER_FRACTION: f64 = 0.99;
 
-/// The reconstructed MG muscle with its two aponeuroses (see the module documentation).
+/// The reconstructed MG muscle with its two aponeuroses (see the module documentation). The
+/// reconstruction of Table 4.2 A (every dimension within 0.6 %, tests/verify_mg_geometry.rs):
 ///
 /// ```toml
 /// length_mm = 314.24
 /// max_width_mm = 85.63
 /// mid_thickness_mm = 27.1
-/// width_profile = [[0.0, 0.3], [0.5, 1.0], [1.0, 0.4]]
-/// thickness_profile = [[0.0, 0.2], [0.5, 1.0], [1.0, 0.3]]
+/// width_profile = [[0.0, 0.22], [0.1, 0.4], [0.25, 0.7], [0.4, 0.95], [0.55, 1.0], [0.7, 0.95], [0.85, 0.7], [1.0, 0.48]]
+/// thickness_profile = [[0.0, 0.05], [0.1, 0.11], [0.25, 0.3], [0.4, 0.948], [0.5, 0.985], [0.6, 1.0], [0.75, 0.44], [0.9, 0.18], [1.0, 0.1]]
 /// posterior_fraction = 0.3
-/// posterior_exponent = 4.0
+/// posterior_exponent = 2.5
 /// anterior_exponent = 2.0
-/// edge_thickness_fraction = 0.2
-/// pitch_deg = 0.0
+/// edge_thickness_fraction = 0.15
+/// pitch_deg = 6.05
 ///
 /// [superficial_aponeurosis]
 /// length_mm = 213.77
 /// max_width_mm = 49.51
 /// thickness_mm = 1.5
-/// width_profile = [[0.0, 0.3], [0.6, 1.0], [1.0, 0.6]]
+/// width_profile = [[0.0, 0.08], [0.3, 0.32], [0.7, 1.0], [0.9, 0.72], [1.0, 0.45]]
 ///
 /// [deep_aponeurosis]
-/// length_mm = 228.9
+/// length_mm = 228.90
 /// max_width_mm = 84.65
 /// thickness_mm = 1.5
-/// width_profile = [[0.0, 0.3], [0.6, 1.0], [1.0, 0.3]]
+/// width_profile = [[0.0, 0.18], [0.25, 0.45], [0.5, 0.78], [0.755, 1.0], [0.9, 0.65], [1.0, 0.22]]
 /// ```
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
