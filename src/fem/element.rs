@@ -1,0 +1,248 @@
+//! Element internal forces and consistent stiffness in the updated-Lagrangian form FEBio uses
+//! (§4.3.3).
+//!
+//! At each integration point, with `F = Σ_a x_a ⊗ ∇_X N_a`, `J = det F`, `∇_x N_a = F⁻ᵀ ∇_X N_a`,
+//! `dv = J dV`:
+//!
+//! `f_a = ∫ σ ∇_x N_a dv`,
+//! `K_ab = ∫ [B_aᵀ c B_b + (∇_x N_a · σ ∇_x N_b) I] dv`  (material + geometric stiffness).
+//!
+//! - **TET4** (FEBio's default TET4G1): one point at (¼,¼,¼), weight ⅙, the material's total
+//!   stress and tangent: a pure displacement formulation with the `U(J)` penalty, which locks for
+//!   `K/G ≈ 2·10⁴`.
+//! - **HEX8, uncoupled material**: FEBio's three-field (mean-dilatation) element.
+//!   `J̄ = v/V` (`v = ∫ J dV`), `p̄ = U'(J̄)`; at the points `σ = σ̃(F) + p̄ I` and
+//!   `c = c̃ + p̄ (I⊗I − 2𝕀)`; dilatational stiffness `K_ab += (U''(J̄)/V) g_a ⊗ g_b`,
+//!   `g_a = ∫ ∇_x N_a dv`. It does not lock.
+//! - **HEX8, coupled material**: plain 2×2×2 Gauss displacement element.
+//!
+//! An element with `J ≤ 0` at a point is reported as inverted (the solver then cuts the step).
+use super::material::{pressure_tangent, volumetric, Material};
+use super::model::ElementKind;
+use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, Vector3};
+
+/// What one element contributes at the current configuration.
+#[derive(Debug, Clone)]
+pub struct ElementResult {
+    /// Internal force, 3 per node (x, y, z of node 0, then node 1, ...).
+    pub force: DVector<f64>,
+    /// Stiffness, `3n × 3n` (empty when not requested).
+    pub stiffness: DMatrix<f64>,
+    /// Cauchy stress averaged over the integration points.
+    pub stress: Matrix3<f64>,
+    /// `J` averaged over the integration points.
+    pub j: f64,
+}
+
+/// An element turned inside out (`J ≤ 0` at an integration point).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Inverted {
+    /// The Jacobian found.
+    pub j: f64,
+}
+
+/// Reference-coordinate shape-function gradients `∂N_a/∂ξ` and weights at the points of a rule.
+pub fn quadrature(kind: ElementKind) -> Vec<(Vec<Vector3<f64>>, f64)> {
+    match kind {
+        ElementKind::Tet4 => {
+            let g = vec![
+                Vector3::new(-1.0, -1.0, -1.0),
+                Vector3::new(1.0, 0.0, 0.0),
+                Vector3::new(0.0, 1.0, 0.0),
+                Vector3::new(0.0, 0.0, 1.0),
+            ];
+            vec![(g, 1.0 / 6.0)]
+        }
+        ElementKind::Hex8 => {
+            const S: [[f64; 3]; 8] = [
+                [-1.0, -1.0, -1.0],
+                [1.0, -1.0, -1.0],
+                [1.0, 1.0, -1.0],
+                [-1.0, 1.0, -1.0],
+                [-1.0, -1.0, 1.0],
+                [1.0, -1.0, 1.0],
+                [1.0, 1.0, 1.0],
+                [-1.0, 1.0, 1.0],
+            ];
+            let q = 1.0 / 3f64.sqrt();
+            let mut pts = Vec::with_capacity(8);
+            for gk in [-q, q] {
+                for gj in [-q, q] {
+                    for gi in [-q, q] {
+                        let p = [gi, gj, gk];
+                        let grads = S
+                            .iter()
+                            .map(|s| {
+                                let f = |d: usize| 1.0 + s[d] * p[d];
+                                Vector3::new(
+                                    0.125 * s[0] * f(1) * f(2),
+                                    0.125 * s[1] * f(0) * f(2),
+                                    0.125 * s[2] * f(0) * f(1),
+                                )
+                            })
+                            .collect();
+                        pts.push((grads, 1.0));
+                    }
+                }
+            }
+            pts
+        }
+    }
+}
+
+/// Shape functions of a point given in natural coordinates (used to carry points with the mesh).
+pub fn shape_functions(kind: ElementKind, xi: &Vector3<f64>) -> Vec<f64> {
+    match kind {
+        ElementKind::Tet4 => vec![1.0 - xi.x - xi.y - xi.z, xi.x, xi.y, xi.z],
+        ElementKind::Hex8 => {
+            let s = [
+                [-1.0, -1.0, -1.0],
+                [1.0, -1.0, -1.0],
+                [1.0, 1.0, -1.0],
+                [-1.0, 1.0, -1.0],
+                [-1.0, -1.0, 1.0],
+                [1.0, -1.0, 1.0],
+                [1.0, 1.0, 1.0],
+                [-1.0, 1.0, 1.0],
+            ];
+            s.iter()
+                .map(|s| 0.125 * (1.0 + s[0] * xi.x) * (1.0 + s[1] * xi.y) * (1.0 + s[2] * xi.z))
+                .collect()
+        }
+    }
+}
+
+struct Point {
+    f: Matrix3<f64>,
+    j: f64,
+    grad_x: Vec<Vector3<f64>>,
+    dv: f64,
+    dv0: f64,
+}
+
+fn kinematics(
+    kind: ElementKind,
+    xref: &[Vector3<f64>],
+    xcur: &[Vector3<f64>],
+) -> Result<Vec<Point>, Inverted> {
+    let mut out = Vec::new();
+    for (grads, w) in quadrature(kind) {
+        let mut j0 = Matrix3::zeros();
+        let mut jc = Matrix3::zeros();
+        for a in 0..grads.len() {
+            j0 += xref[a] * grads[a].transpose();
+            jc += xcur[a] * grads[a].transpose();
+        }
+        let det0 = j0.determinant();
+        let j0_inv = j0.try_inverse().ok_or(Inverted { j: 0.0 })?;
+        let f = jc * j0_inv;
+        let j = f.determinant();
+        if !(j > 0.0) || det0 <= 0.0 {
+            return Err(Inverted { j });
+        }
+        let jc_inv_t = jc.try_inverse().ok_or(Inverted { j })?.transpose();
+        let grad_x = grads.iter().map(|g| jc_inv_t * g).collect();
+        out.push(Point { f, j, grad_x, dv: det0 * j * w, dv0: det0 * w });
+    }
+    Ok(out)
+}
+
+/// `Bᵀ c B` block for the node pair (a, b): `K_ab[i][k] = Σ_jl ∇_j N_a c_ijkl ∇_l N_b`.
+fn material_block(ga: &Vector3<f64>, c: &Matrix6<f64>, gb: &Vector3<f64>) -> Matrix3<f64> {
+    let ba = b_matrix(ga);
+    let bb = b_matrix(gb);
+    ba.transpose() * c * bb
+}
+
+fn b_matrix(g: &Vector3<f64>) -> nalgebra::Matrix6x3<f64> {
+    nalgebra::Matrix6x3::new(
+        g.x, 0.0, 0.0, //
+        0.0, g.y, 0.0, //
+        0.0, 0.0, g.z, //
+        g.y, g.x, 0.0, //
+        0.0, g.z, g.y, //
+        g.z, 0.0, g.x,
+    )
+}
+
+/// Internal force, stiffness (if `with_stiffness`) and mean stress of one element.
+pub fn evaluate(
+    kind: ElementKind,
+    material: &Material,
+    xref: &[Vector3<f64>],
+    xcur: &[Vector3<f64>],
+    fibre: &Vector3<f64>,
+    activation: f64,
+    with_stiffness: bool,
+) -> Result<ElementResult, Inverted> {
+    let n = kind.nodes();
+    let pts = kinematics(kind, xref, xcur)?;
+    let three_field = kind == ElementKind::Hex8 && material.is_uncoupled();
+    let mut force = DVector::zeros(3 * n);
+    let mut stiffness = if with_stiffness { DMatrix::zeros(3 * n, 3 * n) } else { DMatrix::zeros(0, 0) };
+    let mut stress_sum = Matrix3::zeros();
+    let mut j_sum = 0.0;
+
+    // Mean dilatation quantities.
+    let (p_bar, upp_bar, vol0) = if three_field {
+        let v: f64 = pts.iter().map(|p| p.dv).sum();
+        let v0: f64 = pts.iter().map(|p| p.dv0).sum();
+        let k = material.bulk_modulus().unwrap_or(0.0);
+        let (p, upp) = volumetric(k, v / v0);
+        (p, upp, v0)
+    } else {
+        (0.0, 0.0, 0.0)
+    };
+
+    for p in &pts {
+        let (sigma, c) = if three_field {
+            let r = material.deviatoric(&p.f, fibre, activation);
+            (r.stress + Matrix3::identity() * p_bar, r.tangent + pressure_tangent(p_bar, 0.0))
+        } else {
+            let r = material.response(&p.f, fibre, activation);
+            (r.stress, r.tangent)
+        };
+        stress_sum += sigma;
+        j_sum += p.j;
+        for a in 0..n {
+            let fa = sigma * p.grad_x[a] * p.dv;
+            for i in 0..3 {
+                force[3 * a + i] += fa[i];
+            }
+        }
+        if with_stiffness {
+            for a in 0..n {
+                let sga = sigma * p.grad_x[a];
+                for b in 0..n {
+                    let geo = p.grad_x[b].dot(&sga);
+                    let kab = material_block(&p.grad_x[a], &c, &p.grad_x[b]) + Matrix3::identity() * geo;
+                    for i in 0..3 {
+                        for k in 0..3 {
+                            stiffness[(3 * a + i, 3 * b + k)] += kab[(i, k)] * p.dv;
+                        }
+                    }
+                }
+            }
+        }
+    }
+    if three_field && with_stiffness {
+        let mut g = vec![Vector3::zeros(); n];
+        for p in &pts {
+            for a in 0..n {
+                g[a] += p.grad_x[a] * p.dv;
+            }
+        }
+        let scale = upp_bar / vol0;
+        for a in 0..n {
+            for b in 0..n {
+                for i in 0..3 {
+                    for k in 0..3 {
+                        stiffness[(3 * a + i, 3 * b + k)] += scale * g[a][i] * g[b][k];
+                    }
+                }
+            }
+        }
+    }
+    let np = pts.len() as f64;
+    Ok(ElementResult { force, stiffness, stress: stress_sum / np, j: j_sum / np })
+}

@@ -1,0 +1,5 @@
+//! Logfile (placeholder).
+/// Run.
+pub struct FebRun;
+/// Run.
+pub fn run_feb_file() {}

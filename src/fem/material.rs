@@ -1,0 +1,268 @@
+//! Constitutive models of muscle and aponeurosis with FEBio's formulas (§4.3.3, Table 4.2).
+//!
+//! Two families:
+//! - **uncoupled** (FEUncoupledMaterial): `σ = p I + σ̃`, `p = U'(J)`, `U(J) = (K/2)(ln J)²`,
+//!   `U'' = K(1 − ln J)/J²`, tangent `c = c̃ + p(I⊗I − 2𝕀) + J U'' I⊗I`, where `σ̃, c̃` are the
+//!   sums of the isochoric parts (`DevMaterial`: Blemker muscle, Mooney–Rivlin,
+//!   fiber-exp-pow-uncoupled). A mixture of several parts is FEBio's "uncoupled solid mixture".
+//! - **coupled** (`CoupledMaterial`, summed as FEBio's "solid mixture"): neo-Hookean
+//!   `σ = (μ/J)(b − I) + (λ ln J/J) I`, `c = (λ/J) I⊗I + 2(μ − λ ln J)/J 𝕀`, and fiber-exp-pow
+//!   `σ = (2/J) W'(I_n) N⊗N`, `c = (4/J) W''(I_n) N⊗N⊗N⊗N`, `N = F a0`, `I_n = a0·C a0`, active
+//!   in tension (`I_n > λ0²`) only.
+//!
+//! Fiber-exp-pow energy with `x = I_n − 1` (uncoupled: `Ĩ4 − 1`): `W = ξ/(αβ)(e^{αx^β} − 1)`,
+//! or `(ξ/β) x^β` when `α = 0`; `W' = ξ x^{β−1} e^{αx^β}`,
+//! `W'' = ξ x^{β−2}((αx^β + 1)β − 1) e^{αx^β}`.
+use super::invariants::{deviatoric_response, InvariantDerivatives, Invariants};
+use super::muscle::MuscleParams;
+use super::tensor::{dyad, identity4, identity_outer, outer};
+use nalgebra::{Matrix3, Matrix6, Vector3};
+
+/// An isochoric (deviatoric) constituent of an uncoupled material.
+#[derive(Debug, Clone, PartialEq)]
+pub enum DevMaterial {
+    /// Blemker muscle ("muscle material").
+    Muscle(MuscleParams),
+    /// Uncoupled Mooney–Rivlin `W̃ = c1(Ĩ1 − 3) + c2(Ĩ2 − 3)`.
+    MooneyRivlin {
+        /// c1, MPa.
+        c1: f64,
+        /// c2, MPa.
+        c2: f64,
+    },
+    /// fiber-exp-pow-uncoupled in `Ĩ4`.
+    FiberExpPow(FiberExpPow),
+}
+
+/// Parameters of the exponential-power-law fibre.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FiberExpPow {
+    /// α ≥ 0.
+    pub alpha: f64,
+    /// β ≥ 2.
+    pub beta: f64,
+    /// ξ, MPa.
+    pub ksi: f64,
+}
+
+impl FiberExpPow {
+    /// `(W, W', W'')` at `x = I − 1` (zero in compression).
+    pub fn curve(&self, x: f64) -> (f64, f64, f64) {
+        if x <= 0.0 {
+            return (0.0, 0.0, 0.0);
+        }
+        let xb = x.powf(self.beta);
+        let e = (self.alpha * xb).exp();
+        let w = if self.alpha == 0.0 {
+            self.ksi / self.beta * xb
+        } else {
+            self.ksi / (self.alpha * self.beta) * (e - 1.0)
+        };
+        let w1 = self.ksi * x.powf(self.beta - 1.0) * e;
+        let w2 = self.ksi * x.powf(self.beta - 2.0) * ((self.alpha * xb + 1.0) * self.beta - 1.0) * e;
+        (w, w1, w2)
+    }
+}
+
+/// A coupled constituent of a (coupled) solid mixture.
+#[derive(Debug, Clone, PartialEq)]
+pub enum CoupledMaterial {
+    /// Compressible neo-Hookean (FEBio "neo-Hookean").
+    NeoHookean {
+        /// Shear modulus μ = E / (2(1+ν)), MPa.
+        mu: f64,
+        /// Lamé λ = Eν / ((1+ν)(1−2ν)), MPa.
+        lambda: f64,
+    },
+    /// Coupled fiber-exp-pow with reference stretch λ0 (`I_n − λ0²`).
+    FiberExpPow {
+        /// Curve parameters.
+        fiber: FiberExpPow,
+        /// λ0 ≥ 1.
+        lam0: f64,
+    },
+}
+
+impl CoupledMaterial {
+    /// Neo-Hookean from Young's modulus and Poisson's ratio.
+    pub fn neo_hookean(e: f64, nu: f64) -> Self {
+        CoupledMaterial::NeoHookean {
+            mu: e / (2.0 * (1.0 + nu)),
+            lambda: e * nu / ((1.0 + nu) * (1.0 - 2.0 * nu)),
+        }
+    }
+}
+
+/// A material as an element sees it.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Material {
+    /// Uncoupled: `U(J) = (K/2)(ln J)²` plus the sum of isochoric parts.
+    Uncoupled {
+        /// Bulk modulus K, MPa.
+        k: f64,
+        /// Isochoric parts (one for a plain material, several for an uncoupled mixture).
+        parts: Vec<DevMaterial>,
+    },
+    /// Coupled: the sum of the parts' full stresses.
+    Coupled {
+        /// Constituents.
+        parts: Vec<CoupledMaterial>,
+    },
+}
+
+/// Cauchy stress and spatial tangent (Voigt) at a point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Response {
+    /// Cauchy stress σ, MPa.
+    pub stress: Matrix3<f64>,
+    /// Spatial tangent c (Voigt tensor components), MPa.
+    pub tangent: Matrix6<f64>,
+}
+
+/// `(U'(J), U''(J))` of `U = (K/2)(ln J)²`.
+pub fn volumetric(k: f64, j: f64) -> (f64, f64) {
+    let lj = j.ln();
+    (k * lj / j, k * (1.0 - lj) / (j * j))
+}
+
+/// Tangent terms of a pressure `p` with volumetric stiffness `J U''`: `p(I⊗I − 2𝕀) + J U'' I⊗I`.
+pub fn pressure_tangent(p: f64, j_upp: f64) -> Matrix6<f64> {
+    identity_outer() * (p + j_upp) - identity4() * (2.0 * p)
+}
+
+impl DevMaterial {
+    /// Invariant derivatives of this part at activation `alpha`.
+    pub fn derivatives(&self, inv: &Invariants, alpha: f64) -> InvariantDerivatives {
+        let mut w = InvariantDerivatives::default();
+        match self {
+            DevMaterial::Muscle(m) => return m.derivatives(inv, alpha),
+            DevMaterial::MooneyRivlin { c1, c2 } => {
+                w.d[0] = *c1;
+                w.d[1] = *c2;
+            }
+            DevMaterial::FiberExpPow(fp) => {
+                let (_, w1, w2) = fp.curve(inv.i4 - 1.0);
+                w.d[2] = w1;
+                w.dd[2][2] = w2;
+            }
+        }
+        w
+    }
+
+    /// Isochoric energy `W̃`, where the material defines one (muscle: `None`).
+    pub fn energy(&self, inv: &Invariants) -> Option<f64> {
+        match self {
+            DevMaterial::Muscle(_) => None,
+            DevMaterial::MooneyRivlin { c1, c2 } => Some(c1 * (inv.i1 - 3.0) + c2 * (inv.i2 - 3.0)),
+            DevMaterial::FiberExpPow(fp) => Some(fp.curve(inv.i4 - 1.0).0),
+        }
+    }
+}
+
+impl Material {
+    /// Bulk modulus of an uncoupled material, `None` for a coupled one.
+    pub fn bulk_modulus(&self) -> Option<f64> {
+        match self {
+            Material::Uncoupled { k, .. } => Some(*k),
+            Material::Coupled { .. } => None,
+        }
+    }
+
+    /// Deviatoric stress and tangent of an uncoupled material (zero for a coupled one).
+    pub fn deviatoric(&self, f: &Matrix3<f64>, a0: &Vector3<f64>, activation: f64) -> Response {
+        let mut r = Response { stress: Matrix3::zeros(), tangent: Matrix6::zeros() };
+        if let Material::Uncoupled { parts, .. } = self {
+            let j = f.determinant();
+            let ft = f * j.powf(-1.0 / 3.0);
+            let inv = Invariants::of(&(ft.transpose() * ft), a0);
+            let mut w = InvariantDerivatives::default();
+            for part in parts {
+                w.add(&part.derivatives(&inv, activation));
+            }
+            let (s, c) = deviatoric_response(f, a0, &w);
+            r.stress = s;
+            r.tangent = c;
+        }
+        r
+    }
+
+    /// Total Cauchy stress and spatial tangent at deformation gradient `f`, reference fibre `a0`
+    /// (unit) and muscle activation `activation`.
+    pub fn response(&self, f: &Matrix3<f64>, a0: &Vector3<f64>, activation: f64) -> Response {
+        let j = f.determinant();
+        match self {
+            Material::Uncoupled { k, .. } => {
+                let mut r = self.deviatoric(f, a0, activation);
+                let (p, upp) = volumetric(*k, j);
+                r.stress += Matrix3::identity() * p;
+                r.tangent += pressure_tangent(p, j * upp);
+                r
+            }
+            Material::Coupled { parts } => {
+                let mut r = Response { stress: Matrix3::zeros(), tangent: Matrix6::zeros() };
+                for part in parts {
+                    let (s, c) = coupled_response(part, f, a0);
+                    r.stress += s;
+                    r.tangent += c;
+                }
+                r
+            }
+        }
+    }
+
+    /// Strain energy per reference volume, where every constituent defines one.
+    pub fn energy(&self, f: &Matrix3<f64>, a0: &Vector3<f64>) -> Option<f64> {
+        let j = f.determinant();
+        match self {
+            Material::Uncoupled { k, parts } => {
+                let ft = f * j.powf(-1.0 / 3.0);
+                let inv = Invariants::of(&(ft.transpose() * ft), a0);
+                let mut w = 0.5 * k * j.ln().powi(2);
+                for p in parts {
+                    w += p.energy(&inv)?;
+                }
+                Some(w)
+            }
+            Material::Coupled { parts } => {
+                let c = f.transpose() * f;
+                let mut w = 0.0;
+                for p in parts {
+                    w += match p {
+                        CoupledMaterial::NeoHookean { mu, lambda } => {
+                            let lj = j.ln();
+                            0.5 * mu * (c.trace() - 3.0) - mu * lj + 0.5 * lambda * lj * lj
+                        }
+                        CoupledMaterial::FiberExpPow { fiber, lam0 } => {
+                            fiber.curve(a0.dot(&(c * a0)) - lam0 * lam0).0
+                        }
+                    };
+                }
+                Some(w)
+            }
+        }
+    }
+
+    /// Whether this is an uncoupled material (HEX8 then uses the three-field formulation).
+    pub fn is_uncoupled(&self) -> bool {
+        matches!(self, Material::Uncoupled { .. })
+    }
+}
+
+fn coupled_response(part: &CoupledMaterial, f: &Matrix3<f64>, a0: &Vector3<f64>) -> (Matrix3<f64>, Matrix6<f64>) {
+    let j = f.determinant();
+    match part {
+        CoupledMaterial::NeoHookean { mu, lambda } => {
+            let b = f * f.transpose();
+            let lj = j.ln();
+            let s = (b - Matrix3::identity()) * (mu / j) + Matrix3::identity() * (lambda * lj / j);
+            let c = identity_outer() * (lambda / j) + identity4() * (2.0 * (mu - lambda * lj) / j);
+            (s, c)
+        }
+        CoupledMaterial::FiberExpPow { fiber, lam0 } => {
+            let n = f * a0;
+            let (_, w1, w2) = fiber.curve(n.norm_squared() - lam0 * lam0);
+            let nn = dyad(&n, &n);
+            (nn * (2.0 * w1 / j), outer(&nn, &nn) * (4.0 * w2 / j))
+        }
+    }
+}

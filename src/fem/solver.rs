@@ -1,0 +1,570 @@
+//! Newton–Raphson load stepping for quasi-static equilibrium, with FEBio's convergence norms
+//! (§4.3.3).
+//!
+//! Unknowns are the free dofs `u_f`; prescribed dofs follow `u_p = value·lc(t)`, zero-displacement
+//! dofs are removed. At a new time the first iteration is the linearised predictor
+//! `K_ff Δu = f_ext − f_int − K_fp Δu_p`; then `K_ff Δu = R = f_ext − f_int` with the consistent
+//! tangent, each update scaled by a line search on `r(s) = Δu·R(u + sΔu)` (secant steps until
+//! `|r(s)| ≤ lstol |r(0)|`).
+//!
+//! Convergence (FEBio FESolidSolver2): with `R0`, `Δu0` of the first iteration and `s, Δu, R1`
+//! of the current one,
+//! - residual `|R1|² ≤ rtol |R0|²`,
+//! - displacement `s²|Δu|² ≤ dtol² |U|²` (`U` the total free displacement),
+//! - energy `s|Δu·R1| ≤ etol |Δu0·R0|`,
+//! each active when its tolerance is positive, or `|R1|² < min_residual`. `polish_iter` extra
+//! iterations then tighten the answer (full Newton converges quadratically, so this costs little).
+//!
+//! Step control: `dt` starts at `step_size`, is capped by `dtmax` (or a must-point curve whose
+//! points the steps land on), grows when a step needed fewer than `opt_iter` iterations (FEBio's
+//! rule `dt += (dtmax − dt)·min(0.2, √(opt/n) − 1)`), and is cut by `cutback` when an attempt
+//! diverges, exceeds `max_iter`, meets a singular stiffness or inverts an element (`J ≤ 0`).
+//! After `max_retries` cut-backs of one step, or below `dtmin`, the solve stops with
+//! [`FemError::NoConvergence`] holding the step, time and residual history.
+use super::element::{evaluate, ElementResult};
+use super::model::{ElementKind, Model};
+use super::sparse::SparseSystem;
+use super::{DevMaterial, FemError, Material};
+use nalgebra::{Matrix3, Vector3};
+use rayon::prelude::*;
+
+/// One Newton iteration's norms.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IterationRecord {
+    /// Iteration number within the step attempt (0 = predictor).
+    pub iteration: usize,
+    /// `|R|²` after the update.
+    pub residual_norm2: f64,
+    /// `s²|Δu|²`.
+    pub increment_norm2: f64,
+    /// `s|Δu·R|`.
+    pub energy: f64,
+    /// Line-search factor s.
+    pub line_search: f64,
+}
+
+/// A converged step.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StepResult {
+    /// Step number (0 = initial state).
+    pub step: usize,
+    /// Time reached.
+    pub time: f64,
+    /// Nodal displacements, mm.
+    pub displacements: Vec<Vector3<f64>>,
+    /// Element Cauchy stress (mean over integration points), MPa.
+    pub element_stress: Vec<Matrix3<f64>>,
+    /// Element mean `J`.
+    pub element_j: Vec<f64>,
+    /// Nodal reactions as FEBio reports them: internal force on prescribed dofs, 0 elsewhere, N.
+    pub reactions: Vec<Vector3<f64>>,
+    /// Newton iterations used.
+    pub iterations: usize,
+    /// Residual history of the converged attempt.
+    pub history: Vec<IterationRecord>,
+}
+
+/// Summary of a finished solve.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Solution {
+    /// Converged steps (without the initial state).
+    pub steps: usize,
+    /// Final nodal displacements.
+    pub displacements: Vec<Vector3<f64>>,
+    /// L2 norm of the final displacement over the free dofs (FEBio's `-task=test` value).
+    pub norm: f64,
+    /// Cut-backs taken.
+    pub cutbacks: usize,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Dof {
+    Free(usize),
+    Fixed,
+    Prescribed(usize),
+}
+
+struct Elem {
+    kind: ElementKind,
+    material: usize,
+    nodes: Vec<usize>,
+    fibre: Vector3<f64>,
+}
+
+struct Assembled {
+    values: Vec<f64>,
+    f_int: Vec<f64>,
+    predictor: Vec<f64>,
+    stress: Vec<Matrix3<f64>>,
+    j: Vec<f64>,
+}
+
+enum Failure {
+    Inverted(f64),
+    Diverged(String),
+}
+
+/// The solver's fixed data: dof map, elements, sparsity pattern.
+struct Problem<'m> {
+    model: &'m Model,
+    dofs: Vec<Dof>,
+    n_eq: usize,
+    elems: Vec<Elem>,
+    system: Option<SparseSystem>,
+}
+
+fn activation_of(material: &Material, curve_values: &[f64]) -> f64 {
+    if let Material::Uncoupled { parts, .. } = material {
+        for p in parts {
+            if let DevMaterial::Muscle(m) = p {
+                return m.activation.at(curve_values);
+            }
+        }
+    }
+    0.0
+}
+
+impl<'m> Problem<'m> {
+    fn new(model: &'m Model) -> Result<Self, FemError> {
+        let nn = model.nodes.len();
+        let bad = |what: &str, i: usize| FemError::Model(format!("{what} refers to node {i}, but the model has {nn} nodes"));
+        let mut dofs = vec![None; 3 * nn];
+        for bc in &model.fixed {
+            for &n in &bc.nodes {
+                if n >= nn {
+                    return Err(bad("a zero-displacement condition", n));
+                }
+                for d in 0..3 {
+                    if bc.dofs[d] {
+                        dofs[3 * n + d] = Some(Dof::Fixed);
+                    }
+                }
+            }
+        }
+        for (k, bc) in model.prescribed.iter().enumerate() {
+            if bc.dof > 2 {
+                return Err(FemError::Model(format!("prescribed displacement {k} has dof {}, expected 0..2", bc.dof)));
+            }
+            for &n in &bc.nodes {
+                if n >= nn {
+                    return Err(bad("a prescribed displacement", n));
+                }
+                if dofs[3 * n + bc.dof] == Some(Dof::Fixed) {
+                    return Err(FemError::Model(format!(
+                        "node {} dof {} is both fixed and prescribed",
+                        n + 1,
+                        bc.dof
+                    )));
+                }
+                dofs[3 * n + bc.dof] = Some(Dof::Prescribed(k));
+            }
+        }
+        for l in &model.loads {
+            if let Some(&n) = l.nodes.iter().find(|&&n| n >= nn) {
+                return Err(bad("a nodal load", n));
+            }
+        }
+        let mut n_eq = 0;
+        let dofs: Vec<Dof> = dofs
+            .into_iter()
+            .map(|d| {
+                d.unwrap_or_else(|| {
+                    n_eq += 1;
+                    Dof::Free(n_eq - 1)
+                })
+            })
+            .collect();
+        let mut elems = Vec::new();
+        for b in &model.blocks {
+            if b.material >= model.materials.len() {
+                return Err(FemError::Model(format!("block {} uses material {} of {}", b.name, b.material, model.materials.len())));
+            }
+            if b.fibres.len() != b.connectivity.len() {
+                return Err(FemError::Model(format!("block {}: {} fibres for {} elements", b.name, b.fibres.len(), b.connectivity.len())));
+            }
+            for (c, f) in b.connectivity.iter().zip(&b.fibres) {
+                if c.len() != b.kind.nodes() {
+                    return Err(FemError::Model(format!("block {}: element with {} nodes, expected {}", b.name, c.len(), b.kind.nodes())));
+                }
+                if let Some(&n) = c.iter().find(|&&n| n >= nn) {
+                    return Err(bad("an element", n));
+                }
+                let norm = f.norm();
+                let fibre = if norm > 0.0 { f / norm } else { Vector3::x() };
+                elems.push(Elem { kind: b.kind, material: b.material, nodes: c.clone(), fibre });
+            }
+        }
+        let mut p = Problem { model, dofs, n_eq, elems, system: None };
+        if n_eq > 0 {
+            let mut entries = Vec::new();
+            for e in &p.elems {
+                let eqs = p.element_eqs(e);
+                for &ri in &eqs {
+                    if let Some(r) = ri {
+                        for &ci in &eqs {
+                            if let Some(c) = ci {
+                                entries.push((r, c));
+                            }
+                        }
+                    }
+                }
+            }
+            p.system = Some(SparseSystem::new(n_eq, &entries).map_err(FemError::LinearSolve)?);
+        }
+        Ok(p)
+    }
+
+    fn element_eqs(&self, e: &Elem) -> Vec<Option<usize>> {
+        let mut v = Vec::with_capacity(3 * e.nodes.len());
+        for &n in &e.nodes {
+            for d in 0..3 {
+                v.push(match self.dofs[3 * n + d] {
+                    Dof::Free(q) => Some(q),
+                    _ => None,
+                });
+            }
+        }
+        v
+    }
+
+    /// Internal forces, stiffness values (pattern order), predictor `K_fp Δu_p` and element stress.
+    fn assemble(&self, u: &[f64], du_p: Option<&[f64]>, t: f64) -> Result<Assembled, Failure> {
+        let model = self.model;
+        let cv = model.curve_values(t);
+        let acts: Vec<f64> = model.materials.iter().map(|m| activation_of(m, &cv)).collect();
+        let nd = 3 * model.nodes.len();
+        let mut out = Assembled {
+            values: Vec::new(),
+            f_int: vec![0.0; nd],
+            predictor: vec![0.0; self.n_eq],
+            stress: Vec::with_capacity(self.elems.len()),
+            j: Vec::with_capacity(self.elems.len()),
+        };
+        const CHUNK: usize = 2048;
+        for chunk in self.elems.chunks(CHUNK) {
+            let results: Vec<Result<ElementResult, Failure>> = chunk
+                .par_iter()
+                .map(|e| {
+                    let xref: Vec<Vector3<f64>> = e.nodes.iter().map(|&n| model.nodes[n]).collect();
+                    let xcur: Vec<Vector3<f64>> = e
+                        .nodes
+                        .iter()
+                        .map(|&n| model.nodes[n] + Vector3::new(u[3 * n], u[3 * n + 1], u[3 * n + 2]))
+                        .collect();
+                    evaluate(e.kind, &model.materials[e.material], &xref, &xcur, &e.fibre, acts[e.material], true)
+                        .map_err(|inv| Failure::Inverted(inv.j))
+                })
+                .collect();
+            for (e, r) in chunk.iter().zip(results) {
+                let r = r?;
+                let eqs = self.element_eqs(e);
+                let nl = eqs.len();
+                for (a, &n) in e.nodes.iter().enumerate() {
+                    for d in 0..3 {
+                        out.f_int[3 * n + d] += r.force[3 * a + d];
+                    }
+                }
+                for i in 0..nl {
+                    if let Some(row) = eqs[i] {
+                        for j in 0..nl {
+                            if eqs[j].is_some() {
+                                out.values.push(r.stiffness[(i, j)]);
+                            }
+                        }
+                        if let Some(dp) = du_p {
+                            for j in 0..nl {
+                                let gd = 3 * e.nodes[j / 3] + j % 3;
+                                if matches!(self.dofs[gd], Dof::Prescribed(_)) {
+                                    out.predictor[row] += r.stiffness[(i, j)] * dp[gd];
+                                }
+                            }
+                        }
+                    }
+                }
+                out.stress.push(r.stress);
+                out.j.push(r.j);
+            }
+        }
+        Ok(out)
+    }
+
+    fn external(&self, t: f64) -> Vec<f64> {
+        let cv = self.model.curve_values(t);
+        let mut f = vec![0.0; 3 * self.model.nodes.len()];
+        for l in &self.model.loads {
+            let s = l.curve.map_or(1.0, |c| cv[c]);
+            for &n in &l.nodes {
+                for d in 0..3 {
+                    f[3 * n + d] += l.force[d] * s;
+                }
+            }
+        }
+        f
+    }
+
+    fn prescribed_values(&self, t: f64) -> Vec<f64> {
+        let cv = self.model.curve_values(t);
+        let mut u = vec![0.0; 3 * self.model.nodes.len()];
+        for (g, d) in self.dofs.iter().enumerate() {
+            if let Dof::Prescribed(k) = d {
+                u[g] = self.model.prescribed[*k].value.at(&cv);
+            }
+        }
+        u
+    }
+
+    fn residual(&self, f_ext: &[f64], a: &Assembled) -> Vec<f64> {
+        let mut r = vec![0.0; self.n_eq];
+        for (g, d) in self.dofs.iter().enumerate() {
+            if let Dof::Free(q) = d {
+                r[*q] = f_ext[g] - a.f_int[g];
+            }
+        }
+        r
+    }
+
+    fn add_free(&self, u: &mut [f64], du: &[f64], s: f64) {
+        for (g, d) in self.dofs.iter().enumerate() {
+            if let Dof::Free(q) = d {
+                u[g] += s * du[*q];
+            }
+        }
+    }
+
+    fn free_norm2(&self, u: &[f64]) -> f64 {
+        self.dofs
+            .iter()
+            .enumerate()
+            .filter(|(_, d)| matches!(d, Dof::Free(_)))
+            .map(|(g, _)| u[g] * u[g])
+            .sum()
+    }
+
+    fn linear_solve(&mut self, values: &[f64], rhs: &[f64]) -> Result<Vec<f64>, Failure> {
+        match self.system.as_mut() {
+            Some(sys) => sys.solve(values, rhs).map(|(x, _)| x).map_err(Failure::Diverged),
+            None => Ok(Vec::new()),
+        }
+    }
+
+    /// Newton iterations to reach time `t` from the converged state `u`.
+    fn newton(&mut self, u: &mut [f64], t: f64, history: &mut Vec<IterationRecord>) -> Result<Assembled, Failure> {
+        let c = self.model.control.clone();
+        let f_ext = self.external(t);
+        let up_new = self.prescribed_values(t);
+        let du_p: Vec<f64> = self
+            .dofs
+            .iter()
+            .enumerate()
+            .map(|(g, d)| if matches!(d, Dof::Prescribed(_)) { up_new[g] - u[g] } else { 0.0 })
+            .collect();
+        // Predictor at the old configuration.
+        let a0 = self.assemble(u, Some(&du_p), t)?;
+        let r0: Vec<f64> = self.residual(&f_ext, &a0).iter().zip(&a0.predictor).map(|(r, p)| r - p).collect();
+        for (g, d) in self.dofs.iter().enumerate() {
+            if matches!(d, Dof::Prescribed(_)) {
+                u[g] = up_new[g];
+            }
+        }
+        if self.n_eq == 0 {
+            return self.assemble(u, None, t);
+        }
+        let norm_ri = dot(&r0, &r0);
+        let mut du = self.linear_solve(&a0.values, &r0)?;
+        let norm_ei = dot(&du, &r0).abs();
+        let mut r_ref = r0;
+        let mut polish = 0;
+        let mut converged = false;
+        for iter in 0..=c.max_iter {
+            // Line search along du from the current u.
+            let r_start = dot(&du, &r_ref);
+            let (s, a1, r1) = self.line_search(u, &du, r_start, &f_ext, t, &c)?;
+            let norm_r1 = dot(&r1, &r1);
+            let norm_u = s * s * dot(&du, &du);
+            let norm_big_u = self.free_norm2(u);
+            let norm_e1 = s * dot(&du, &r1).abs();
+            history.push(IterationRecord {
+                iteration: iter,
+                residual_norm2: norm_r1,
+                increment_norm2: norm_u,
+                energy: norm_e1,
+                line_search: s,
+            });
+            if !norm_r1.is_finite() {
+                return Err(Failure::Diverged("residual is not finite".into()));
+            }
+            let ok_r = c.rtol <= 0.0 || norm_r1 <= c.rtol * norm_ri;
+            let ok_d = c.dtol <= 0.0 || norm_u <= c.dtol * c.dtol * norm_big_u;
+            let ok_e = c.etol <= 0.0 || norm_e1 <= c.etol * norm_ei;
+            if converged || (ok_r && ok_d && ok_e) || norm_r1 < c.min_residual {
+                converged = true;
+                if polish >= c.polish_iter || norm_r1 < c.min_residual {
+                    return Ok(a1);
+                }
+                polish += 1;
+            }
+            du = self.linear_solve(&a1.values, &r1)?;
+            r_ref = r1;
+        }
+        Err(Failure::Diverged(format!("no convergence in {} iterations", c.max_iter)))
+    }
+
+    fn line_search(
+        &self,
+        u: &mut [f64],
+        du: &[f64],
+        r0: f64,
+        f_ext: &[f64],
+        t: f64,
+        c: &super::Control,
+    ) -> Result<(f64, Assembled, Vec<f64>), Failure> {
+        let base = u.to_vec();
+        let mut s = 1.0;
+        let mut halvings = 0;
+        let mut best: Option<(f64, Assembled, Vec<f64>)> = None;
+        for _ in 0..8 {
+            u.copy_from_slice(&base);
+            self.add_free(u, du, s);
+            match self.assemble(u, None, t) {
+                Err(Failure::Inverted(j)) => {
+                    halvings += 1;
+                    if halvings > 5 {
+                        u.copy_from_slice(&base);
+                        return Err(Failure::Inverted(j));
+                    }
+                    s *= 0.5;
+                    continue;
+                }
+                Err(e) => return Err(e),
+                Ok(a) => {
+                    let r = self.residual(f_ext, &a);
+                    let r1 = dot(du, &r);
+                    let done = c.lstol <= 0.0 || r1.abs() <= c.lstol * r0.abs() || best.is_some();
+                    if done {
+                        return Ok((s, a, r));
+                    }
+                    // One secant step of the line search, s ∈ [0.01, 1].
+                    let a_sec = r0 - r1;
+                    let s_new = if a_sec != 0.0 { (s * r0 / a_sec).clamp(0.01, 1.0) } else { s };
+                    best = Some((s, a, r));
+                    if (s_new - s).abs() < 1e-3 {
+                        let (s, a, r) = best.take().expect("stored");
+                        return Ok((s, a, r));
+                    }
+                    s = s_new;
+                }
+            }
+        }
+        u.copy_from_slice(&base);
+        Err(Failure::Inverted(0.0))
+    }
+
+    fn step_result(&self, step: usize, time: f64, u: &[f64], a: &Assembled, history: Vec<IterationRecord>) -> StepResult {
+        let nn = self.model.nodes.len();
+        let displacements = (0..nn).map(|n| Vector3::new(u[3 * n], u[3 * n + 1], u[3 * n + 2])).collect();
+        let reactions = (0..nn)
+            .map(|n| {
+                Vector3::from_fn(|d, _| match self.dofs[3 * n + d] {
+                    Dof::Prescribed(_) => a.f_int[3 * n + d],
+                    _ => 0.0,
+                })
+            })
+            .collect();
+        StepResult {
+            step,
+            time,
+            displacements,
+            element_stress: a.stress.clone(),
+            element_j: a.j.clone(),
+            reactions,
+            iterations: history.len(),
+            history,
+        }
+    }
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// Solves the quasi-static problem, calling `on_step` with the initial state (step 0, zero
+/// stress and `J = 1`, as FEBio logs it) and every converged step.
+pub fn solve(model: &Model, on_step: &mut impl FnMut(&StepResult)) -> Result<Solution, FemError> {
+    let mut p = Problem::new(model)?;
+    let c = &model.control;
+    if c.step_size <= 0.0 || c.time_steps == 0 {
+        return Err(FemError::Model("control needs time_steps > 0 and step_size > 0".into()));
+    }
+    let nn = model.nodes.len();
+    let ne = model.element_count();
+    let mut u = vec![0.0; 3 * nn];
+    on_step(&StepResult {
+        step: 0,
+        time: 0.0,
+        displacements: vec![Vector3::zeros(); nn],
+        element_stress: vec![Matrix3::zeros(); ne],
+        element_j: vec![1.0; ne],
+        reactions: vec![Vector3::zeros(); nn],
+        iterations: 0,
+        history: Vec::new(),
+    });
+    let t_end = model.end_time();
+    let eps = 1e-10 * t_end.max(1.0);
+    let must_points: Vec<f64> = c.dtmax_curve.map(|k| model.curves[k].points.iter().map(|q| q.0).collect()).unwrap_or_default();
+    let (mut t, mut dt, mut step, mut retries, mut cutbacks) = (0.0, c.step_size, 0usize, 0usize, 0usize);
+    while t < t_end - eps {
+        let dtmax = match c.dtmax_curve {
+            Some(k) => model.curves[k].value(t),
+            None => c.dtmax,
+        };
+        let mut h = if dtmax > 0.0 { dt.min(dtmax) } else { dt };
+        if t + h > t_end - eps {
+            h = t_end - t;
+        }
+        if let Some(&m) = must_points.iter().find(|&&m| m > t + eps) {
+            if t + h > m - eps {
+                h = m - t;
+            }
+        }
+        let saved = u.clone();
+        let mut history = Vec::new();
+        match p.newton(&mut u, t + h, &mut history) {
+            Ok(a) => {
+                t += h;
+                step += 1;
+                retries = 0;
+                let res = p.step_result(step, t, &u, &a, history);
+                let niter = res.iterations.max(1);
+                on_step(&res);
+                // FEBio's automatic step growth.
+                let dtmax = if dtmax > 0.0 { dtmax } else { f64::INFINITY };
+                let scale = (c.opt_iter as f64 / niter as f64).sqrt();
+                if scale >= 1.0 {
+                    dt = (dt + (dtmax.min(5.0 * c.step_size) - dt).max(0.0) * (scale - 1.0).min(0.2)).min(dtmax);
+                } else {
+                    dt = (dt - (dt - c.dtmin) * (1.0 - scale)).max(c.dtmin);
+                }
+            }
+            Err(fail) => {
+                u = saved;
+                let reason = match fail {
+                    Failure::Inverted(j) => format!("inverted element (J = {j:.3e})"),
+                    Failure::Diverged(m) => m,
+                };
+                retries += 1;
+                cutbacks += 1;
+                if retries > c.max_retries || h * c.cutback < c.dtmin * (1.0 - 1e-9) {
+                    return Err(FemError::NoConvergence { step: step + 1, time: t + h, dt: h, reason, history });
+                }
+                dt = h * c.cutback;
+            }
+        }
+    }
+    let norm = p.free_norm2(&u).sqrt();
+    Ok(Solution {
+        steps: step,
+        displacements: (0..nn).map(|n| Vector3::new(u[3 * n], u[3 * n + 1], u[3 * n + 2])).collect(),
+        norm,
+        cutbacks,
+    })
+}
