@@ -1,6 +1,815 @@
-//! FEBio 4.0 reader (placeholder).
-use super::{FemError, Model};
-/// Reads a file.
-pub fn read_feb(_p: &std::path::Path) -> Result<Model, FemError> { todo!() }
-/// Parses text.
-pub fn parse_feb(_s: &str, _f: &str) -> Result<Model, FemError> { todo!() }
+//! Reader for the subset of FEBio 4.0 `.feb` input that the dissertation's models use (§4.3.3).
+//!
+//! Sections: `Module` (solid), `Control` (time stepping and Newton tolerances; settings that only
+//! change FEBio's path to the same converged answer, such as BFGS options, are accepted and
+//! ignored), `Globals` (ignored), `Material` (muscle material, Mooney-Rivlin, neo-Hookean,
+//! fiber-exp-pow(-uncoupled), (uncoupled) solid mixture), `Mesh` (Nodes, Elements tet4/hex8 in
+//! several parts, NodeSet, ElementSet), `MeshDomains` (SolidDomain), `MeshData` (ElementData
+//! `vec3` fibre maps used by `<fiber type="map">`), `Boundary` (zero and prescribed
+//! displacement), `Loads` (nodal_load), `LoadData` (linear/step load curves, constant extension)
+//! and `Output` (logfile node_data / element_data; plotfile ignored). Anything else, an unknown
+//! attribute, a malformed number or a reference to a missing node is an error naming the file,
+//! line and tag. Node ids must be 1..n in order, element ids 1..m in order over the parts.
+use super::material::{CoupledMaterial, DevMaterial, FiberExpPow, Material};
+use super::model::{Control, ElementBlock, ElementKind, FixedBc, Interpolation, LoadCurve, Model, NodalLoad, Param, PrescribedBc};
+use super::muscle::MuscleParams;
+use super::xml::{parse, XmlNode};
+use super::FemError;
+use nalgebra::Vector3;
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// What a logfile line records.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LogTarget {
+    /// Nodal data over a node set.
+    Node,
+    /// Element data over an element set.
+    Element,
+}
+
+/// One `<node_data>` or `<element_data>` request.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LogRequest {
+    /// Node or element data.
+    pub target: LogTarget,
+    /// Variables (`ux`, `Rx`, `sx`, `J`, ...).
+    pub data: Vec<String>,
+    /// Column delimiter.
+    pub delim: String,
+    /// Zero-based items (nodes or elements), in output order.
+    pub items: Vec<usize>,
+    /// Name of the set (for writing the file back), or `None` for all.
+    pub set: Option<String>,
+    /// Output file name, relative to the output directory.
+    pub file: String,
+}
+
+/// A parsed `.feb` file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FebFile {
+    /// The model.
+    pub model: Model,
+    /// Logfile requests.
+    pub logs: Vec<LogRequest>,
+}
+
+/// Node variables the logfile writer knows.
+pub const NODE_VARS: [&str; 9] = ["ux", "uy", "uz", "x", "y", "z", "Rx", "Ry", "Rz"];
+/// Element variables the logfile writer knows.
+pub const ELEMENT_VARS: [&str; 7] = ["sx", "sy", "sz", "sxy", "syz", "sxz", "J"];
+
+struct Ctx<'a> {
+    file: &'a str,
+}
+
+impl Ctx<'_> {
+    fn err<T>(&self, node: &XmlNode, message: impl Into<String>) -> Result<T, FemError> {
+        Err(FemError::Input { file: self.file.to_string(), line: node.line, tag: node.tag.clone(), message: message.into() })
+    }
+
+    fn allow_attrs(&self, node: &XmlNode, allowed: &[&str]) -> Result<(), FemError> {
+        for (k, _) in &node.attrs {
+            if !allowed.contains(&k.as_str()) {
+                return self.err(node, format!("unsupported attribute '{k}' (expected one of: {})", allowed.join(", ")));
+            }
+        }
+        Ok(())
+    }
+
+    fn no_children(&self, node: &XmlNode) -> Result<(), FemError> {
+        match node.children.first() {
+            Some(c) => self.err(c, format!("unexpected element inside <{}>", node.tag)),
+            None => Ok(()),
+        }
+    }
+
+    fn attr<'n>(&self, node: &'n XmlNode, name: &str) -> Result<&'n str, FemError> {
+        match node.attr(name) {
+            Some(v) => Ok(v),
+            None => self.err(node, format!("missing attribute '{name}'")),
+        }
+    }
+
+    fn real(&self, node: &XmlNode, s: &str) -> Result<f64, FemError> {
+        match s.trim().parse::<f64>() {
+            Ok(v) if v.is_finite() => Ok(v),
+            _ => self.err(node, format!("malformed number '{}', expected a real number", s.trim())),
+        }
+    }
+
+    fn int(&self, node: &XmlNode, s: &str) -> Result<usize, FemError> {
+        match s.trim().parse::<usize>() {
+            Ok(v) => Ok(v),
+            _ => self.err(node, format!("malformed integer '{}', expected a non-negative integer", s.trim())),
+        }
+    }
+
+    fn value(&self, node: &XmlNode) -> Result<f64, FemError> {
+        self.allow_attrs(node, &[])?;
+        self.no_children(node)?;
+        self.real(node, &node.text)
+    }
+
+    fn list(&self, node: &XmlNode, text: &str) -> Result<Vec<f64>, FemError> {
+        text.split(|c: char| c == ',' || c.is_whitespace()).filter(|t| !t.is_empty()).map(|t| self.real(node, t)).collect()
+    }
+
+    fn ints(&self, node: &XmlNode, text: &str) -> Result<Vec<usize>, FemError> {
+        text.split(|c: char| c == ',' || c.is_whitespace()).filter(|t| !t.is_empty()).map(|t| self.int(node, t)).collect()
+    }
+
+    fn vec3(&self, node: &XmlNode, text: &str) -> Result<Vector3<f64>, FemError> {
+        let v = self.list(node, text)?;
+        if v.len() != 3 {
+            return self.err(node, format!("expected 3 comma-separated numbers, found {}", v.len()));
+        }
+        Ok(Vector3::new(v[0], v[1], v[2]))
+    }
+}
+
+/// Reads and parses a `.feb` file.
+pub fn read_feb(path: &Path) -> Result<FebFile, FemError> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| FemError::Io { path: path.display().to_string(), message: e.to_string() })?;
+    parse_feb(&text, &path.display().to_string())
+}
+
+/// Material as read, before the domains assign it.
+struct MaterialDef {
+    name: String,
+    material: Material,
+    fibre: FibreSource,
+}
+
+#[derive(Clone)]
+enum FibreSource {
+    Vector(Vector3<f64>),
+    Map(String, usize),
+}
+
+/// Parses `.feb` text; `file` names it in errors.
+pub fn parse_feb(text: &str, file: &str) -> Result<FebFile, FemError> {
+    let cx = Ctx { file };
+    let root = parse(text).map_err(|e| FemError::Input {
+        file: file.to_string(),
+        line: e.line,
+        tag: "xml".into(),
+        message: e.message,
+    })?;
+    if root.tag != "febio_spec" {
+        return cx.err(&root, "expected the root element <febio_spec>");
+    }
+    cx.allow_attrs(&root, &["version"])?;
+    if root.attr("version") != Some("4.0") {
+        return cx.err(&root, format!("unsupported version {:?}, expected \"4.0\"", root.attr("version").unwrap_or("")));
+    }
+    let mut model = Model::default();
+    let mut mats: Vec<MaterialDef> = Vec::new();
+    let mut curve_ids: BTreeMap<usize, usize> = BTreeMap::new();
+    let mut fibre_maps: BTreeMap<String, (usize, Vec<(usize, Vector3<f64>)>)> = BTreeMap::new();
+    let mut logs = Vec::new();
+    // Load curves first: other sections refer to them by id.
+    for sec in root.children.iter().filter(|s| s.tag == "LoadData") {
+        cx.allow_attrs(sec, &[])?;
+        for lc in &sec.children {
+            if lc.tag != "load_controller" {
+                return cx.err(lc, "unsupported element in LoadData, expected <load_controller>");
+            }
+            cx.allow_attrs(lc, &["id", "name", "type"])?;
+            if cx.attr(lc, "type")? != "loadcurve" {
+                return cx.err(lc, "unsupported load controller type, expected \"loadcurve\"");
+            }
+            let id = cx.int(lc, cx.attr(lc, "id")?)?;
+            let mut curve = LoadCurve::linear(Vec::new());
+            for ch in &lc.children {
+                cx.allow_attrs(ch, &[])?;
+                match ch.tag.as_str() {
+                    "interpolate" => {
+                        curve.interpolation = match ch.text.trim().to_ascii_uppercase().as_str() {
+                            "LINEAR" => Interpolation::Linear,
+                            "STEP" => Interpolation::Step,
+                            o => return cx.err(ch, format!("unsupported interpolation {o}, expected LINEAR or STEP")),
+                        }
+                    }
+                    "extend" => {
+                        if ch.text.trim().to_ascii_uppercase() != "CONSTANT" {
+                            return cx.err(ch, "unsupported extend mode, expected CONSTANT");
+                        }
+                    }
+                    "points" => {
+                        for pt in &ch.children {
+                            if pt.tag != "pt" {
+                                return cx.err(pt, "expected <pt>");
+                            }
+                            cx.allow_attrs(pt, &[])?;
+                            let v = cx.list(pt, &pt.text)?;
+                            if v.len() != 2 {
+                                return cx.err(pt, "expected 't,value'");
+                            }
+                            curve.points.push((v[0], v[1]));
+                        }
+                    }
+                    _ => return cx.err(ch, "unsupported element in load_controller"),
+                }
+            }
+            if curve.points.windows(2).any(|w| w[1].0 <= w[0].0) {
+                return cx.err(lc, "load curve times must increase");
+            }
+            if curve_ids.insert(id, model.curves.len()).is_some() {
+                return cx.err(lc, format!("duplicate load curve id {id}"));
+            }
+            model.curves.push(curve);
+        }
+    }
+    let curve_of = |node: &XmlNode| -> Result<Option<usize>, FemError> {
+        match node.attr("lc") {
+            None => Ok(None),
+            Some(s) => {
+                let id = cx.int(node, s)?;
+                match curve_ids.get(&id) {
+                    Some(&k) => Ok(Some(k)),
+                    None => cx.err(node, format!("load curve {id} is not defined in LoadData")),
+                }
+            }
+        }
+    };
+    let param = |node: &XmlNode| -> Result<Param, FemError> {
+        cx.allow_attrs(node, &["lc"])?;
+        cx.no_children(node)?;
+        Ok(Param { value: cx.real(node, &node.text)?, curve: curve_of(node)? })
+    };
+
+    for sec in &root.children {
+        match sec.tag.as_str() {
+            "LoadData" => {}
+            "Module" => {
+                cx.allow_attrs(sec, &["type"])?;
+                if sec.attr("type") != Some("solid") {
+                    return cx.err(sec, "unsupported module, expected type=\"solid\"");
+                }
+            }
+            "Globals" => {}
+            "Control" => read_control(&cx, sec, &mut model.control, &curve_of)?,
+            "Material" => {
+                cx.allow_attrs(sec, &[])?;
+                for m in &sec.children {
+                    if m.tag != "material" {
+                        return cx.err(m, "expected <material>");
+                    }
+                    cx.allow_attrs(m, &["id", "name", "type"])?;
+                    let name = cx.attr(m, "name")?.to_string();
+                    let (material, fibre) = read_material(&cx, m, &param)?;
+                    mats.push(MaterialDef { name, material, fibre });
+                }
+            }
+            "Mesh" => read_mesh(&cx, sec, &mut model)?,
+            "MeshDomains" => {
+                cx.allow_attrs(sec, &[])?;
+                for d in &sec.children {
+                    if d.tag != "SolidDomain" {
+                        return cx.err(d, "unsupported domain, expected <SolidDomain>");
+                    }
+                    cx.allow_attrs(d, &["name", "mat"])?;
+                    cx.no_children(d)?;
+                    let part = cx.attr(d, "name")?;
+                    let mat = cx.attr(d, "mat")?;
+                    let mi = match mats.iter().position(|m| m.name == mat) {
+                        Some(i) => i,
+                        None => return cx.err(d, format!("material '{mat}' is not defined")),
+                    };
+                    match model.blocks.iter_mut().find(|b| b.name == part) {
+                        Some(b) => b.material = mi,
+                        None => return cx.err(d, format!("no Elements part named '{part}'")),
+                    }
+                }
+            }
+            "MeshData" => {
+                cx.allow_attrs(sec, &[])?;
+                for d in &sec.children {
+                    if d.tag != "ElementData" {
+                        return cx.err(d, "unsupported mesh data, expected <ElementData>");
+                    }
+                    cx.allow_attrs(d, &["name", "elem_set", "type"])?;
+                    if cx.attr(d, "type")? != "vec3" {
+                        return cx.err(d, "unsupported ElementData type, expected \"vec3\"");
+                    }
+                    let set = cx.attr(d, "elem_set")?;
+                    let elems = match model.element_sets.get(set) {
+                        Some(e) => e.clone(),
+                        None => match block_elements(&model, set) {
+                            Some(e) => e,
+                            None => return cx.err(d, format!("no element set or part named '{set}'")),
+                        },
+                    };
+                    let mut vals = Vec::new();
+                    for e in &d.children {
+                        if e.tag != "e" {
+                            return cx.err(e, "expected <e lid=\"n\">");
+                        }
+                        cx.allow_attrs(e, &["lid"])?;
+                        let lid = cx.int(e, cx.attr(e, "lid")?)?;
+                        if lid == 0 || lid > elems.len() {
+                            return cx.err(e, format!("lid {lid} outside the set of {} elements", elems.len()));
+                        }
+                        vals.push((elems[lid - 1], cx.vec3(e, &e.text)?));
+                    }
+                    fibre_maps.insert(cx.attr(d, "name")?.to_string(), (d.line, vals));
+                }
+            }
+            "Boundary" => {
+                cx.allow_attrs(sec, &[])?;
+                for bc in &sec.children {
+                    if bc.tag != "bc" {
+                        return cx.err(bc, "expected <bc>");
+                    }
+                    cx.allow_attrs(bc, &["name", "node_set", "type"])?;
+                    let nodes = node_set(&cx, bc, &model, cx.attr(bc, "node_set")?)?;
+                    match cx.attr(bc, "type")? {
+                        "zero displacement" => {
+                            let mut dofs = [false; 3];
+                            for ch in &bc.children {
+                                let k = match ch.tag.as_str() {
+                                    "x_dof" => 0,
+                                    "y_dof" => 1,
+                                    "z_dof" => 2,
+                                    _ => return cx.err(ch, "unsupported element, expected x_dof, y_dof or z_dof"),
+                                };
+                                dofs[k] = cx.value(ch)? != 0.0;
+                            }
+                            model.fixed.push(FixedBc { nodes, dofs });
+                        }
+                        "prescribed displacement" => {
+                            let (mut dof, mut value) = (None, None);
+                            for ch in &bc.children {
+                                match ch.tag.as_str() {
+                                    "dof" => {
+                                        cx.allow_attrs(ch, &[])?;
+                                        dof = Some(match ch.text.trim() {
+                                            "x" => 0,
+                                            "y" => 1,
+                                            "z" => 2,
+                                            o => return cx.err(ch, format!("unsupported dof '{o}', expected x, y or z")),
+                                        });
+                                    }
+                                    "value" => value = Some(param(ch)?),
+                                    "relative" => {
+                                        if cx.value(ch)? != 0.0 {
+                                            return cx.err(ch, "relative prescribed displacement is not supported");
+                                        }
+                                    }
+                                    _ => return cx.err(ch, "unsupported element in prescribed displacement"),
+                                }
+                            }
+                            let (Some(dof), Some(value)) = (dof, value) else {
+                                return cx.err(bc, "prescribed displacement needs <dof> and <value>");
+                            };
+                            model.prescribed.push(PrescribedBc { nodes, dof, value });
+                        }
+                        o => return cx.err(bc, format!("unsupported boundary condition type '{o}'")),
+                    }
+                }
+            }
+            "Loads" => {
+                cx.allow_attrs(sec, &[])?;
+                for l in &sec.children {
+                    if l.tag != "nodal_load" {
+                        return cx.err(l, "unsupported load, expected <nodal_load>");
+                    }
+                    cx.allow_attrs(l, &["name", "node_set", "type"])?;
+                    if cx.attr(l, "type")? != "nodal_force" {
+                        return cx.err(l, "unsupported nodal load type, expected \"nodal_force\"");
+                    }
+                    let nodes = node_set(&cx, l, &model, cx.attr(l, "node_set")?)?;
+                    let mut load = NodalLoad { nodes, force: Vector3::zeros(), curve: None };
+                    for ch in &l.children {
+                        match ch.tag.as_str() {
+                            "value" => {
+                                cx.allow_attrs(ch, &["lc"])?;
+                                load.force = cx.vec3(ch, &ch.text)?;
+                                load.curve = curve_of(ch)?;
+                            }
+                            "relative" => {
+                                if cx.value(ch)? != 0.0 {
+                                    return cx.err(ch, "relative nodal loads are not supported");
+                                }
+                            }
+                            "shell_bottom" => {
+                                cx.value(ch)?;
+                            }
+                            _ => return cx.err(ch, "unsupported element in nodal_load"),
+                        }
+                    }
+                    model.loads.push(load);
+                }
+            }
+            "Output" => {
+                cx.allow_attrs(sec, &[])?;
+                for o in &sec.children {
+                    match o.tag.as_str() {
+                        "plotfile" => {}
+                        "logfile" => {
+                            cx.allow_attrs(o, &[])?;
+                            for d in &o.children {
+                                logs.push(read_log(&cx, d, &model)?);
+                            }
+                        }
+                        _ => return cx.err(o, "unsupported output, expected plotfile or logfile"),
+                    }
+                }
+            }
+            _ => return cx.err(sec, "unsupported section"),
+        }
+    }
+    // Per-element fibres.
+    for b in model.blocks.iter_mut() {
+        let def = match mats.get(b.material) {
+            Some(d) => d,
+            None => {
+                return Err(FemError::Input {
+                    file: file.into(),
+                    line: 1,
+                    tag: "MeshDomains".into(),
+                    message: format!("part '{}' has no SolidDomain with a material", b.name),
+                })
+            }
+        };
+        let n = b.connectivity.len();
+        b.fibres = match &def.fibre {
+            FibreSource::Vector(v) => vec![*v; n],
+            FibreSource::Map(..) => vec![Vector3::zeros(); n],
+        };
+    }
+    let mut offset = 0;
+    for b in model.blocks.iter_mut() {
+        if let FibreSource::Map(name, line) = &mats[b.material].fibre {
+            let Some((_, vals)) = fibre_maps.get(name) else {
+                return Err(FemError::Input {
+                    file: file.into(),
+                    line: *line,
+                    tag: "fiber".into(),
+                    message: format!("fibre map '{name}' is not defined in MeshData"),
+                });
+            };
+            for (e, v) in vals {
+                if *e >= offset && *e < offset + b.connectivity.len() {
+                    b.fibres[*e - offset] = *v;
+                }
+            }
+            if let Some(k) = b.fibres.iter().position(|f| f.norm() == 0.0) {
+                return Err(FemError::Input {
+                    file: file.into(),
+                    line: *line,
+                    tag: "fiber".into(),
+                    message: format!("fibre map '{name}' gives no (or a zero) direction for element {}", offset + k + 1),
+                });
+            }
+        }
+        offset += b.connectivity.len();
+    }
+    model.material_names = mats.iter().map(|m| m.name.clone()).collect();
+    model.materials = mats.into_iter().map(|m| m.material).collect();
+    Ok(FebFile { model, logs })
+}
+
+fn block_elements(model: &Model, name: &str) -> Option<Vec<usize>> {
+    let mut offset = 0;
+    for b in &model.blocks {
+        if b.name == name {
+            return Some((offset..offset + b.connectivity.len()).collect());
+        }
+        offset += b.connectivity.len();
+    }
+    None
+}
+
+fn node_set(cx: &Ctx, node: &XmlNode, model: &Model, name: &str) -> Result<Vec<usize>, FemError> {
+    match model.node_sets.get(name) {
+        Some(s) => Ok(s.clone()),
+        None => cx.err(node, format!("node set '{name}' is not defined in Mesh")),
+    }
+}
+
+const IGNORED_CONTROL: [&str; 7] =
+    ["analysis", "plot_zero_state", "plot_range", "plot_level", "output_level", "plot_stride", "adaptor_re_solve"];
+const IGNORED_SOLVER: [&str; 22] = [
+    "symmetric_stiffness",
+    "equation_scheme",
+    "equation_order",
+    "optimize_bw",
+    "lsmin",
+    "lsiter",
+    "max_refs",
+    "check_zero_diagonal",
+    "zero_diagonal_tol",
+    "force_partition",
+    "reform_each_time_step",
+    "reform_augment",
+    "diverge_reform",
+    "max_residual",
+    "rhoi",
+    "alpha",
+    "beta",
+    "gamma",
+    "logSolve",
+    "arc_length",
+    "arc_length_scale",
+    "qn_method",
+];
+
+fn read_control(
+    cx: &Ctx,
+    sec: &XmlNode,
+    c: &mut Control,
+    curve_of: &dyn Fn(&XmlNode) -> Result<Option<usize>, FemError>,
+) -> Result<(), FemError> {
+    cx.allow_attrs(sec, &[])?;
+    for ch in &sec.children {
+        match ch.tag.as_str() {
+            "time_steps" => c.time_steps = cx.int(ch, &ch.text)?,
+            "step_size" => c.step_size = cx.value(ch)?,
+            "analysis" => {
+                if ch.text.trim() != "STATIC" {
+                    return cx.err(ch, "unsupported analysis, expected STATIC");
+                }
+            }
+            t if IGNORED_CONTROL.contains(&t) => {}
+            "time_stepper" => {
+                cx.allow_attrs(ch, &["type"])?;
+                for s in &ch.children {
+                    match s.tag.as_str() {
+                        "max_retries" => c.max_retries = cx.int(s, &s.text)?,
+                        "opt_iter" => c.opt_iter = cx.int(s, &s.text)?,
+                        "dtmin" => c.dtmin = cx.value(s)?,
+                        "dtmax" => {
+                            cx.allow_attrs(s, &["lc"])?;
+                            c.dtmax = cx.real(s, &s.text)?;
+                            c.dtmax_curve = curve_of(s)?;
+                        }
+                        "cutback" => c.cutback = cx.value(s)?,
+                        "aggressiveness" | "dtforce" => {
+                            cx.value(s)?;
+                        }
+                        _ => return cx.err(s, "unsupported time_stepper setting"),
+                    }
+                }
+            }
+            "solver" => {
+                cx.allow_attrs(ch, &["type"])?;
+                for s in &ch.children {
+                    match s.tag.as_str() {
+                        "dtol" => c.dtol = cx.value(s)?,
+                        "etol" => c.etol = cx.value(s)?,
+                        "rtol" => c.rtol = cx.value(s)?,
+                        "lstol" => c.lstol = cx.value(s)?,
+                        "min_residual" => c.min_residual = cx.value(s)?,
+                        t if IGNORED_SOLVER.contains(&t) => {}
+                        _ => return cx.err(s, "unsupported solver setting"),
+                    }
+                }
+            }
+            _ => return cx.err(ch, "unsupported Control setting"),
+        }
+    }
+    Ok(())
+}
+
+fn read_fibre(cx: &Ctx, node: &XmlNode) -> Result<FibreSource, FemError> {
+    cx.allow_attrs(node, &["type"])?;
+    match cx.attr(node, "type")? {
+        "vector" => {
+            let v = match node.children.first() {
+                Some(v) if v.tag == "vector" && node.children.len() == 1 => cx.vec3(v, &v.text)?,
+                _ => cx.vec3(node, &node.text)?,
+            };
+            if v.norm() == 0.0 {
+                return cx.err(node, "fibre vector is zero");
+            }
+            Ok(FibreSource::Vector(v.normalize()))
+        }
+        "map" => {
+            cx.no_children(node)?;
+            Ok(FibreSource::Map(node.text.trim().to_string(), node.line))
+        }
+        o => cx.err(node, format!("unsupported fiber type '{o}', expected vector or map")),
+    }
+}
+
+type ParamFn<'a> = dyn Fn(&XmlNode) -> Result<Param, FemError> + 'a;
+
+/// Reads one material (or mixture child). Returns the material and its fibre source.
+fn read_material(cx: &Ctx, m: &XmlNode, param: &ParamFn) -> Result<(Material, FibreSource), FemError> {
+    let ty = cx.attr(m, "type")?;
+    let mut fibre = FibreSource::Vector(Vector3::x());
+    let mut k = None;
+    let mut num = BTreeMap::new();
+    let mut solids = Vec::new();
+    let mut activation = Param::constant(0.0);
+    let allowed: &[&str] = match ty {
+        "muscle material" => &["g1", "g2", "g3", "p1", "p2", "Lofl", "smax", "lam_max"],
+        "Mooney-Rivlin" => &["c1", "c2"],
+        "neo-Hookean" => &["E", "v"],
+        "fiber-exp-pow-uncoupled" => &["alpha", "beta", "ksi", "mu"],
+        "fiber-exp-pow" => &["alpha", "beta", "ksi", "lam0"],
+        "uncoupled solid mixture" | "solid mixture" => &[],
+        o => return cx.err(m, format!("unsupported material type '{o}'")),
+    };
+    for ch in &m.children {
+        match ch.tag.as_str() {
+            "density" => {
+                cx.value(ch)?;
+            }
+            "k" => k = Some(cx.value(ch)?),
+            "pressure_model" => {
+                cx.allow_attrs(ch, &[])?;
+                if !matches!(ch.text.trim(), "default" | "0") {
+                    return cx.err(ch, "unsupported pressure_model, expected default (U = K/2 (ln J)^2)");
+                }
+            }
+            "fiber" => fibre = read_fibre(cx, ch)?,
+            "activation" if ty == "muscle material" => activation = param(ch)?,
+            "solid" if allowed.is_empty() => {
+                cx.allow_attrs(ch, &["type"])?;
+                let (sub, f) = read_material(cx, ch, param)?;
+                if let FibreSource::Vector(v) = &f {
+                    if *v != Vector3::x() || ch.children.iter().any(|c| c.tag == "fiber") {
+                        fibre = f.clone();
+                    }
+                } else {
+                    fibre = f.clone();
+                }
+                solids.push((ch, sub));
+            }
+            t if allowed.contains(&t) => {
+                num.insert(t.to_string(), cx.value(ch)?);
+            }
+            _ => return cx.err(ch, format!("unsupported parameter of '{ty}'")),
+        }
+    }
+    let g = |n: &str, d: f64| *num.get(n).unwrap_or(&d);
+    let fep = || FiberExpPow { alpha: g("alpha", 0.0), beta: g("beta", 2.0), ksi: g("ksi", 0.0) };
+    if ty.contains("fiber-exp-pow") && g("beta", 2.0) < 2.0 {
+        return cx.err(m, "fiber-exp-pow needs beta >= 2");
+    }
+    let mat = match ty {
+        "muscle material" => Material::Uncoupled {
+            k: k.unwrap_or(0.0),
+            parts: vec![DevMaterial::Muscle(MuscleParams {
+                g1: g("g1", 0.0),
+                g2: g("g2", 0.0),
+                g3: g("g3", 0.0),
+                p1: g("p1", 0.0),
+                p2: g("p2", 0.0),
+                lofl: g("Lofl", 1.0),
+                smax: g("smax", 0.0),
+                lam_max: g("lam_max", 1.0),
+                activation,
+            })],
+        },
+        "Mooney-Rivlin" => Material::Uncoupled { k: k.unwrap_or(0.0), parts: vec![DevMaterial::MooneyRivlin { c1: g("c1", 0.0), c2: g("c2", 0.0) }] },
+        "fiber-exp-pow-uncoupled" => {
+            if g("mu", 0.0) != 0.0 {
+                return cx.err(m, "fiber-exp-pow-uncoupled with mu > 0 is not supported");
+            }
+            Material::Uncoupled { k: k.unwrap_or(0.0), parts: vec![DevMaterial::FiberExpPow(fep())] }
+        }
+        "neo-Hookean" => Material::Coupled { parts: vec![CoupledMaterial::neo_hookean(g("E", 0.0), g("v", 0.0))] },
+        "fiber-exp-pow" => Material::Coupled { parts: vec![CoupledMaterial::FiberExpPow { fiber: fep(), lam0: g("lam0", 1.0) }] },
+        "uncoupled solid mixture" => {
+            let mut parts = Vec::new();
+            for (node, s) in solids {
+                match s {
+                    Material::Uncoupled { parts: p, .. } => parts.extend(p),
+                    Material::Coupled { .. } => {
+                        return cx.err(node, "an uncoupled solid mixture accepts only uncoupled materials (as FEBio 4)")
+                    }
+                }
+            }
+            Material::Uncoupled { k: k.unwrap_or(0.0), parts }
+        }
+        _ => {
+            let mut parts = Vec::new();
+            for (node, s) in solids {
+                match s {
+                    Material::Coupled { parts: p } => parts.extend(p),
+                    Material::Uncoupled { .. } => return cx.err(node, "a solid mixture of uncoupled materials is not supported"),
+                }
+            }
+            Material::Coupled { parts }
+        }
+    };
+    Ok((mat, fibre))
+}
+
+fn read_mesh(cx: &Ctx, sec: &XmlNode, model: &mut Model) -> Result<(), FemError> {
+    cx.allow_attrs(sec, &[])?;
+    let mut next_elem = 1;
+    for ch in &sec.children {
+        match ch.tag.as_str() {
+            "Nodes" => {
+                cx.allow_attrs(ch, &["name"])?;
+                for n in &ch.children {
+                    if n.tag != "node" {
+                        return cx.err(n, "expected <node>");
+                    }
+                    cx.allow_attrs(n, &["id"])?;
+                    let id = cx.int(n, cx.attr(n, "id")?)?;
+                    if id != model.nodes.len() + 1 {
+                        return cx.err(n, format!("node id {id} out of sequence, expected {}", model.nodes.len() + 1));
+                    }
+                    model.nodes.push(cx.vec3(n, &n.text)?);
+                }
+            }
+            "Elements" => {
+                cx.allow_attrs(ch, &["type", "name"])?;
+                let kind = match cx.attr(ch, "type")? {
+                    "tet4" => ElementKind::Tet4,
+                    "hex8" => ElementKind::Hex8,
+                    o => return cx.err(ch, format!("unsupported element type '{o}', expected tet4 or hex8")),
+                };
+                let name = cx.attr(ch, "name")?.to_string();
+                let mut conn = Vec::new();
+                for e in &ch.children {
+                    if e.tag != "elem" {
+                        return cx.err(e, "expected <elem>");
+                    }
+                    cx.allow_attrs(e, &["id"])?;
+                    let id = cx.int(e, cx.attr(e, "id")?)?;
+                    if id != next_elem {
+                        return cx.err(e, format!("element id {id} out of sequence, expected {next_elem}"));
+                    }
+                    next_elem += 1;
+                    let nodes = cx.ints(e, &e.text)?;
+                    if nodes.len() != kind.nodes() {
+                        return cx.err(e, format!("{} nodes given, {} expects {}", nodes.len(), kind.febio_name(), kind.nodes()));
+                    }
+                    let mut c = Vec::with_capacity(nodes.len());
+                    for n in nodes {
+                        if n == 0 || n > model.nodes.len() {
+                            return cx.err(e, format!("node {n} does not exist (the mesh has {} nodes)", model.nodes.len()));
+                        }
+                        c.push(n - 1);
+                    }
+                    conn.push(c);
+                }
+                model.blocks.push(ElementBlock { name, kind, material: usize::MAX, connectivity: conn, fibres: Vec::new() });
+            }
+            "NodeSet" => {
+                cx.allow_attrs(ch, &["name"])?;
+                cx.no_children(ch)?;
+                let mut set = Vec::new();
+                for n in cx.ints(ch, &ch.text)? {
+                    if n == 0 || n > model.nodes.len() {
+                        return cx.err(ch, format!("node {n} does not exist (the mesh has {} nodes)", model.nodes.len()));
+                    }
+                    set.push(n - 1);
+                }
+                model.node_sets.insert(cx.attr(ch, "name")?.to_string(), set);
+            }
+            "ElementSet" => {
+                cx.allow_attrs(ch, &["name"])?;
+                cx.no_children(ch)?;
+                let total = next_elem - 1;
+                let mut set = Vec::new();
+                for n in cx.ints(ch, &ch.text)? {
+                    if n == 0 || n > total {
+                        return cx.err(ch, format!("element {n} does not exist (the mesh has {total} elements)"));
+                    }
+                    set.push(n - 1);
+                }
+                model.element_sets.insert(cx.attr(ch, "name")?.to_string(), set);
+            }
+            _ => return cx.err(ch, "unsupported Mesh element"),
+        }
+    }
+    Ok(())
+}
+
+fn read_log(cx: &Ctx, d: &XmlNode, model: &Model) -> Result<LogRequest, FemError> {
+    let (target, vars, set_attr): (LogTarget, &[&str], &str) = match d.tag.as_str() {
+        "node_data" => (LogTarget::Node, &NODE_VARS, "node_set"),
+        "element_data" => (LogTarget::Element, &ELEMENT_VARS, "elem_set"),
+        _ => return cx.err(d, "unsupported logfile entry, expected node_data or element_data"),
+    };
+    cx.allow_attrs(d, &["data", "delim", "file", "name", set_attr])?;
+    cx.no_children(d)?;
+    let data: Vec<String> = cx.attr(d, "data")?.split(';').map(|s| s.trim().to_string()).collect();
+    if let Some(v) = data.iter().find(|v| !vars.contains(&v.as_str())) {
+        return cx.err(d, format!("unsupported variable '{v}', expected one of {}", vars.join(";")));
+    }
+    let set = d.attr(set_attr).map(str::to_string);
+    let items = match (&set, target) {
+        (None, LogTarget::Node) => (0..model.nodes.len()).collect(),
+        (None, LogTarget::Element) => (0..model.element_count()).collect(),
+        (Some(s), LogTarget::Node) => node_set(cx, d, model, s)?,
+        (Some(s), LogTarget::Element) => match model.element_sets.get(s) {
+            Some(e) => e.clone(),
+            None => return cx.err(d, format!("element set '{s}' is not defined in Mesh")),
+        },
+    };
+    let file = cx.attr(d, "file")?.to_string();
+    if file.contains('/') || file.contains('\\') || file.starts_with('.') {
+        return cx.err(d, format!("log file name '{file}' must be a plain file name"));
+    }
+    Ok(LogRequest { target, data, delim: d.attr("delim").unwrap_or(" ").to_string(), items, set, file })
+}

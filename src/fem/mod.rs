@@ -22,8 +22,8 @@ pub mod tensor;
 pub mod writer;
 mod xml;
 
-pub use feb::{parse_feb, read_feb};
-pub use logfile::{run_feb_file, FebRun};
+pub use feb::{parse_feb, read_feb, FebFile, LogRequest, LogTarget};
+pub use logfile::{run_feb_file, FebRun, StepSummary};
 pub use material::{CoupledMaterial, DevMaterial, FiberExpPow, Material};
 pub use model::{
     Control, ElementBlock, ElementKind, FixedBc, Interpolation, LoadCurve, Model, NodalLoad, Param, PrescribedBc,

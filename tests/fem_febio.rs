@@ -1,0 +1,130 @@
+//! fascicle against FEBio 4: the reference cases' logfiles (stresses, J, reactions,
+//! displacements) step by step to 1e-6 relative, and FEBio's verification-suite gold norms.
+use fascicle::fem::run_feb_file;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+fn reference(dir: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/reference").join(dir)
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("fascicle-fem-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+/// FEBio logfile: time (as printed) → rows of (id, values).
+fn parse_log(text: &str) -> BTreeMap<String, Vec<(usize, Vec<f64>)>> {
+    let mut out = BTreeMap::new();
+    let mut time = String::new();
+    for line in text.lines() {
+        if let Some(t) = line.strip_prefix("*Time  = ") {
+            time = t.trim().to_string();
+            out.insert(time.clone(), Vec::new());
+        } else if line.starts_with('*') || line.trim().is_empty() {
+            continue;
+        } else {
+            let mut it = line.split(',');
+            let id: usize = it.next().unwrap().trim().parse().unwrap();
+            let vals = it.map(|v| v.trim().parse::<f64>().unwrap()).collect();
+            out.get_mut(&time).unwrap().push((id, vals));
+        }
+    }
+    out
+}
+
+/// Compares every step FEBio logged: |ours − FEBio| ≤ 1e-6 |FEBio| + 1e-8 max|FEBio| (the floor
+/// covers FEBio's round-off values such as 2.5e-11 where the exact answer is 0).
+fn compare_case(name: &str) -> usize {
+    let dir = reference("febio-cases");
+    let out = scratch(name);
+    let run = run_feb_file(&dir.join(format!("{name}.feb")), &out).unwrap_or_else(|e| panic!("{name}: {e}"));
+    let mut checked = 0;
+    let mut worst = 0.0f64;
+    for suffix in ["Rx0", "Rx1", "u1", "s"] {
+        let file = format!("{name}_{suffix}.txt");
+        let theirs = parse_log(&std::fs::read_to_string(dir.join(&file)).unwrap());
+        let ours = parse_log(&std::fs::read_to_string(out.join(&file)).unwrap());
+        let scale = theirs.values().flatten().flat_map(|(_, v)| v.iter()).fold(0.0f64, |m, v| m.max(v.abs()));
+        assert_eq!(theirs.len(), ours.len(), "{file}: FEBio logged {} steps, fascicle {}", theirs.len(), ours.len());
+        for (time, rows) in &theirs {
+            let mine = ours.get(time).unwrap_or_else(|| panic!("{file}: no step at time {time}"));
+            assert_eq!(rows.len(), mine.len());
+            for ((id, a), (id2, b)) in rows.iter().zip(mine) {
+                assert_eq!(id, id2);
+                for (k, (x, y)) in a.iter().zip(b).enumerate() {
+                    let tol = 1e-6 * x.abs() + 1e-8 * scale;
+                    if x.abs() > 1e-6 * scale {
+                        worst = worst.max((x - y).abs() / x.abs());
+                    }
+                    assert!((x - y).abs() <= tol, "{file} t={time} item {id} column {k}: FEBio {x:e}, fascicle {y:e}");
+                    checked += 1;
+                }
+            }
+        }
+    }
+    assert!(run.norm.is_finite());
+    eprintln!("{name}: {checked} values, worst relative difference {worst:.2e}");
+    let _ = std::fs::remove_dir_all(&out);
+    checked
+}
+
+#[test]
+fn case_a_stretch_then_activation() {
+    assert!(compare_case("A_tet4_sym_stretch_act") > 1000);
+}
+
+#[test]
+fn case_b_isometric_activation() {
+    assert!(compare_case("B_tet4_sym_isometric") > 500);
+}
+
+#[test]
+fn case_d_aponeurosis_uncoupled_mixture() {
+    assert!(compare_case("D_apo_uc_MR") > 500);
+}
+
+#[test]
+fn case_d_aponeurosis_coupled_mixture() {
+    assert!(compare_case("D_apo_coupled") > 500);
+}
+
+#[test]
+fn case_e1_shear_along_fibre() {
+    assert!(compare_case("E1_shear_xy_alongfiber") > 500);
+}
+
+#[test]
+fn case_e2_shear_across_fibre() {
+    assert!(compare_case("E2_shear_yz_crossfiber") > 500);
+}
+
+#[test]
+fn case_e3_shear_rotating_fibre() {
+    assert!(compare_case("E3_shear_yx_fiberrot") > 500);
+}
+
+fn gold(name: &str, expected: f64) {
+    let out = scratch(name);
+    let run = run_feb_file(&reference("febio-testsuite").join(format!("{name}.feb")), &out).unwrap();
+    let rel = (run.norm - expected).abs() / expected;
+    eprintln!("{name}: norm {:.12} FEBio {expected} rel {rel:.2e}", run.norm);
+    assert!(rel < 1e-6, "{name}: norm {:.12} vs FEBio {expected} (rel {rel:.2e})", run.norm);
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+#[test]
+fn testsuite_mu02_norm() {
+    gold("mu02", 0.0132501289648);
+}
+
+#[test]
+fn testsuite_mu03_norm() {
+    gold("mu03", 0.244325959214);
+}
+
+#[test]
+fn testsuite_te01_norm() {
+    gold("te01", 0.44268188785);
+}
