@@ -9,6 +9,7 @@
 //!
 //! Entry points: build a [`Model`] and call [`solve`], or [`run_feb_file`] for an FEBio file.
 
+pub mod block;
 pub mod element;
 pub mod feb;
 pub mod invariants;
