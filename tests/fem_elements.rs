@@ -158,13 +158,15 @@ fn newton_converges_quadratically() {
             }
         })
         .unwrap_or_else(|e| panic!("{kind:?}: {e}"));
-        let r: Vec<f64> = hist.iter().map(|h| h.residual_norm2.sqrt()).collect();
+        // Record 0 is the predictor (the applied load before the first update): skip it.
+        let r: Vec<f64> = hist.iter().skip(1).map(|h| h.residual_norm2.sqrt()).collect();
         eprintln!("{kind:?} residual history: {:?}", r.iter().map(|x| format!("{x:.3e}")).collect::<Vec<_>>());
         assert!(r.len() >= 4, "{kind:?}: too few iterations to see the rate: {r:?}");
         // Convergence order p = ln(r_{k+1}/r_k) / ln(r_k/r_{k-1}) over the asymptotic iterations
-        // (below 1 % of the first residual, above the round-off floor): 2 for Newton, 1 for a
+        // (below 1 % of the largest residual, above the round-off floor): 2 for Newton, 1 for a
         // linear method.
-        let asym: Vec<f64> = r.iter().copied().filter(|&x| x < 1e-2 * r[0] && x > 1e-13 * r[0]).collect();
+        let rmax = r.iter().copied().fold(0.0, f64::max);
+        let asym: Vec<f64> = r.iter().copied().filter(|&x| x < 1e-2 * rmax && x > 1e-13 * rmax).collect();
         assert!(asym.len() >= 3, "{kind:?}: too few asymptotic iterations in {r:?}");
         let orders: Vec<f64> = asym.windows(3).map(|w| (w[2] / w[1]).ln() / (w[1] / w[0]).ln()).collect();
         let mean = orders.iter().sum::<f64>() / orders.len() as f64;

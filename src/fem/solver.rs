@@ -31,9 +31,10 @@ use rayon::prelude::*;
 /// One Newton iteration's norms.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct IterationRecord {
-    /// Iteration number within the step attempt (0 = predictor).
+    /// Iteration number within the step attempt: 0 is the predictor (its `R0` and `Δu0`, before
+    /// the update), k ≥ 1 the state after the k-th update.
     pub iteration: usize,
-    /// `|R|²` after the update.
+    /// `|R|²` (after the update for k ≥ 1).
     pub residual_norm2: f64,
     /// `s²|Δu|²`.
     pub increment_norm2: f64,
@@ -372,6 +373,13 @@ impl<'m> Problem<'m> {
         let norm_ri = dot(&r0, &r0);
         let mut du = self.linear_solve(&a0.values, &r0)?;
         let norm_ei = dot(&du, &r0).abs();
+        history.push(IterationRecord {
+            iteration: 0,
+            residual_norm2: norm_ri,
+            increment_norm2: dot(&du, &du),
+            energy: norm_ei,
+            line_search: 0.0,
+        });
         let mut r_ref = r0;
         let mut polish = 0;
         let mut converged = false;
@@ -384,7 +392,7 @@ impl<'m> Problem<'m> {
             let norm_big_u = self.free_norm2(u);
             let norm_e1 = s * dot(&du, &r1).abs();
             history.push(IterationRecord {
-                iteration: iter,
+                iteration: iter + 1,
                 residual_norm2: norm_r1,
                 increment_norm2: norm_u,
                 energy: norm_e1,
@@ -477,7 +485,7 @@ impl<'m> Problem<'m> {
             element_stress: a.stress.clone(),
             element_j: a.j.clone(),
             reactions,
-            iterations: history.len(),
+            iterations: history.len().saturating_sub(1),
             history,
         }
     }
