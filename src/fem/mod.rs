@@ -31,6 +31,7 @@ pub use model::{
 };
 pub use muscle::MuscleParams;
 pub use solver::{solve, IterationRecord, Solution, StepResult};
+pub use writer::{write_feb, write_vtu};
 
 /// Errors of the finite-element core.
 #[derive(Debug, thiserror::Error)]
@@ -78,9 +79,17 @@ pub enum FemError {
 }
 
 fn format_history(h: &[IterationRecord]) -> String {
-    let mut s = String::from("iter  |R|^2  |du|^2  |E|\n");
+    let mut s = String::from("iter  |R|^2  |du|^2  |E|  s  K\n");
     for r in h {
-        s.push_str(&format!("{:4}  {:.6e}  {:.6e}  {:.6e}\n", r.iteration, r.residual_norm2, r.increment_norm2, r.energy));
+        s.push_str(&format!(
+            "{:4}  {:.6e}  {:.6e}  {:.6e}  {:.3}  {}\n",
+            r.iteration,
+            r.residual_norm2,
+            r.increment_norm2,
+            r.energy,
+            r.line_search,
+            if r.indefinite { "indefinite" } else { "SPD" }
+        ));
     }
     s
 }

@@ -2,7 +2,7 @@
 //! (§4.3.3).
 //!
 //! Unknowns are the free dofs `u_f`; prescribed dofs follow `u_p = value·lc(t)`, zero-displacement
-//! dofs are removed. At a new time the first iteration is the linearised predictor
+//! dofs (and those of nodes no element uses) are removed. At a new time the first iteration is the linearised predictor
 //! `K_ff Δu = f_ext − f_int − K_fp Δu_p`; then `K_ff Δu = R = f_ext − f_int` with the consistent
 //! tangent, each update scaled by a line search on `r(s) = Δu·R(u + sΔu)` (secant steps until
 //! `|r(s)| ≤ lstol |r(0)|`).
@@ -23,7 +23,7 @@
 //! [`FemError::NoConvergence`] holding the step, time and residual history.
 use super::element::{evaluate, ElementResult};
 use super::model::{ElementKind, Model};
-use super::sparse::SparseSystem;
+use super::sparse::{Factorisation, SparseSystem};
 use super::{DevMaterial, FemError, Material};
 use nalgebra::{Matrix3, Vector3};
 use rayon::prelude::*;
@@ -42,6 +42,9 @@ pub struct IterationRecord {
     pub energy: f64,
     /// Line-search factor s.
     pub line_search: f64,
+    /// Whether the stiffness that gave this iteration's direction was not positive definite
+    /// (solved by LU instead of Cholesky): a sign of instability near this state.
+    pub indefinite: bool,
 }
 
 /// A converged step.
@@ -112,6 +115,7 @@ struct Problem<'m> {
     n_eq: usize,
     elems: Vec<Elem>,
     system: Option<SparseSystem>,
+    last_factorisation: Factorisation,
 }
 
 fn activation_of(material: &Material, curve_values: &[f64]) -> f64 {
@@ -165,6 +169,24 @@ impl<'m> Problem<'m> {
                 return Err(bad("a nodal load", n));
             }
         }
+        // Nodes that no element uses carry no stiffness: hold them (their dofs would make K singular).
+        let mut used = vec![false; nn];
+        for b in &model.blocks {
+            for c in &b.connectivity {
+                for &n in c {
+                    if n < nn {
+                        used[n] = true;
+                    }
+                }
+            }
+        }
+        for (n, u) in used.iter().enumerate() {
+            for d in 0..3 {
+                if !u && dofs[3 * n + d].is_none() {
+                    dofs[3 * n + d] = Some(Dof::Fixed);
+                }
+            }
+        }
         let mut n_eq = 0;
         let dofs: Vec<Dof> = dofs
             .into_iter()
@@ -195,7 +217,7 @@ impl<'m> Problem<'m> {
                 elems.push(Elem { kind: b.kind, material: b.material, nodes: c.clone(), fibre });
             }
         }
-        let mut p = Problem { model, dofs, n_eq, elems, system: None };
+        let mut p = Problem { model, dofs, n_eq, elems, system: None, last_factorisation: Factorisation::Llt };
         if n_eq > 0 {
             let mut entries = Vec::new();
             for e in &p.elems {
@@ -343,7 +365,13 @@ impl<'m> Problem<'m> {
 
     fn linear_solve(&mut self, values: &[f64], rhs: &[f64]) -> Result<Vec<f64>, Failure> {
         match self.system.as_mut() {
-            Some(sys) => sys.solve(values, rhs).map(|(x, _)| x).map_err(Failure::Diverged),
+            Some(sys) => sys
+                .solve(values, rhs)
+                .map(|(x, f)| {
+                    self.last_factorisation = f;
+                    x
+                })
+                .map_err(Failure::Diverged),
             None => Ok(Vec::new()),
         }
     }
@@ -379,6 +407,7 @@ impl<'m> Problem<'m> {
             increment_norm2: dot(&du, &du),
             energy: norm_ei,
             line_search: 0.0,
+            indefinite: self.last_factorisation == Factorisation::Lu,
         });
         let mut r_ref = r0;
         let mut polish = 0;
@@ -397,6 +426,7 @@ impl<'m> Problem<'m> {
                 increment_norm2: norm_u,
                 energy: norm_e1,
                 line_search: s,
+                indefinite: self.last_factorisation == Factorisation::Lu,
             });
             if !norm_r1.is_finite() {
                 return Err(Failure::Diverged("residual is not finite".into()));

@@ -1,0 +1,345 @@
+//! Writers: FEBio 4.0 `.feb` from a [`Model`] (read back by `feb::parse_feb` to the same answer)
+//! and VTK XML unstructured grids (`.vtu`, ASCII) of a solved step with displacement, Cauchy
+//! stress, J and fibre direction (§4.3.3).
+//!
+//! In the `.feb` output every boundary condition and load gets its own node set, and every
+//! material that carries fibres gets an element set and a `vec3` ElementData fibre map, so
+//! per-element fibre directions survive the round trip. Numbers are written in Rust's shortest
+//! round-trip form, so reading the file back reproduces every value exactly. `max_iter` and
+//! `polish_iter` are fascicle settings with no FEBio equivalent and are not written.
+use super::feb::{LogRequest, LogTarget};
+use super::material::{CoupledMaterial, DevMaterial, Material};
+use super::model::{ElementKind, Interpolation, Model, Param};
+use super::solver::StepResult;
+use std::fmt::Write;
+
+fn num(x: f64) -> String {
+    format!("{x:?}")
+}
+
+fn param_tag(tag: &str, p: &Param) -> String {
+    match p.curve {
+        Some(c) => format!("<{tag} lc=\"{}\">{}</{tag}>", c + 1, num(p.value)),
+        None => format!("<{tag}>{}</{tag}>", num(p.value)),
+    }
+}
+
+fn has_fibre(m: &Material) -> bool {
+    match m {
+        Material::Uncoupled { parts, .. } => parts.iter().any(|p| !matches!(p, DevMaterial::MooneyRivlin { .. })),
+        Material::Coupled { parts } => parts.iter().any(|p| matches!(p, CoupledMaterial::FiberExpPow { .. })),
+    }
+}
+
+fn dev_part(s: &mut String, p: &DevMaterial, fibre: &str, indent: &str) -> &'static str {
+    match p {
+        DevMaterial::Muscle(m) => {
+            for (k, v) in [
+                ("g1", m.g1),
+                ("g2", m.g2),
+                ("g3", m.g3),
+                ("p1", m.p1),
+                ("p2", m.p2),
+                ("Lofl", m.lofl),
+                ("smax", m.smax),
+                ("lam_max", m.lam_max),
+            ] {
+                let _ = writeln!(s, "{indent}<{k}>{}</{k}>", num(v));
+            }
+            let _ = writeln!(s, "{indent}{}", param_tag("activation", &m.activation));
+            let _ = writeln!(s, "{indent}{fibre}");
+            "muscle material"
+        }
+        DevMaterial::MooneyRivlin { c1, c2 } => {
+            let _ = writeln!(s, "{indent}<c1>{}</c1>\n{indent}<c2>{}</c2>", num(*c1), num(*c2));
+            "Mooney-Rivlin"
+        }
+        DevMaterial::FiberExpPow(f) => {
+            let _ = writeln!(
+                s,
+                "{indent}<alpha>{}</alpha>\n{indent}<beta>{}</beta>\n{indent}<ksi>{}</ksi>\n{indent}{fibre}",
+                num(f.alpha),
+                num(f.beta),
+                num(f.ksi)
+            );
+            "fiber-exp-pow-uncoupled"
+        }
+    }
+}
+
+fn coupled_part(s: &mut String, p: &CoupledMaterial, fibre: &str, indent: &str) -> &'static str {
+    match p {
+        CoupledMaterial::NeoHookean { mu, lambda } => {
+            let e = mu * (3.0 * lambda + 2.0 * mu) / (lambda + mu);
+            let v = lambda / (2.0 * (lambda + mu));
+            let _ = writeln!(s, "{indent}<E>{}</E>\n{indent}<v>{}</v>", num(e), num(v));
+            "neo-Hookean"
+        }
+        CoupledMaterial::FiberExpPow { fiber, lam0 } => {
+            let _ = writeln!(
+                s,
+                "{indent}<alpha>{}</alpha>\n{indent}<beta>{}</beta>\n{indent}<ksi>{}</ksi>\n{indent}<lam0>{}</lam0>\n{indent}{fibre}",
+                num(fiber.alpha),
+                num(fiber.beta),
+                num(fiber.ksi),
+                num(*lam0)
+            );
+            "fiber-exp-pow"
+        }
+    }
+}
+
+fn material_xml(id: usize, name: &str, m: &Material, fibre: &str) -> String {
+    let mut body = String::new();
+    let ty = match m {
+        Material::Uncoupled { k, parts } => {
+            let _ = writeln!(body, "\t\t\t<k>{}</k>", num(*k));
+            if parts.len() == 1 {
+                dev_part(&mut body, &parts[0], fibre, "\t\t\t")
+            } else {
+                for p in parts {
+                    let mut inner = String::new();
+                    let t = dev_part(&mut inner, p, fibre, "\t\t\t\t");
+                    let _ = write!(body, "\t\t\t<solid type=\"{t}\">\n{inner}\t\t\t</solid>\n");
+                }
+                "uncoupled solid mixture"
+            }
+        }
+        Material::Coupled { parts } => {
+            if parts.len() == 1 {
+                coupled_part(&mut body, &parts[0], fibre, "\t\t\t")
+            } else {
+                for p in parts {
+                    let mut inner = String::new();
+                    let t = coupled_part(&mut inner, p, fibre, "\t\t\t\t");
+                    let _ = write!(body, "\t\t\t<solid type=\"{t}\">\n{inner}\t\t\t</solid>\n");
+                }
+                "solid mixture"
+            }
+        }
+    };
+    format!("\t\t<material id=\"{}\" name=\"{}\" type=\"{ty}\">\n{body}\t\t</material>\n", id + 1, xml_escape(name))
+}
+
+fn xml_escape(s: &str) -> String {
+    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
+}
+
+fn id_list(items: &[usize]) -> String {
+    items.iter().map(|i| (i + 1).to_string()).collect::<Vec<_>>().join(",")
+}
+
+/// The model (and optional logfile requests) as FEBio 4.0 input.
+pub fn write_feb(model: &Model, logs: &[LogRequest]) -> String {
+    let c = &model.control;
+    let mut s = String::from("<?xml version=\"1.0\" encoding=\"ISO-8859-1\"?>\n<!-- written by fascicle -->\n<febio_spec version=\"4.0\">\n\t<Module type=\"solid\"/>\n");
+    let _ = write!(
+        s,
+        "\t<Control>\n\t\t<analysis>STATIC</analysis>\n\t\t<time_steps>{}</time_steps>\n\t\t<step_size>{}</step_size>\n\t\t<time_stepper type=\"default\">\n\t\t\t<max_retries>{}</max_retries>\n\t\t\t<opt_iter>{}</opt_iter>\n\t\t\t<dtmin>{}</dtmin>\n\t\t\t{}\n\t\t\t<cutback>{}</cutback>\n\t\t</time_stepper>\n\t\t<solver type=\"solid\">\n\t\t\t<dtol>{}</dtol>\n\t\t\t<etol>{}</etol>\n\t\t\t<rtol>{}</rtol>\n\t\t\t<lstol>{}</lstol>\n\t\t\t<min_residual>{}</min_residual>\n\t\t</solver>\n\t</Control>\n",
+        c.time_steps,
+        num(c.step_size),
+        c.max_retries,
+        c.opt_iter,
+        num(c.dtmin),
+        param_tag("dtmax", &Param { value: c.dtmax, curve: c.dtmax_curve }),
+        num(c.cutback),
+        num(c.dtol),
+        num(c.etol),
+        num(c.rtol),
+        num(c.lstol),
+        num(c.min_residual)
+    );
+    s.push_str("\t<Material>\n");
+    for (k, m) in model.materials.iter().enumerate() {
+        let name = model.material_names.get(k).cloned().unwrap_or_else(|| format!("material{}", k + 1));
+        let fibre = format!("<fiber type=\"map\">fibre_m{}</fiber>", k + 1);
+        s.push_str(&material_xml(k, &name, m, &fibre));
+    }
+    s.push_str("\t</Material>\n\t<Mesh>\n\t\t<Nodes name=\"nodes\">\n");
+    for (i, x) in model.nodes.iter().enumerate() {
+        let _ = writeln!(s, "\t\t\t<node id=\"{}\">{},{},{}</node>", i + 1, num(x.x), num(x.y), num(x.z));
+    }
+    s.push_str("\t\t</Nodes>\n");
+    let mut eid = 0;
+    let mut mat_elems: Vec<Vec<(usize, nalgebra::Vector3<f64>)>> = vec![Vec::new(); model.materials.len()];
+    for b in &model.blocks {
+        let _ = writeln!(s, "\t\t<Elements type=\"{}\" name=\"{}\">", b.kind.febio_name(), xml_escape(&b.name));
+        for (conn, f) in b.connectivity.iter().zip(&b.fibres) {
+            let _ = writeln!(s, "\t\t\t<elem id=\"{}\">{}</elem>", eid + 1, id_list(conn));
+            if let Some(v) = mat_elems.get_mut(b.material) {
+                v.push((eid, *f));
+            }
+            eid += 1;
+        }
+        s.push_str("\t\t</Elements>\n");
+    }
+    for (name, set) in &model.node_sets {
+        let _ = writeln!(s, "\t\t<NodeSet name=\"{}\">{}</NodeSet>", xml_escape(name), id_list(set));
+    }
+    for (k, bc) in model.fixed.iter().enumerate() {
+        let _ = writeln!(s, "\t\t<NodeSet name=\"@fixed{}\">{}</NodeSet>", k + 1, id_list(&bc.nodes));
+    }
+    for (k, bc) in model.prescribed.iter().enumerate() {
+        let _ = writeln!(s, "\t\t<NodeSet name=\"@prescribed{}\">{}</NodeSet>", k + 1, id_list(&bc.nodes));
+    }
+    for (k, l) in model.loads.iter().enumerate() {
+        let _ = writeln!(s, "\t\t<NodeSet name=\"@load{}\">{}</NodeSet>", k + 1, id_list(&l.nodes));
+    }
+    for (name, set) in &model.element_sets {
+        let _ = writeln!(s, "\t\t<ElementSet name=\"{}\">{}</ElementSet>", xml_escape(name), id_list(set));
+    }
+    for (k, elems) in mat_elems.iter().enumerate() {
+        if has_fibre(&model.materials[k]) && !elems.is_empty() {
+            let ids: Vec<usize> = elems.iter().map(|e| e.0).collect();
+            let _ = writeln!(s, "\t\t<ElementSet name=\"@fibres_m{}\">{}</ElementSet>", k + 1, id_list(&ids));
+        }
+    }
+    s.push_str("\t</Mesh>\n\t<MeshDomains>\n");
+    for b in &model.blocks {
+        let mat = model.material_names.get(b.material).cloned().unwrap_or_else(|| format!("material{}", b.material + 1));
+        let _ = writeln!(s, "\t\t<SolidDomain name=\"{}\" mat=\"{}\"/>", xml_escape(&b.name), xml_escape(&mat));
+    }
+    s.push_str("\t</MeshDomains>\n\t<MeshData>\n");
+    for (k, elems) in mat_elems.iter().enumerate() {
+        if has_fibre(&model.materials[k]) && !elems.is_empty() {
+            let _ = writeln!(s, "\t\t<ElementData type=\"vec3\" name=\"fibre_m{0}\" elem_set=\"@fibres_m{0}\">", k + 1);
+            for (lid, (_, f)) in elems.iter().enumerate() {
+                let _ = writeln!(s, "\t\t\t<e lid=\"{}\">{},{},{}</e>", lid + 1, num(f.x), num(f.y), num(f.z));
+            }
+            s.push_str("\t\t</ElementData>\n");
+        }
+    }
+    s.push_str("\t</MeshData>\n\t<Boundary>\n");
+    for (k, bc) in model.fixed.iter().enumerate() {
+        let d = |b: bool| if b { 1 } else { 0 };
+        let _ = write!(
+            s,
+            "\t\t<bc name=\"fixed{0}\" node_set=\"@fixed{0}\" type=\"zero displacement\">\n\t\t\t<x_dof>{1}</x_dof>\n\t\t\t<y_dof>{2}</y_dof>\n\t\t\t<z_dof>{3}</z_dof>\n\t\t</bc>\n",
+            k + 1,
+            d(bc.dofs[0]),
+            d(bc.dofs[1]),
+            d(bc.dofs[2])
+        );
+    }
+    for (k, bc) in model.prescribed.iter().enumerate() {
+        let _ = write!(
+            s,
+            "\t\t<bc name=\"prescribed{0}\" node_set=\"@prescribed{0}\" type=\"prescribed displacement\">\n\t\t\t<dof>{1}</dof>\n\t\t\t{2}\n\t\t\t<relative>0</relative>\n\t\t</bc>\n",
+            k + 1,
+            ["x", "y", "z"][bc.dof.min(2)],
+            param_tag("value", &bc.value)
+        );
+    }
+    s.push_str("\t</Boundary>\n\t<Loads>\n");
+    for (k, l) in model.loads.iter().enumerate() {
+        let lc = l.curve.map(|c| format!(" lc=\"{}\"", c + 1)).unwrap_or_default();
+        let _ = write!(
+            s,
+            "\t\t<nodal_load name=\"load{0}\" node_set=\"@load{0}\" type=\"nodal_force\">\n\t\t\t<value{1}>{2},{3},{4}</value>\n\t\t</nodal_load>\n",
+            k + 1,
+            lc,
+            num(l.force.x),
+            num(l.force.y),
+            num(l.force.z)
+        );
+    }
+    s.push_str("\t</Loads>\n\t<LoadData>\n");
+    for (k, lc) in model.curves.iter().enumerate() {
+        let interp = match lc.interpolation {
+            Interpolation::Linear => "LINEAR",
+            Interpolation::Step => "STEP",
+        };
+        let _ = write!(
+            s,
+            "\t\t<load_controller id=\"{}\" type=\"loadcurve\">\n\t\t\t<interpolate>{interp}</interpolate>\n\t\t\t<extend>CONSTANT</extend>\n\t\t\t<points>\n",
+            k + 1
+        );
+        for (t, v) in &lc.points {
+            let _ = writeln!(s, "\t\t\t\t<pt>{},{}</pt>", num(*t), num(*v));
+        }
+        s.push_str("\t\t\t</points>\n\t\t</load_controller>\n");
+    }
+    s.push_str("\t</LoadData>\n\t<Output>\n\t\t<logfile>\n");
+    for l in logs {
+        let (tag, set_attr) = match l.target {
+            LogTarget::Node => ("node_data", "node_set"),
+            LogTarget::Element => ("element_data", "elem_set"),
+        };
+        let set = l.set.as_ref().map(|n| format!(" {set_attr}=\"{}\"", xml_escape(n))).unwrap_or_default();
+        let _ = writeln!(
+            s,
+            "\t\t\t<{tag} data=\"{}\" delim=\"{}\"{set} file=\"{}\"/>",
+            l.data.join(";"),
+            xml_escape(&l.delim),
+            xml_escape(&l.file)
+        );
+    }
+    s.push_str("\t\t</logfile>\n\t</Output>\n</febio_spec>\n");
+    s
+}
+
+/// A solved step as a VTK XML unstructured grid (ASCII): reference points, point data
+/// `displacement`, cell data `stress` (xx, yy, zz, xy, yz, xz), `J` and `fibre` (reference
+/// direction).
+pub fn write_vtu(model: &Model, step: &StepResult) -> String {
+    let ne = model.element_count();
+    let mut s = format!(
+        "<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"0.1\" byte_order=\"LittleEndian\">\n<UnstructuredGrid>\n<Piece NumberOfPoints=\"{}\" NumberOfCells=\"{ne}\">\n<Points>\n<DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">\n",
+        model.nodes.len()
+    );
+    for x in &model.nodes {
+        let _ = writeln!(s, "{} {} {}", num(x.x), num(x.y), num(x.z));
+    }
+    s.push_str("</DataArray>\n</Points>\n<Cells>\n<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n");
+    let mut offsets = Vec::with_capacity(ne);
+    let mut types = Vec::with_capacity(ne);
+    let mut off = 0;
+    for b in &model.blocks {
+        for c in &b.connectivity {
+            let _ = writeln!(s, "{}", c.iter().map(|n| n.to_string()).collect::<Vec<_>>().join(" "));
+            off += c.len();
+            offsets.push(off);
+            types.push(match b.kind {
+                ElementKind::Tet4 => 10,
+                ElementKind::Hex8 => 12,
+            });
+        }
+    }
+    s.push_str("</DataArray>\n<DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">\n");
+    for o in offsets {
+        let _ = writeln!(s, "{o}");
+    }
+    s.push_str("</DataArray>\n<DataArray type=\"UInt8\" Name=\"types\" format=\"ascii\">\n");
+    for t in types {
+        let _ = writeln!(s, "{t}");
+    }
+    s.push_str("</DataArray>\n</Cells>\n<PointData Vectors=\"displacement\">\n<DataArray type=\"Float64\" Name=\"displacement\" NumberOfComponents=\"3\" format=\"ascii\">\n");
+    for u in &step.displacements {
+        let _ = writeln!(s, "{} {} {}", num(u.x), num(u.y), num(u.z));
+    }
+    s.push_str("</DataArray>\n</PointData>\n<CellData>\n<DataArray type=\"Float64\" Name=\"stress\" NumberOfComponents=\"6\" format=\"ascii\">\n");
+    for st in &step.element_stress {
+        let _ = writeln!(
+            s,
+            "{} {} {} {} {} {}",
+            num(st[(0, 0)]),
+            num(st[(1, 1)]),
+            num(st[(2, 2)]),
+            num(st[(0, 1)]),
+            num(st[(1, 2)]),
+            num(st[(0, 2)])
+        );
+    }
+    s.push_str("</DataArray>\n<DataArray type=\"Float64\" Name=\"J\" format=\"ascii\">\n");
+    for j in &step.element_j {
+        let _ = writeln!(s, "{}", num(*j));
+    }
+    s.push_str("</DataArray>\n<DataArray type=\"Float64\" Name=\"fibre\" NumberOfComponents=\"3\" format=\"ascii\">\n");
+    for b in &model.blocks {
+        for f in &b.fibres {
+            let _ = writeln!(s, "{} {} {}", num(f.x), num(f.y), num(f.z));
+        }
+    }
+    s.push_str("</DataArray>\n</CellData>\n</Piece>\n</UnstructuredGrid>\n</VTKFile>\n");
+    s
+}
