@@ -161,6 +161,7 @@ fn newton_converges_quadratically() {
         // Record 0 is the predictor (the applied load before the first update): skip it.
         let r: Vec<f64> = hist.iter().skip(1).map(|h| h.residual_norm2.sqrt()).collect();
         eprintln!("{kind:?} residual history: {:?}", r.iter().map(|x| format!("{x:.3e}")).collect::<Vec<_>>());
+        eprintln!("{kind:?} indefinite: {:?}", hist.iter().map(|h| h.indefinite).collect::<Vec<_>>());
         assert!(r.len() >= 4, "{kind:?}: too few iterations to see the rate: {r:?}");
         // Convergence order p = ln(r_{k+1}/r_k) / ln(r_k/r_{k-1}) over the asymptotic iterations
         // (below 1 % of the largest residual, above the round-off floor): 2 for Newton, 1 for a

@@ -5,7 +5,10 @@
 //! dofs (and those of nodes no element uses) are removed. At a new time the first iteration is the linearised predictor
 //! `K_ff Δu = f_ext − f_int − K_fp Δu_p`; then `K_ff Δu = R = f_ext − f_int` with the consistent
 //! tangent, each update scaled by a line search on `r(s) = Δu·R(u + sΔu)` (secant steps until
-//! `|r(s)| ≤ lstol |r(0)|`).
+//! `|r(s)| ≤ lstol |r(0)|`). Where the stiffness is not positive definite (Cholesky fails and LU
+//! solves; active muscle on the descending limb of its force–length curve softens), the
+//! predictor is the previous step's increment scaled to the new step instead of the linearised
+//! one, which an almost singular stiffness would blow up.
 //!
 //! Convergence (FEBio FESolidSolver2): with `R0`, `Δu0` of the first iteration and `s, Δu, R1`
 //! of the current one,
@@ -377,7 +380,15 @@ impl<'m> Problem<'m> {
     }
 
     /// Newton iterations to reach time `t` from the converged state `u`.
-    fn newton(&mut self, u: &mut [f64], t: f64, history: &mut Vec<IterationRecord>) -> Result<Assembled, Failure> {
+    /// `extrapolation`: the last converged step's increment scaled to this step, used as the
+    /// predictor when the linearised one meets an indefinite stiffness.
+    fn newton(
+        &mut self,
+        u: &mut [f64],
+        t: f64,
+        extrapolation: Option<&[f64]>,
+        history: &mut Vec<IterationRecord>,
+    ) -> Result<Assembled, Failure> {
         let c = self.model.control.clone();
         let f_ext = self.external(t);
         let up_new = self.prescribed_values(t);
@@ -400,6 +411,15 @@ impl<'m> Problem<'m> {
         }
         let norm_ri = dot(&r0, &r0);
         let mut du = self.linear_solve(&a0.values, &r0)?;
+        if self.last_factorisation == Factorisation::Lu {
+            if let Some(ex) = extrapolation {
+                for (g, d) in self.dofs.iter().enumerate() {
+                    if let Dof::Free(q) = d {
+                        du[*q] = ex[g];
+                    }
+                }
+            }
+        }
         let norm_ei = dot(&du, &r0).abs();
         history.push(IterationRecord {
             iteration: 0,
@@ -550,6 +570,7 @@ pub fn solve(model: &Model, on_step: &mut impl FnMut(&StepResult)) -> Result<Sol
     let eps = 1e-10 * t_end.max(1.0);
     let must_points: Vec<f64> = c.dtmax_curve.map(|k| model.curves[k].points.iter().map(|q| q.0).collect()).unwrap_or_default();
     let (mut t, mut dt, mut step, mut retries, mut cutbacks) = (0.0, c.step_size, 0usize, 0usize, 0usize);
+    let mut last_increment: Option<(Vec<f64>, f64)> = None;
     while t < t_end - eps {
         let dtmax = match c.dtmax_curve {
             Some(k) => model.curves[k].value(t),
@@ -566,8 +587,11 @@ pub fn solve(model: &Model, on_step: &mut impl FnMut(&StepResult)) -> Result<Sol
         }
         let saved = u.clone();
         let mut history = Vec::new();
-        match p.newton(&mut u, t + h, &mut history) {
+        let extrapolation: Option<Vec<f64>> =
+            last_increment.as_ref().map(|(d, h_prev)| d.iter().map(|x| x * h / h_prev).collect());
+        match p.newton(&mut u, t + h, extrapolation.as_deref(), &mut history) {
             Ok(a) => {
+                last_increment = Some((u.iter().zip(&saved).map(|(a, b)| a - b).collect::<Vec<f64>>(), h));
                 t += h;
                 step += 1;
                 retries = 0;
