@@ -81,7 +81,7 @@ pub fn in_range(prefix: &str, key: &str, value: f64, lo: f64, hi: f64) -> Result
 /// Parses `text` (the contents of `file`) into `T`, then validates it. Serde's messages are turned
 /// into an [`InputError`] naming the key it stopped at.
 pub fn parse<T: DeserializeOwned + Validate>(file: &Path, text: &str) -> Result<T, InputError> {
-    let value: T = toml::from_str(text).map_err(|e| toml_error(file, &e))?;
+    let value: T = toml::from_str(text).map_err(|e| toml_error(file, text, &e))?;
     value
         .validate("")
         .map_err(|c| InputError::new(file, c.key, c.expected))?;
@@ -95,14 +95,40 @@ pub fn load<T: DeserializeOwned + Validate>(file: &Path) -> Result<T, InputError
     parse(file, &text)
 }
 
-fn toml_error(file: &Path, e: &toml::de::Error) -> InputError {
+fn toml_error(file: &Path, text: &str, e: &toml::de::Error) -> InputError {
     // toml reports "missing field `x`", "unknown field `x`, expected one of ..." or
-    // "invalid type: ..., expected ..." together with the span of the offending table or value.
+    // "invalid type: ..., expected ..." together with the span of the offending table or value;
+    // the key is the backticked name, or the key written on the line the span starts on, under the
+    // last `[table]` header above it.
     let message = e.message().to_string();
-    let key = backticked(&message).unwrap_or_default();
-    let expected = match e.span() {
-        Some(span) => format!("{message} (at byte {})", span.start),
-        None => message,
+    let start = e.span().map(|s| s.start).unwrap_or(0).min(text.len());
+    let before = &text[..start];
+    let line_start = before.rfind('\n').map(|i| i + 1).unwrap_or(0);
+    let line = text[line_start..].lines().next().unwrap_or("");
+    let header = |l: &str| {
+        let l = l.trim();
+        (l.starts_with('[') && !l.starts_with("[[")).then(|| l.trim_matches(|c| c == '[' || c == ']').trim().to_string())
+    };
+    let table = header(line).or_else(|| before.lines().rev().find_map(header));
+    let on_line = line
+        .split_once('=')
+        .map(|(k, _)| k.trim().to_string())
+        .filter(|k| !k.is_empty() && !k.starts_with('['));
+    let key = backticked(&message).or(on_line).unwrap_or_default();
+    let key = match (table, key.is_empty()) {
+        (Some(t), false) => format!("{t}.{key}"),
+        (Some(t), true) => t,
+        (_, _) => key,
+    };
+    let line_number = before.matches('\n').count() + 1;
+    let expected = if message.starts_with("missing field") {
+        format!("a value for this required key, which is missing (table at line {line_number})")
+    } else if let Some((_, known)) = message.split_once("expected one of ") {
+        format!("one of the known keys {known} (line {line_number})")
+    } else if let Some((got, want)) = message.split_once(", expected ") {
+        format!("{want}, got {} (line {line_number})", got.trim_start_matches("invalid type: "))
+    } else {
+        format!("{message} (line {line_number})")
     };
     InputError::new(file, key, expected)
 }

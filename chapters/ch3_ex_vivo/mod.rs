@@ -97,12 +97,19 @@ fn run_spec(inputs: &Inputs, guides: Guides, scale: f64, keep_polylines: bool) -
 
 /// One cached model run; a failure names the step and, for a bad guide, the inputs it came from.
 fn cached_run(ctx: &Context, step: &str, spec: &RunSpec) -> Result<RunResult, ChapterError> {
+    // The inputs key whose value made the solid: the sweep's and the calibration's angles, or the
+    // model itself.
+    let key = match step {
+        "ch3/sweep" => "sweep.guide_angles_deg",
+        "ch3/calibration" | "ch3/calibrated" => "calibration",
+        _ => "model",
+    };
     ctx.cache
         .get_or_compute(step, spec, || model::run(spec))
         .map_err(|e| match e {
             model::RunError::Solid(s) => ChapterError::Input(crate::inputs::InputError::new(
                 &ctx.chapter_dir(ENTRY.folder).join("inputs.toml"),
-                "model",
+                key,
                 format!("a buildable solid ({step}): {s}"),
             )),
             other => ChapterError::compute(step, other),
@@ -143,22 +150,27 @@ pub fn compute(ctx: &Context, inputs: Inputs) -> Result<Results, ChapterError> {
         bar.inc(1);
     }
     bar.finish_and_clear();
-    let bar = ctx.progress(inputs.sweep.guide_angles_deg.len() as u64, "guide-angle sweep");
-    let mut sweep = Vec::new();
-    for &angle in &inputs.sweep.guide_angles_deg {
-        let g = guides.with_angle(inputs.model.thickness_mm, angle);
-        let r = cached_run(ctx, "ch3/sweep", &run_spec(&inputs, g, inputs.sweep.mesh_scale, false))?;
-        sweep.push((angle, r.architecture(MODE_BIN_MM)));
-        bar.inc(1);
-    }
-    bar.finish_and_clear();
+    ctx.say("  guide-angle sweep");
+    use rayon::prelude::*;
+    let sweep = inputs
+        .sweep
+        .guide_angles_deg
+        .par_iter()
+        .map(|&angle| {
+            let g = guides.with_angle(inputs.model.thickness_mm, angle);
+            let r = cached_run(ctx, "ch3/sweep", &run_spec(&inputs, g, inputs.sweep.mesh_scale, false))?;
+            Ok((angle, r.architecture(MODE_BIN_MM)))
+        })
+        .collect::<Result<Vec<_>, ChapterError>>()?;
     ctx.say("  calibration (golden-section search on the guide angle)");
     let eval = |angle: f64| -> Result<f64, ChapterError> {
         let g = guides.with_angle(inputs.model.thickness_mm, angle);
-        let r = cached_run(ctx, "ch3/calibration", &run_spec(&inputs, g, inputs.sweep.mesh_scale, false))?;
-        Ok(objective(&inputs, &r.architecture(MODE_BIN_MM)))
+        let r = cached_run(ctx, "ch3/calibration", &run_spec(&inputs, g, 1.0, false))?;
+        let value = objective(&inputs, &r.architecture(MODE_BIN_MM));
+        // An angle whose sampling regions hold no complete tract cannot be the best match.
+        Ok(if value.is_finite() { value } else { f64::INFINITY })
     };
-    let calibrated_angle_deg = golden_section(eval, inputs.calibration.min_angle_deg, inputs.calibration.max_angle_deg, 0.05)?;
+    let calibrated_angle_deg = golden_section(eval, inputs.calibration.min_angle_deg, inputs.calibration.max_angle_deg, 0.02)?;
     let cg = guides.with_angle(inputs.model.thickness_mm, calibrated_angle_deg);
     let calibrated = cached_run(ctx, "ch3/calibrated", &run_spec(&inputs, cg, 1.0, false))?;
     let calibrated_arch = calibrated.architecture(MODE_BIN_MM);

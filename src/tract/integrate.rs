@@ -15,6 +15,11 @@
 //! that line, at the exact crossing with the boundary face (found by
 //! [`crate::mesh::PointLocator::ray_exit`]), whose label names the surface reached. The error of
 //! this last straight piece is of order `min_step² × curvature`.
+//!
+//! A streamline of a gradient field is monotone in the potential. Where the discrete potential has a
+//! spurious local extremum (a P1 solution on a mesh that breaks the discrete maximum principle),
+//! the integration circles it without progress; a half-tract whose potential has not advanced for
+//! [`STALL_STEPS`] accepted steps ends as [`TractEnd::Stalled`] instead of running out its budget.
 
 use nalgebra::Vector3;
 
@@ -68,6 +73,8 @@ const MAX_LENGTH_SLACK_MM: f64 = 1e-9;
 const SAME_POINT_MM: f64 = 1e-12;
 /// Step budget of one half-tract.
 const MAX_STEPS: usize = 1_000_000;
+/// Accepted steps without progress in the potential after which a half-tract has stalled.
+pub const STALL_STEPS: usize = 500;
 
 enum Step {
     /// Every stage inside: the new point, its location and field, and the error estimate.
@@ -143,6 +150,9 @@ pub fn trace_half(
     );
     let mut h = settings.initial_step_mm;
     let mut length = 0.0;
+    // Progress is measured as the potential travelled in the tract's direction (down for sign +1).
+    let mut best = -sign * field.potential_in(&location);
+    let mut without_progress = 0;
     for _ in 0..MAX_STEPS {
         let remaining = settings.max_length_mm - length;
         if remaining <= MAX_LENGTH_SLACK_MM {
@@ -165,6 +175,16 @@ pub fn trace_half(
                     let Some(k) = k_end else {
                         return (points, TractEnd::Stalled);
                     };
+                    let progress = -sign * field.potential_in(&location);
+                    if progress > best {
+                        best = progress;
+                        without_progress = 0;
+                    } else {
+                        without_progress += 1;
+                        if without_progress >= STALL_STEPS {
+                            return (points, TractEnd::Stalled);
+                        }
+                    }
                     k1 = k;
                     let factor = if error > 0.0 {
                         (0.9 * (tolerance / error).powf(0.2)).clamp(0.2, 5.0)
