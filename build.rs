@@ -28,7 +28,12 @@ fn main() {
         h.update(f.to_string_lossy().replace('\\', "/").as_bytes());
         h.update(std::fs::read(f).unwrap_or_default());
     }
-    let hex: String = h.finalize().iter().take(12).map(|b| format!("{b:02x}")).collect();
+    let hex: String = h
+        .finalize()
+        .iter()
+        .take(12)
+        .map(|b| format!("{b:02x}"))
+        .collect();
     println!("cargo:rustc-env=FASCICLE_SOURCE_HASH={hex}");
     let commit = std::process::Command::new("git")
         .args(["rev-parse", "--short=12", "HEAD"])

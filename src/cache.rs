@@ -75,17 +75,25 @@ impl Cache {
         let value = compute()?;
         self.note(format!("{step}: computed ({why})"));
         let stored = serde_json::to_vec(&value).ok();
-        let latest = serde_json::to_vec(&serde_json::json!({"source": source, "inputs": key_json})).ok();
+        let latest =
+            serde_json::to_vec(&serde_json::json!({"source": source, "inputs": key_json})).ok();
         if let (Some(stored), Some(latest)) = (stored, latest) {
             // A cache that cannot be written is only slower; never fail the build for it.
             let _ = std::fs::create_dir_all(&step_dir)
                 .and_then(|_| crate::report::output::write_atomic(&path, stored))
-                .and_then(|_| crate::report::output::write_atomic(&step_dir.join("latest.json"), latest));
+                .and_then(|_| {
+                    crate::report::output::write_atomic(&step_dir.join("latest.json"), latest)
+                });
         }
         Ok(value)
     }
 
-    fn why_rerun(&self, step_dir: &std::path::Path, source: &str, key: &serde_json::Value) -> String {
+    fn why_rerun(
+        &self,
+        step_dir: &std::path::Path,
+        source: &str,
+        key: &serde_json::Value,
+    ) -> String {
         let Some(latest) = std::fs::read(step_dir.join("latest.json"))
             .ok()
             .and_then(|b| serde_json::from_slice::<serde_json::Value>(&b).ok())
@@ -105,18 +113,36 @@ impl Cache {
     }
 }
 
-fn diff_keys(prefix: &str, old: &serde_json::Value, new: &serde_json::Value, out: &mut Vec<String>) {
+fn diff_keys(
+    prefix: &str,
+    old: &serde_json::Value,
+    new: &serde_json::Value,
+    out: &mut Vec<String>,
+) {
     match (old, new) {
         (serde_json::Value::Object(a), serde_json::Value::Object(b)) => {
             let mut keys: Vec<&String> = a.keys().chain(b.keys()).collect();
             keys.sort();
             keys.dedup();
             for k in keys {
-                let p = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
-                diff_keys(&p, a.get(k).unwrap_or(&serde_json::Value::Null), b.get(k).unwrap_or(&serde_json::Value::Null), out);
+                let p = if prefix.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{prefix}.{k}")
+                };
+                diff_keys(
+                    &p,
+                    a.get(k).unwrap_or(&serde_json::Value::Null),
+                    b.get(k).unwrap_or(&serde_json::Value::Null),
+                    out,
+                );
             }
         }
-        (a, b) if a != b => out.push(if prefix.is_empty() { "(all)".into() } else { prefix.to_string() }),
+        (a, b) if a != b => out.push(if prefix.is_empty() {
+            "(all)".into()
+        } else {
+            prefix.to_string()
+        }),
         _ => {}
     }
 }

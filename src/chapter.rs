@@ -107,14 +107,18 @@ pub struct ChapterEntry {
 }
 
 /// Reads a chapter's file `name`, returning its text and its (path, SHA-256) for the manifest.
-pub fn read_chapter_file(dir: &Path, name: &str) -> Result<(PathBuf, String, (String, String)), ChapterError> {
+pub fn read_chapter_file(
+    dir: &Path,
+    name: &str,
+) -> Result<(PathBuf, String, (String, String)), ChapterError> {
     let path = dir.join(name);
-    let text = std::fs::read_to_string(&path).map_err(|e| {
-        crate::inputs::InputError::new(&path, "", format!("a readable file ({e})"))
-    })?;
+    let text = std::fs::read_to_string(&path)
+        .map_err(|e| crate::inputs::InputError::new(&path, "", format!("a readable file ({e})")))?;
     let shown = format!(
         "chapters/{}/{}",
-        dir.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default(),
+        dir.file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default(),
         name
     );
     let hash = sha256_hex(text.as_bytes());

@@ -8,7 +8,11 @@ use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
 
 #[derive(Debug, Parser)]
-#[command(name = "fascicle", version, about = "Regenerates the dissertation's muscle-architecture results from first principles")]
+#[command(
+    name = "fascicle",
+    version,
+    about = "Regenerates the dissertation's muscle-architecture results from first principles"
+)]
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,
@@ -103,7 +107,12 @@ pub fn main_with(cli: Cli) -> i32 {
                                 println!("drift: {d}");
                             }
                             drifted += drifts.len();
-                            println!("{}: {} quantities, {} drifted", r.id, r.registry.len(), drifts.len());
+                            println!(
+                                "{}: {} quantities, {} drifted",
+                                r.id,
+                                r.registry.len(),
+                                drifts.len()
+                            );
                         }
                         Err(e) => {
                             println!("{}: no golden values ({e})", r.id);
@@ -119,7 +128,11 @@ pub fn main_with(cli: Cli) -> i32 {
             Ok((reports, _)) => {
                 for r in &reports {
                     match golden::bless(&r.id, &r.registry) {
-                        Ok(p) => println!("blessed {} quantities into {}", r.registry.len(), p.display()),
+                        Ok(p) => println!(
+                            "blessed {} quantities into {}",
+                            r.registry.len(),
+                            p.display()
+                        ),
                         Err(e) => {
                             eprintln!("error: writing the goldens of {}: {e}", r.id);
                             return 1;
@@ -133,7 +146,10 @@ pub fn main_with(cli: Cli) -> i32 {
         Command::List => {
             for ch in crate::chapters::all() {
                 println!("{}  {}", ch.id, ch.title);
-                println!("    regenerate: cargo run --release -- build --chapter {}", ch.id);
+                println!(
+                    "    regenerate: cargo run --release -- build --chapter {}",
+                    ch.id
+                );
                 for (what, about) in (ch.contents)() {
                     println!("    {what:<40} {about}");
                 }

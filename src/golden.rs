@@ -28,8 +28,17 @@ pub struct Drift {
 
 impl std::fmt::Display for Drift {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let show = |v: Option<f64>| v.map(|x| format!("{x:.12e}")).unwrap_or_else(|| "absent".into());
-        write!(f, "{}: golden {}, now {}", self.name, show(self.golden), show(self.now))?;
+        let show = |v: Option<f64>| {
+            v.map(|x| format!("{x:.12e}"))
+                .unwrap_or_else(|| "absent".into())
+        };
+        write!(
+            f,
+            "{}: golden {}, now {}",
+            self.name,
+            show(self.golden),
+            show(self.now)
+        )?;
         if let Some(t) = self.tolerance {
             write!(f, " (rtol {:e}, atol {:e})", t.rtol, t.atol)?;
         }
@@ -39,7 +48,9 @@ impl std::fmt::Display for Drift {
 
 /// The repository's goldens folder.
 pub fn golden_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests").join("golden")
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests")
+        .join("golden")
 }
 
 pub fn golden_path(chapter: &str) -> PathBuf {

@@ -61,7 +61,11 @@ pub fn positive(prefix: &str, key: &str, value: f64) -> Result<(), Check> {
     if value.is_finite() && value > 0.0 {
         Ok(())
     } else {
-        Err(Check::fail(prefix, key, format!("a finite number > 0, got {value}")))
+        Err(Check::fail(
+            prefix,
+            key,
+            format!("a finite number > 0, got {value}"),
+        ))
     }
 }
 
@@ -107,7 +111,8 @@ fn toml_error(file: &Path, text: &str, e: &toml::de::Error) -> InputError {
     let line = text[line_start..].lines().next().unwrap_or("");
     let header = |l: &str| {
         let l = l.trim();
-        (l.starts_with('[') && !l.starts_with("[[")).then(|| l.trim_matches(|c| c == '[' || c == ']').trim().to_string())
+        (l.starts_with('[') && !l.starts_with("[["))
+            .then(|| l.trim_matches(|c| c == '[' || c == ']').trim().to_string())
     };
     let table = header(line).or_else(|| before.lines().rev().find_map(header));
     let on_line = line
@@ -126,7 +131,10 @@ fn toml_error(file: &Path, text: &str, e: &toml::de::Error) -> InputError {
     } else if let Some((_, known)) = message.split_once("expected one of ") {
         format!("one of the known keys {known} (line {line_number})")
     } else if let Some((got, want)) = message.split_once(", expected ") {
-        format!("{want}, got {} (line {line_number})", got.trim_start_matches("invalid type: "))
+        format!(
+            "{want}, got {} (line {line_number})",
+            got.trim_start_matches("invalid type: ")
+        )
     } else {
         format!("{message} (line {line_number})")
     };

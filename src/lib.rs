@@ -7,22 +7,22 @@
 //! Axes: x mediolateral (+ lateral), y anteroposterior (+ posterior, superficial), z proximodistal
 //! (+ proximal).
 
-pub mod fem;
-pub mod inputs;
-pub mod flow;
-pub mod geometry;
-pub mod mesh;
-pub mod stats;
-pub mod tract;
-pub mod ultrasound;
 pub mod arch;
 pub mod cache;
 pub mod chapter;
-pub mod report;
+pub mod fem;
+pub mod flow;
+pub mod geometry;
+pub mod golden;
+pub mod inputs;
+pub mod mesh;
+pub mod pipeline;
 pub mod plot;
 pub mod png;
-pub mod golden;
-pub mod pipeline;
+pub mod report;
+pub mod stats;
+pub mod tract;
+pub mod ultrasound;
 
 #[path = "../chapters/mod.rs"]
 pub mod chapters;

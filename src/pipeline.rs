@@ -71,7 +71,9 @@ pub fn select(chapters: &[String]) -> Result<Vec<&'static ChapterEntry>, BuildEr
 }
 
 /// Runs the chapters and returns their reports and per-chapter seconds.
-pub fn run_chapters(opts: &BuildOptions) -> Result<(Vec<ChapterReport>, Vec<(String, f64)>, Vec<String>), BuildError> {
+pub fn run_chapters(
+    opts: &BuildOptions,
+) -> Result<(Vec<ChapterReport>, Vec<(String, f64)>, Vec<String>), BuildError> {
     let entries = select(&opts.chapters)?;
     let cache = if opts.use_cache {
         Cache::new(opts.out_dir.join(".fascicle-cache"))
@@ -95,13 +97,21 @@ pub fn run_chapters(opts: &BuildOptions) -> Result<(Vec<ChapterReport>, Vec<(Str
         timings.push((entry.id.to_string(), start.elapsed().as_secs_f64()));
         reports.push(report);
     }
-    Ok((reports, timings, ctx.cache.log()))
+    Ok(ChapterRun {
+        reports,
+        seconds: timings,
+        cache_log: ctx.cache.log(),
+    })
 }
 
 /// Builds the report: run, render, write. Returns the reports (for `check`) and the files written.
 pub fn build(opts: &BuildOptions) -> Result<(Vec<ChapterReport>, Vec<PathBuf>), BuildError> {
     let start = Instant::now();
-    let (reports, timings, cache_log) = run_chapters(opts)?;
+    let ChapterRun {
+        reports,
+        seconds: timings,
+        cache_log,
+    } = run_chapters(opts)?;
     let files = crate::report::render::render(&reports)?;
     let mut staging = Staging::new(&opts.out_dir)?;
     for (path, bytes) in &files {
@@ -112,7 +122,10 @@ pub fn build(opts: &BuildOptions) -> Result<(Vec<ChapterReport>, Vec<PathBuf>), 
         "total_s": start.elapsed().as_secs_f64(),
         "cache": cache_log,
     });
-    staging.write("report/timings.json", serde_json::to_string_pretty(&timing_json).expect("json") + "\n")?;
+    staging.write(
+        "report/timings.json",
+        serde_json::to_string_pretty(&timing_json).expect("json") + "\n",
+    )?;
     let written = staging.commit()?;
     if !opts.quiet {
         for line in &cache_log {

@@ -13,7 +13,11 @@ static FONTS: Once = Once::new();
 /// Registers the embedded DejaVu Sans as "sans-serif" (once per process).
 pub fn register_fonts() {
     FONTS.call_once(|| {
-        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular());
+        let _ = plotters::style::register_font(
+            "sans-serif",
+            FontStyle::Normal,
+            dejavu::sans::regular(),
+        );
         let _ = plotters::style::register_font("sans-serif", FontStyle::Bold, dejavu::sans::bold());
     });
 }
@@ -24,11 +28,28 @@ pub type Rgb = (u8, u8, u8);
 /// One mark on a chart, in data coordinates.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Mark {
-    Polyline { points: Vec<(f64, f64)>, color: Rgb, width: u32 },
-    Points { points: Vec<(f64, f64)>, color: Rgb, size: u32 },
+    Polyline {
+        points: Vec<(f64, f64)>,
+        color: Rgb,
+        width: u32,
+    },
+    Points {
+        points: Vec<(f64, f64)>,
+        color: Rgb,
+        size: u32,
+    },
     /// Filled rectangle between two corners.
-    Rect { from: (f64, f64), to: (f64, f64), color: Rgb, filled: bool },
-    Text { at: (f64, f64), text: String, color: Rgb },
+    Rect {
+        from: (f64, f64),
+        to: (f64, f64),
+        color: Rgb,
+        filled: bool,
+    },
+    Text {
+        at: (f64, f64),
+        text: String,
+        color: Rgb,
+    },
 }
 
 /// A colour scale drawn as a bar on the right.
@@ -58,7 +79,13 @@ pub struct Chart {
 }
 
 impl Chart {
-    pub fn new(title: &str, x_label: &str, y_label: &str, x_range: (f64, f64), y_range: (f64, f64)) -> Chart {
+    pub fn new(
+        title: &str,
+        x_label: &str,
+        y_label: &str,
+        x_range: (f64, f64),
+        y_range: (f64, f64),
+    ) -> Chart {
         Chart {
             title: title.into(),
             x_label: x_label.into(),
@@ -106,7 +133,10 @@ pub struct PlotError {
     pub message: String,
 }
 
-fn draw_on<DB: DrawingBackend>(chart: &Chart, root: DrawingArea<DB, plotters::coord::Shift>) -> Result<(), String>
+fn draw_on<DB: DrawingBackend>(
+    chart: &Chart,
+    root: DrawingArea<DB, plotters::coord::Shift>,
+) -> Result<(), String>
 where
     DB::ErrorType: 'static,
 {
@@ -123,7 +153,10 @@ where
         .margin(12)
         .x_label_area_size(45)
         .y_label_area_size(60)
-        .build_cartesian_2d(chart.x_range.0..chart.x_range.1, chart.y_range.0..chart.y_range.1)
+        .build_cartesian_2d(
+            chart.x_range.0..chart.x_range.1,
+            chart.y_range.0..chart.y_range.1,
+        )
         .map_err(|e| e.to_string())?;
     let categories = chart.x_categories.clone();
     let mut mesh = ctx.configure_mesh();
@@ -151,20 +184,37 @@ where
     }
     for m in &chart.marks {
         match m {
-            Mark::Polyline { points, color, width } => {
+            Mark::Polyline {
+                points,
+                color,
+                width,
+            } => {
                 ctx.draw_series(std::iter::once(PathElement::new(
                     points.clone(),
                     rgb(*color).stroke_width(*width),
                 )))
                 .map_err(|e| e.to_string())?;
             }
-            Mark::Points { points, color, size } => {
+            Mark::Points {
+                points,
+                color,
+                size,
+            } => {
                 let c = rgb(*color);
                 ctx.draw_series(points.iter().map(|&p| Circle::new(p, *size, c.filled())))
                     .map_err(|e| e.to_string())?;
             }
-            Mark::Rect { from, to, color, filled } => {
-                let style = if *filled { rgb(*color).filled() } else { rgb(*color).stroke_width(2) };
+            Mark::Rect {
+                from,
+                to,
+                color,
+                filled,
+            } => {
+                let style = if *filled {
+                    rgb(*color).filled()
+                } else {
+                    rgb(*color).stroke_width(2)
+                };
                 ctx.draw_series(std::iter::once(Rectangle::new([*from, *to], style)))
                     .map_err(|e| e.to_string())?;
             }
@@ -182,7 +232,10 @@ where
         for (label, color) in &chart.legend {
             let c = rgb(*color);
             ctx.draw_series(std::iter::once(Rectangle::new(
-                [(chart.x_range.0, chart.y_range.0), (chart.x_range.0, chart.y_range.0)],
+                [
+                    (chart.x_range.0, chart.y_range.0),
+                    (chart.x_range.0, chart.y_range.0),
+                ],
                 c.filled(),
             )))
             .map_err(|e| e.to_string())?
@@ -270,13 +323,25 @@ pub fn png(chart: &Chart, id: &str) -> Result<Vec<u8>, PlotError> {
 }
 
 /// A figure from a chart and its series CSV.
-pub fn figure(chart: &Chart, id: &str, caption: &str, series_csv: String, with_png: bool, command: &str, inputs: &[&str]) -> Result<Figure, PlotError> {
+pub fn figure(
+    chart: &Chart,
+    id: &str,
+    caption: &str,
+    series_csv: String,
+    with_png: bool,
+    command: &str,
+    inputs: &[&str],
+) -> Result<Figure, PlotError> {
     Ok(Figure {
         id: id.into(),
         title: chart.title.clone(),
         caption: caption.into(),
         svg: svg(chart, id)?,
-        png: if with_png { Some(png(chart, id)?) } else { None },
+        png: if with_png {
+            Some(png(chart, id)?)
+        } else {
+            None
+        },
         series_csv,
         command: command.into(),
         inputs: inputs.iter().map(|s| s.to_string()).collect(),

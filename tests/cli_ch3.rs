@@ -33,31 +33,75 @@ fn expect_bad_input(name: &str, edit: impl Fn(String) -> String, key: &str) {
     let chapters = chapters_with(name, edit);
     let out = chapters.parent().unwrap().join("out");
     let run = fascicle()
-        .args(["build", "--chapter", "ch3", "--quiet", "--no-cache", "--out"])
+        .args([
+            "build",
+            "--chapter",
+            "ch3",
+            "--quiet",
+            "--no-cache",
+            "--out",
+        ])
         .arg(&out)
         .arg("--chapters-dir")
         .arg(&chapters)
         .output()
         .unwrap();
     let stderr = String::from_utf8_lossy(&run.stderr);
-    assert_eq!(run.status.code(), Some(2), "{name}: exit code 2, stderr: {stderr}");
-    assert!(stderr.contains("inputs.toml"), "{name}: names the file: {stderr}");
-    assert!(stderr.contains(key), "{name}: names the key `{key}`: {stderr}");
-    assert!(stderr.contains("expected"), "{name}: says what was expected: {stderr}");
+    assert_eq!(
+        run.status.code(),
+        Some(2),
+        "{name}: exit code 2, stderr: {stderr}"
+    );
+    assert!(
+        stderr.contains("inputs.toml"),
+        "{name}: names the file: {stderr}"
+    );
+    assert!(
+        stderr.contains(key),
+        "{name}: names the key `{key}`: {stderr}"
+    );
+    assert!(
+        stderr.contains("expected"),
+        "{name}: says what was expected: {stderr}"
+    );
     for leftover in ["report", "figures", ".fascicle-staging"] {
-        assert!(!out.join(leftover).exists(), "{name}: left {leftover} behind");
+        assert!(
+            !out.join(leftover).exists(),
+            "{name}: left {leftover} behind"
+        );
     }
 }
 
 #[test]
 fn bad_inputs_name_file_key_and_expectation() {
-    expect_bad_input("missing", |s| s.replace("thickness_mm = 11.43", ""), "thickness_mm");
-    expect_bad_input("unknown", |s| s.replace("thickness_mm = 11.43", "thicknes_mm = 11.43"), "thicknes_mm");
-    expect_bad_input("type", |s| s.replace("thickness_mm = 11.43", "thickness_mm = \"thick\""), "thickness_mm");
-    expect_bad_input("negative", |s| s.replace("thickness_mm = 11.43", "thickness_mm = -11.43"), "model.thickness_mm");
+    expect_bad_input(
+        "missing",
+        |s| s.replace("thickness_mm = 11.43", ""),
+        "thickness_mm",
+    );
+    expect_bad_input(
+        "unknown",
+        |s| s.replace("thickness_mm = 11.43", "thicknes_mm = 11.43"),
+        "thicknes_mm",
+    );
+    expect_bad_input(
+        "type",
+        |s| s.replace("thickness_mm = 11.43", "thickness_mm = \"thick\""),
+        "thickness_mm",
+    );
+    expect_bad_input(
+        "negative",
+        |s| s.replace("thickness_mm = 11.43", "thickness_mm = -11.43"),
+        "model.thickness_mm",
+    );
     expect_bad_input(
         "tendon",
-        |s| s.replace("proximal_tendon_length_mm = 210.80", "proximal_tendon_length_mm = 300.0"),
+        |s| {
+            s.replace(
+                "proximal_tendon_length_mm = 210.80",
+                "proximal_tendon_length_mm = 300.0",
+            )
+        },
         "cadaver.proximal_tendon_length_mm",
     );
     expect_bad_input(
@@ -70,7 +114,10 @@ fn bad_inputs_name_file_key_and_expectation() {
 fn files(dir: &Path) -> Vec<(String, Vec<u8>)> {
     let mut out = Vec::new();
     for sub in ["figures", "report"] {
-        let mut names: Vec<_> = std::fs::read_dir(dir.join(sub)).unwrap().map(|e| e.unwrap().path()).collect();
+        let mut names: Vec<_> = std::fs::read_dir(dir.join(sub))
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .collect();
         names.sort();
         for p in names {
             let name = format!("{sub}/{}", p.file_name().unwrap().to_string_lossy());
@@ -88,21 +135,40 @@ fn builds_are_byte_identical_for_any_thread_count() {
     let b = scratch("det-b");
     for (dir, threads) in [(&a, "1"), (&b, "2")] {
         let run = fascicle()
-            .args(["build", "--chapter", "ch3", "--quiet", "--no-cache", "--out"])
+            .args([
+                "build",
+                "--chapter",
+                "ch3",
+                "--quiet",
+                "--no-cache",
+                "--out",
+            ])
             .arg(dir)
             .env("RAYON_NUM_THREADS", threads)
             .output()
             .unwrap();
-        assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+        assert!(
+            run.status.success(),
+            "{}",
+            String::from_utf8_lossy(&run.stderr)
+        );
     }
     let (fa, fb) = (files(&a), files(&b));
     assert_eq!(fa.len(), fb.len());
     for ((na, ba), (nb, bb)) in fa.iter().zip(&fb) {
         assert_eq!(na, nb);
-        assert!(ba == bb, "{na} differs between a 1-thread and a 2-thread build");
+        assert!(
+            ba == bb,
+            "{na} differs between a 1-thread and a 2-thread build"
+        );
     }
-    let html = String::from_utf8_lossy(&fa.iter().find(|(n, _)| n == "report/index.html").unwrap().1).to_string();
-    let self_contained = html.contains("<svg") && !html.contains("<script") && !html.contains("<link") && !html.contains("src=\"http");
+    let html =
+        String::from_utf8_lossy(&fa.iter().find(|(n, _)| n == "report/index.html").unwrap().1)
+            .to_string();
+    let self_contained = html.contains("<svg")
+        && !html.contains("<script")
+        && !html.contains("<link")
+        && !html.contains("src=\"http");
     assert!(self_contained, "the report page is self-contained");
     let check = fascicle().args(["list"]).output().unwrap();
     assert!(String::from_utf8_lossy(&check.stdout).contains("ch3_fig3_2b_tracts"));

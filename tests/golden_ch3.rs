@@ -17,27 +17,46 @@ fn chapter3() -> Registry {
         quiet: true,
         use_cache: false,
     };
-    let (mut reports, _, _) = run_chapters(&opts).expect("chapter 3 builds");
-    reports.remove(0).registry
+    let mut run = run_chapters(&opts).expect("chapter 3 builds");
+    run.reports.remove(0).registry
 }
 
 #[test]
 fn chapter3_goldens_and_published_bounds() {
     let q = chapter3();
-    let v = |name: &str| q.value(name).unwrap_or_else(|| panic!("{name} not emitted"));
+    let v = |name: &str| {
+        q.value(name)
+            .unwrap_or_else(|| panic!("{name} not emitted"))
+    };
 
     // Published bounds (the dissertation's claims and its Equations 2-3 on Table 1).
-    assert!((v("ch3.cadaver.volume_cm3") - 166.41).abs() < 0.005, "Eq. 3 volume");
+    assert!(
+        (v("ch3.cadaver.volume_cm3") - 166.41).abs() < 0.005,
+        "Eq. 3 volume"
+    );
     let pcsa = v("ch3.cadaver.pcsa_cm2");
-    assert!((30.455..=30.525).contains(&pcsa), "Eq. 2 cadaver PCSA {pcsa} within 30.46-30.52");
+    assert!(
+        (30.455..=30.525).contains(&pcsa),
+        "Eq. 2 cadaver PCSA {pcsa} within 30.46-30.52"
+    );
     // "Our 3D MG model recapitulated the ex vivo fiber length and PCSA well" (§3.1): checked on the
     // calibrated variant, whose guides §3.5 says were placed to match the fibre length; the
     // as-described model does not meet it (see the report).
     let fl = v("ch3.calibrated.fiber_length_mean_mm");
-    assert!((51.86 - 5.38..=51.86 + 5.38).contains(&fl), "calibrated FL {fl} within the cadaver mean ± SD");
+    assert!(
+        (51.86 - 5.38..=51.86 + 5.38).contains(&fl),
+        "calibrated FL {fl} within the cadaver mean ± SD"
+    );
     let model_pcsa = v("ch3.calibrated.pcsa_cm2");
-    assert!((model_pcsa - 30.52).abs() <= 0.10 * 30.52, "calibrated PCSA {model_pcsa} within 10 % of 30.52");
-    assert_eq!(v("ch3.model.parts"), 3.0, "two cuts divide the model into three parts (§3.3.2)");
+    assert!(
+        (model_pcsa - 30.52).abs() <= 0.10 * 30.52,
+        "calibrated PCSA {model_pcsa} within 10 % of 30.52"
+    );
+    assert_eq!(
+        v("ch3.model.parts"),
+        3.0,
+        "two cuts divide the model into three parts (§3.3.2)"
+    );
     // §3.5: "fibers that span less than 1/5th of the muscle".
     assert!(v("ch3.calibrated.fiber_length_mean_mm") / v("ch3.input.muscle_length_mm") < 0.2);
 
@@ -53,5 +72,9 @@ fn chapter3_goldens_and_published_bounds() {
     for d in &drifts {
         eprintln!("drift: {d}");
     }
-    assert!(drifts.is_empty(), "{} quantities of chapter 3 drifted (listed above)", drifts.len());
+    assert!(
+        drifts.is_empty(),
+        "{} quantities of chapter 3 drifted (listed above)",
+        drifts.len()
+    );
 }

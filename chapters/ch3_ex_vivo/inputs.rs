@@ -86,7 +86,11 @@ impl Validate for Cadaver {
     fn validate(&self, p: &str) -> Result<(), Check> {
         positive(p, "mass_g", self.mass_g)?;
         positive(p, "muscle_length_mm", self.muscle_length_mm)?;
-        positive(p, "proximal_tendon_length_mm", self.proximal_tendon_length_mm)?;
+        positive(
+            p,
+            "proximal_tendon_length_mm",
+            self.proximal_tendon_length_mm,
+        )?;
         positive(p, "distal_tendon_length_mm", self.distal_tendon_length_mm)?;
         for (key, v) in [
             ("proximal_tendon_length_mm", self.proximal_tendon_length_mm),
@@ -116,13 +120,33 @@ impl Validate for Model {
         positive(p, "thickness_mm", self.thickness_mm)?;
         positive(p, "guide_width_mm", self.guide_width_mm)?;
         if self.guide_width_mm >= self.thickness_mm {
-            return Err(Check::fail(p, "guide_width_mm", "a cut narrower than the thickness"));
+            return Err(Check::fail(
+                p,
+                "guide_width_mm",
+                "a cut narrower than the thickness",
+            ));
         }
-        in_range(p, "guide_tendon_fraction", self.guide_tendon_fraction, 0.05, 0.95)?;
-        in_range(p, "tendon_width_fraction", self.tendon_width_fraction, 0.05, 1.0)?;
+        in_range(
+            p,
+            "guide_tendon_fraction",
+            self.guide_tendon_fraction,
+            0.05,
+            0.95,
+        )?;
+        in_range(
+            p,
+            "tendon_width_fraction",
+            self.tendon_width_fraction,
+            0.05,
+            1.0,
+        )?;
         let w = &self.outline_width_mm;
         if w.len() < 2 {
-            return Err(Check::fail(p, "outline_width_mm", "at least two [s, width_mm] points"));
+            return Err(Check::fail(
+                p,
+                "outline_width_mm",
+                "at least two [s, width_mm] points",
+            ));
         }
         for (i, [s, width]) in w.iter().enumerate() {
             let key = format!("outline_width_mm[{i}]");
@@ -133,7 +157,11 @@ impl Validate for Model {
             }
         }
         if w[0][0] != 0.0 || w[w.len() - 1][0] != 1.0 {
-            return Err(Check::fail(p, "outline_width_mm", "points spanning s = 0 to s = 1"));
+            return Err(Check::fail(
+                p,
+                "outline_width_mm",
+                "points spanning s = 0 to s = 1",
+            ));
         }
         Ok(())
     }
@@ -146,11 +174,19 @@ impl Validate for Mesh {
             ("cells_through", self.cells_through, 2),
         ] {
             if n < min || n > 2000 {
-                return Err(Check::fail(p, key, format!("a cell count in [{min}, 2000], got {n}")));
+                return Err(Check::fail(
+                    p,
+                    key,
+                    format!("a cell count in [{min}, 2000], got {n}"),
+                ));
             }
         }
         if self.convergence_scales.len() != 3 {
-            return Err(Check::fail(p, "convergence_scales", "three refinement factors"));
+            return Err(Check::fail(
+                p,
+                "convergence_scales",
+                "three refinement factors",
+            ));
         }
         for (i, s) in self.convergence_scales.iter().enumerate() {
             in_range(p, &format!("convergence_scales[{i}]"), *s, 0.2, 3.0)?;
@@ -166,7 +202,11 @@ impl Validate for Tracts {
         positive(p, "min_step_mm", self.min_step_mm)?;
         positive(p, "max_step_mm", self.max_step_mm)?;
         if self.min_step_mm > self.max_step_mm {
-            return Err(Check::fail(p, "min_step_mm", "a value no larger than max_step_mm"));
+            return Err(Check::fail(
+                p,
+                "min_step_mm",
+                "a value no larger than max_step_mm",
+            ));
         }
         positive(p, "tolerance_mm", self.tolerance_mm)?;
         positive(p, "max_length_mm", self.max_length_mm)
@@ -197,7 +237,11 @@ impl Validate for Calibration {
         in_range(p, "min_angle_deg", self.min_angle_deg, 1.0, 80.0)?;
         in_range(p, "max_angle_deg", self.max_angle_deg, 1.0, 80.0)?;
         if self.min_angle_deg >= self.max_angle_deg {
-            return Err(Check::fail(p, "min_angle_deg", "a value below max_angle_deg"));
+            return Err(Check::fail(
+                p,
+                "min_angle_deg",
+                "a value below max_angle_deg",
+            ));
         }
         Ok(())
     }

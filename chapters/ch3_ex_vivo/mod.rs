@@ -37,16 +37,43 @@ const MODE_BIN_MM: f64 = 5.0;
 
 fn contents() -> Vec<(&'static str, &'static str)> {
     vec![
-        ("table ch3.fig3_3", "Figure 3.3's comparison: cadaver, published model, reproduced model, calibrated model"),
-        ("table ch3.regions", "fibre length and angle in the three sampling regions"),
-        ("table ch3.convergence", "headline numbers at three mesh sizes"),
-        ("table ch3.sweep", "fibre length and pennation against the guide angle"),
-        ("figure ch3_fig3_1b_model", "the model: outline, tendons and guides (frontal and sagittal)"),
-        ("figure ch3_fig3_1c_fibre_vectors", "fibre vectors on the mid-width sagittal section"),
-        ("figure ch3_fig3_2b_tracts", "tracts coloured by length with the sampling regions"),
-        ("figure ch3_fig3_2c_length_histogram", "fibre-length distribution"),
+        (
+            "table ch3.fig3_3",
+            "Figure 3.3's comparison: cadaver, published model, reproduced model, calibrated model",
+        ),
+        (
+            "table ch3.regions",
+            "fibre length and angle in the three sampling regions",
+        ),
+        (
+            "table ch3.convergence",
+            "headline numbers at three mesh sizes",
+        ),
+        (
+            "table ch3.sweep",
+            "fibre length and pennation against the guide angle",
+        ),
+        (
+            "figure ch3_fig3_1b_model",
+            "the model: outline, tendons and guides (frontal and sagittal)",
+        ),
+        (
+            "figure ch3_fig3_1c_fibre_vectors",
+            "fibre vectors on the mid-width sagittal section",
+        ),
+        (
+            "figure ch3_fig3_2b_tracts",
+            "tracts coloured by length with the sampling regions",
+        ),
+        (
+            "figure ch3_fig3_2c_length_histogram",
+            "fibre-length distribution",
+        ),
         ("figure ch3_fig3_3_comparison", "cadaver against models"),
-        ("figure ch3_guide_tradeoff", "fibre length and pennation against guide angle (§3.5)"),
+        (
+            "figure ch3_guide_tradeoff",
+            "fibre length and pennation against guide angle (§3.5)",
+        ),
     ]
 }
 
@@ -137,13 +164,20 @@ pub fn compute(ctx: &Context, inputs: Inputs) -> Result<Results, ChapterError> {
     let main = cached_run(ctx, "ch3/model", &run_spec(&inputs, guides, 1.0, true))?;
     let arch = main.architecture(MODE_BIN_MM);
     let parts = main.parts;
-    let bar = ctx.progress(inputs.mesh.convergence_scales.len() as u64, "mesh convergence");
+    let bar = ctx.progress(
+        inputs.mesh.convergence_scales.len() as u64,
+        "mesh convergence",
+    );
     let mut convergence = Vec::new();
     for &scale in &inputs.mesh.convergence_scales {
         let r = if scale == 1.0 {
             main.clone()
         } else {
-            cached_run(ctx, "ch3/convergence", &run_spec(&inputs, guides, scale, false))?
+            cached_run(
+                ctx,
+                "ch3/convergence",
+                &run_spec(&inputs, guides, scale, false),
+            )?
         };
         let a = r.architecture(MODE_BIN_MM);
         convergence.push((scale, r, a));
@@ -158,7 +192,11 @@ pub fn compute(ctx: &Context, inputs: Inputs) -> Result<Results, ChapterError> {
         .par_iter()
         .map(|&angle| {
             let g = guides.with_angle(inputs.model.thickness_mm, angle);
-            let r = cached_run(ctx, "ch3/sweep", &run_spec(&inputs, g, inputs.sweep.mesh_scale, false))?;
+            let r = cached_run(
+                ctx,
+                "ch3/sweep",
+                &run_spec(&inputs, g, inputs.sweep.mesh_scale, false),
+            )?;
             Ok((angle, r.architecture(MODE_BIN_MM)))
         })
         .collect::<Result<Vec<_>, ChapterError>>()?;
@@ -168,9 +206,18 @@ pub fn compute(ctx: &Context, inputs: Inputs) -> Result<Results, ChapterError> {
         let r = cached_run(ctx, "ch3/calibration", &run_spec(&inputs, g, 1.0, false))?;
         let value = objective(&inputs, &r.architecture(MODE_BIN_MM));
         // An angle whose sampling regions hold no complete tract cannot be the best match.
-        Ok(if value.is_finite() { value } else { f64::INFINITY })
+        Ok(if value.is_finite() {
+            value
+        } else {
+            f64::INFINITY
+        })
     };
-    let calibrated_angle_deg = golden_section(eval, inputs.calibration.min_angle_deg, inputs.calibration.max_angle_deg, 0.02)?;
+    let calibrated_angle_deg = golden_section(
+        eval,
+        inputs.calibration.min_angle_deg,
+        inputs.calibration.max_angle_deg,
+        0.02,
+    )?;
     let cg = guides.with_angle(inputs.model.thickness_mm, calibrated_angle_deg);
     let calibrated = cached_run(ctx, "ch3/calibrated", &run_spec(&inputs, cg, 1.0, false))?;
     let calibrated_arch = calibrated.architecture(MODE_BIN_MM);
@@ -228,79 +275,433 @@ pub fn quantities(r: &Results) -> Registry {
     let ex = Tolerance::EXACT;
     let sv = Tolerance::SOLVER;
     for (name, unit, v, what) in [
-        ("ch3.input.mass_g", "g", c.mass_g, "specimen mass without tendon (Table 1)"),
-        ("ch3.input.muscle_length_mm", "mm", c.muscle_length_mm, "muscle length L_M (Table 1)"),
-        ("ch3.input.proximal_tendon_length_mm", "mm", c.proximal_tendon_length_mm, "internal proximal tendon length (Table 1)"),
-        ("ch3.input.distal_tendon_length_mm", "mm", c.distal_tendon_length_mm, "internal distal tendon length (Table 1)"),
-        ("ch3.input.density_g_cm3", "g/cm^3", c.density_g_cm3, "muscle density (§3.3.1)"),
-        ("ch3.input.thickness_mm", "mm", i.model.thickness_mm, "model thickness (§3.3.2)"),
-        ("ch3.input.guide_width_mm", "mm", i.model.guide_width_mm, "width of a cut (§3.3.2)"),
-        ("ch3.input.guides", "cuts", 2.0, "number of planar cuts (§3.3.2)"),
-        ("ch3.input.guide_tendon_fraction", "fraction", i.model.guide_tendon_fraction, "tendon fraction where the first cut meets the tendons"),
-        ("ch3.input.remaining_tendon_fraction", "fraction", 1.0 - i.model.guide_tendon_fraction, "tendon fraction the second cut halves"),
-        ("ch3.input.potential_origin", "1", 1.0, "potential on the proximal tendon (the text's 1 Pa inlet)"),
-        ("ch3.input.potential_insertion", "1", 0.0, "potential on the distal tendon (the text's 0 Pa outlet)"),
-        ("ch3.input.regions", "regions", r.main.regions.len() as f64, "sampling regions averaged"),
-        ("ch3.input.cadaver_fiber_length_mm", "mm", c.fiber_length_mean_mm, "cadaver mean fibre length (§3.4.2)"),
-        ("ch3.input.cadaver_pennation_deg", "deg", c.pennation_mean_deg, "cadaver pennation (§3.4.2)"),
+        (
+            "ch3.input.mass_g",
+            "g",
+            c.mass_g,
+            "specimen mass without tendon (Table 1)",
+        ),
+        (
+            "ch3.input.muscle_length_mm",
+            "mm",
+            c.muscle_length_mm,
+            "muscle length L_M (Table 1)",
+        ),
+        (
+            "ch3.input.proximal_tendon_length_mm",
+            "mm",
+            c.proximal_tendon_length_mm,
+            "internal proximal tendon length (Table 1)",
+        ),
+        (
+            "ch3.input.distal_tendon_length_mm",
+            "mm",
+            c.distal_tendon_length_mm,
+            "internal distal tendon length (Table 1)",
+        ),
+        (
+            "ch3.input.density_g_cm3",
+            "g/cm^3",
+            c.density_g_cm3,
+            "muscle density (§3.3.1)",
+        ),
+        (
+            "ch3.input.thickness_mm",
+            "mm",
+            i.model.thickness_mm,
+            "model thickness (§3.3.2)",
+        ),
+        (
+            "ch3.input.guide_width_mm",
+            "mm",
+            i.model.guide_width_mm,
+            "width of a cut (§3.3.2)",
+        ),
+        (
+            "ch3.input.guides",
+            "cuts",
+            2.0,
+            "number of planar cuts (§3.3.2)",
+        ),
+        (
+            "ch3.input.guide_tendon_fraction",
+            "fraction",
+            i.model.guide_tendon_fraction,
+            "tendon fraction where the first cut meets the tendons",
+        ),
+        (
+            "ch3.input.remaining_tendon_fraction",
+            "fraction",
+            1.0 - i.model.guide_tendon_fraction,
+            "tendon fraction the second cut halves",
+        ),
+        (
+            "ch3.input.potential_origin",
+            "1",
+            1.0,
+            "potential on the proximal tendon (the text's 1 Pa inlet)",
+        ),
+        (
+            "ch3.input.potential_insertion",
+            "1",
+            0.0,
+            "potential on the distal tendon (the text's 0 Pa outlet)",
+        ),
+        (
+            "ch3.input.regions",
+            "regions",
+            r.main.regions.len() as f64,
+            "sampling regions averaged",
+        ),
+        (
+            "ch3.input.cadaver_fiber_length_mm",
+            "mm",
+            c.fiber_length_mean_mm,
+            "cadaver mean fibre length (§3.4.2)",
+        ),
+        (
+            "ch3.input.cadaver_pennation_deg",
+            "deg",
+            c.pennation_mean_deg,
+            "cadaver pennation (§3.4.2)",
+        ),
     ] {
         q.add(name, unit, v, what, ex);
     }
-    q.add("ch3.cadaver.volume_cm3", "cm^3", r.cadaver_volume_cm3, "cadaver volume, Eq. 3", ex);
-    q.add("ch3.cadaver.pcsa_cm2", "cm^2", r.cadaver_pcsa_cm2, "cadaver PCSA, Eq. 2", ex);
-    q.add("ch3.cadaver.lf_lm", "1", c.fiber_length_mean_mm / c.muscle_length_mm, "cadaver Lf/Lm", ex);
+    q.add(
+        "ch3.cadaver.volume_cm3",
+        "cm^3",
+        r.cadaver_volume_cm3,
+        "cadaver volume, Eq. 3",
+        ex,
+    );
+    q.add(
+        "ch3.cadaver.pcsa_cm2",
+        "cm^2",
+        r.cadaver_pcsa_cm2,
+        "cadaver PCSA, Eq. 2",
+        ex,
+    );
+    q.add(
+        "ch3.cadaver.lf_lm",
+        "1",
+        c.fiber_length_mean_mm / c.muscle_length_mm,
+        "cadaver Lf/Lm",
+        ex,
+    );
     let a = &r.arch;
     let m = &r.main;
-    q.add("ch3.model.tendon_width_fraction", "1", i.model.tendon_width_fraction, "fraction of the local width the tendons cover (reconstruction)", ex);
-    q.add("ch3.model.parts", "parts", r.parts as f64, "connected parts of the solid after the cuts", ex);
-    q.add("ch3.model.guide_run_mm", "mm", r.guides.run_mm, "distance along the muscle between a guide's ends", ex);
-    q.add("ch3.model.guide_first_mid_z_mm", "mm", r.guides.first_mid_z_mm, "first guide at mid-thickness, from the distal end", ex);
-    q.add("ch3.model.guide_second_mid_z_mm", "mm", r.guides.second_mid_z_mm, "second guide at mid-thickness, from the distal end", ex);
-    q.add("ch3.model.outline_area_cm2", "cm^2", m.outline_area_mm2 / 100.0, "frontal outline area (CSA of Eq. 4)", ex);
-    q.add("ch3.model.volume_cm3", "cm^3", m.volume_eq4_mm3 / 1000.0, "model volume, Eq. 4 (CSA × thickness)", ex);
-    q.add("ch3.model.volume_mesh_cm3", "cm^3", m.volume_mesh_mm3 / 1000.0, "meshed volume (the cuts removed)", Tolerance { rtol: 1e-9, atol: 1e-9 });
-    q.add("ch3.model.pennation_deg", "deg", m.guide_angle_deg, "pennation: the guides' angle to the coronal face (§3.3.3)", ex);
-    q.add("ch3.model.pennation_fibres_deg", "deg", a.fiber_angle_regions_deg, "pennation from the fibres: regional mean of the tract chords' angle to the coronal face", sv);
-    q.add("ch3.model.pennation_fibres_tangent_deg", "deg", a.fiber_mean_angle_regions_deg, "pennation from the fibres: regional mean of the tracts' length-weighted tangent angle", sv);
-    q.add("ch3.model.fiber_length_mean_mm", "mm", a.fiber_length_regions_mm, "mean of the three regional mean fibre lengths (§3.3.3)", sv);
+    q.add(
+        "ch3.model.tendon_width_fraction",
+        "1",
+        i.model.tendon_width_fraction,
+        "fraction of the local width the tendons cover (reconstruction)",
+        ex,
+    );
+    q.add(
+        "ch3.model.parts",
+        "parts",
+        r.parts as f64,
+        "connected parts of the solid after the cuts",
+        ex,
+    );
+    q.add(
+        "ch3.model.guide_run_mm",
+        "mm",
+        r.guides.run_mm,
+        "distance along the muscle between a guide's ends",
+        ex,
+    );
+    q.add(
+        "ch3.model.guide_first_mid_z_mm",
+        "mm",
+        r.guides.first_mid_z_mm,
+        "first guide at mid-thickness, from the distal end",
+        ex,
+    );
+    q.add(
+        "ch3.model.guide_second_mid_z_mm",
+        "mm",
+        r.guides.second_mid_z_mm,
+        "second guide at mid-thickness, from the distal end",
+        ex,
+    );
+    q.add(
+        "ch3.model.outline_area_cm2",
+        "cm^2",
+        m.outline_area_mm2 / 100.0,
+        "frontal outline area (CSA of Eq. 4)",
+        ex,
+    );
+    q.add(
+        "ch3.model.volume_cm3",
+        "cm^3",
+        m.volume_eq4_mm3 / 1000.0,
+        "model volume, Eq. 4 (CSA × thickness)",
+        ex,
+    );
+    q.add(
+        "ch3.model.volume_mesh_cm3",
+        "cm^3",
+        m.volume_mesh_mm3 / 1000.0,
+        "meshed volume (the cuts removed)",
+        Tolerance {
+            rtol: 1e-9,
+            atol: 1e-9,
+        },
+    );
+    q.add(
+        "ch3.model.pennation_deg",
+        "deg",
+        m.guide_angle_deg,
+        "pennation: the guides' angle to the coronal face (§3.3.3)",
+        ex,
+    );
+    q.add(
+        "ch3.model.pennation_fibres_deg",
+        "deg",
+        a.fiber_angle_regions_deg,
+        "pennation from the fibres: regional mean of the tract chords' angle to the coronal face",
+        sv,
+    );
+    q.add(
+        "ch3.model.pennation_fibres_tangent_deg",
+        "deg",
+        a.fiber_mean_angle_regions_deg,
+        "pennation from the fibres: regional mean of the tracts' length-weighted tangent angle",
+        sv,
+    );
+    q.add(
+        "ch3.model.fiber_length_mean_mm",
+        "mm",
+        a.fiber_length_regions_mm,
+        "mean of the three regional mean fibre lengths (§3.3.3)",
+        sv,
+    );
     for (k, name) in ["proximal", "central", "distal"].iter().enumerate() {
-        q.add(&format!("ch3.model.fiber_length_region_{name}_mm"), "mm", a.fiber_length_region_means_mm[k], "regional mean fibre length", sv);
-        let n = m.tracts.iter().filter(|t| t.complete && t.region == Some(k)).count();
-        q.add(&format!("ch3.model.tracts_region_{name}"), "tracts", n as f64, "complete tracts seeded in the region", ex);
+        q.add(
+            &format!("ch3.model.fiber_length_region_{name}_mm"),
+            "mm",
+            a.fiber_length_region_means_mm[k],
+            "regional mean fibre length",
+            sv,
+        );
+        let n = m
+            .tracts
+            .iter()
+            .filter(|t| t.complete && t.region == Some(k))
+            .count();
+        q.add(
+            &format!("ch3.model.tracts_region_{name}"),
+            "tracts",
+            n as f64,
+            "complete tracts seeded in the region",
+            ex,
+        );
     }
-    q.add("ch3.model.fiber_length_all_mean_mm", "mm", a.fiber_length_all_mean_mm, "mean length of all complete tracts", sv);
-    q.add("ch3.model.fiber_length_all_sd_mm", "mm", a.fiber_length_all_sd_mm, "SD of the lengths of all complete tracts", sv);
-    q.add("ch3.model.fiber_length_min_mm", "mm", a.fiber_length_min_mm, "shortest complete tract", sv);
-    q.add("ch3.model.fiber_length_max_mm", "mm", a.fiber_length_max_mm, "longest complete tract", sv);
-    q.add("ch3.model.fiber_length_mode_mm", "mm", a.fiber_length_mode_mm, "mode of the fibre lengths (centre of the fullest 5 mm bin)", ex);
-    q.add("ch3.model.complete_tracts", "tracts", a.complete_tracts as f64, "tracts reaching both tendons", ex);
-    q.add("ch3.model.seeds", "seeds", m.tracts.len() as f64, "seeds on the mid-frontal plane inside the solid", ex);
-    let pcsa = crate::arch::pcsa_cm2(m.volume_eq4_mm3 / 1000.0, m.guide_angle_deg.to_radians(), a.fiber_length_regions_mm);
-    q.add("ch3.model.pcsa_cm2", "cm^2", pcsa, "model PCSA, Eq. 2 (Eq. 4 volume, regional fibre length, guide angle)", sv);
-    q.add("ch3.model.lf_lm", "1", a.fiber_length_regions_mm / c.muscle_length_mm, "model Lf/Lm", sv);
-    q.add("ch3.mesh.nodes", "nodes", m.nodes as f64, "nodes of the main mesh", ex);
-    q.add("ch3.mesh.tets", "tets", m.tets as f64, "tetrahedra of the main mesh", ex);
+    q.add(
+        "ch3.model.fiber_length_all_mean_mm",
+        "mm",
+        a.fiber_length_all_mean_mm,
+        "mean length of all complete tracts",
+        sv,
+    );
+    q.add(
+        "ch3.model.fiber_length_all_sd_mm",
+        "mm",
+        a.fiber_length_all_sd_mm,
+        "SD of the lengths of all complete tracts",
+        sv,
+    );
+    q.add(
+        "ch3.model.fiber_length_min_mm",
+        "mm",
+        a.fiber_length_min_mm,
+        "shortest complete tract",
+        sv,
+    );
+    q.add(
+        "ch3.model.fiber_length_max_mm",
+        "mm",
+        a.fiber_length_max_mm,
+        "longest complete tract",
+        sv,
+    );
+    q.add(
+        "ch3.model.fiber_length_mode_mm",
+        "mm",
+        a.fiber_length_mode_mm,
+        "mode of the fibre lengths (centre of the fullest 5 mm bin)",
+        ex,
+    );
+    q.add(
+        "ch3.model.complete_tracts",
+        "tracts",
+        a.complete_tracts as f64,
+        "tracts reaching both tendons",
+        ex,
+    );
+    q.add(
+        "ch3.model.seeds",
+        "seeds",
+        m.tracts.len() as f64,
+        "seeds on the mid-frontal plane inside the solid",
+        ex,
+    );
+    let pcsa = crate::arch::pcsa_cm2(
+        m.volume_eq4_mm3 / 1000.0,
+        m.guide_angle_deg.to_radians(),
+        a.fiber_length_regions_mm,
+    );
+    q.add(
+        "ch3.model.pcsa_cm2",
+        "cm^2",
+        pcsa,
+        "model PCSA, Eq. 2 (Eq. 4 volume, regional fibre length, guide angle)",
+        sv,
+    );
+    q.add(
+        "ch3.model.lf_lm",
+        "1",
+        a.fiber_length_regions_mm / c.muscle_length_mm,
+        "model Lf/Lm",
+        sv,
+    );
+    q.add(
+        "ch3.mesh.nodes",
+        "nodes",
+        m.nodes as f64,
+        "nodes of the main mesh",
+        ex,
+    );
+    q.add(
+        "ch3.mesh.tets",
+        "tets",
+        m.tets as f64,
+        "tetrahedra of the main mesh",
+        ex,
+    );
     for (k, (scale, run, arch)) in r.convergence.iter().enumerate() {
         let p = format!("ch3.convergence.level{k}");
-        q.add(&format!("{p}.scale"), "1", *scale, "mesh refinement factor", ex);
-        q.add(&format!("{p}.tets"), "tets", run.tets as f64, "tetrahedra", ex);
-        q.add(&format!("{p}.fiber_length_mean_mm"), "mm", arch.fiber_length_regions_mm, "regional mean fibre length", sv);
-        q.add(&format!("{p}.pennation_fibres_deg"), "deg", arch.fiber_angle_regions_deg, "fibre pennation", sv);
-        q.add(&format!("{p}.volume_mesh_cm3"), "cm^3", run.volume_mesh_mm3 / 1000.0, "meshed volume", Tolerance { rtol: 1e-9, atol: 1e-9 });
+        q.add(
+            &format!("{p}.scale"),
+            "1",
+            *scale,
+            "mesh refinement factor",
+            ex,
+        );
+        q.add(
+            &format!("{p}.tets"),
+            "tets",
+            run.tets as f64,
+            "tetrahedra",
+            ex,
+        );
+        q.add(
+            &format!("{p}.fiber_length_mean_mm"),
+            "mm",
+            arch.fiber_length_regions_mm,
+            "regional mean fibre length",
+            sv,
+        );
+        q.add(
+            &format!("{p}.pennation_fibres_deg"),
+            "deg",
+            arch.fiber_angle_regions_deg,
+            "fibre pennation",
+            sv,
+        );
+        q.add(
+            &format!("{p}.volume_mesh_cm3"),
+            "cm^3",
+            run.volume_mesh_mm3 / 1000.0,
+            "meshed volume",
+            Tolerance {
+                rtol: 1e-9,
+                atol: 1e-9,
+            },
+        );
     }
     for (angle, arch) in &r.sweep {
         let p = format!("ch3.sweep.angle_{:02}", angle.round() as i64);
-        q.add(&format!("{p}.guide_angle_deg"), "deg", *angle, "guide angle", ex);
-        q.add(&format!("{p}.fiber_length_mean_mm"), "mm", arch.fiber_length_regions_mm, "regional mean fibre length", sv);
-        q.add(&format!("{p}.pennation_fibres_deg"), "deg", arch.fiber_angle_regions_deg, "fibre pennation", sv);
+        q.add(
+            &format!("{p}.guide_angle_deg"),
+            "deg",
+            *angle,
+            "guide angle",
+            ex,
+        );
+        q.add(
+            &format!("{p}.fiber_length_mean_mm"),
+            "mm",
+            arch.fiber_length_regions_mm,
+            "regional mean fibre length",
+            sv,
+        );
+        q.add(
+            &format!("{p}.pennation_fibres_deg"),
+            "deg",
+            arch.fiber_angle_regions_deg,
+            "fibre pennation",
+            sv,
+        );
     }
     let ca = &r.calibrated_arch;
-    q.add("ch3.calibrated.guide_angle_deg", "deg", r.calibrated_angle_deg, "calibrated guide angle (best match to the cadaver)", Tolerance { rtol: 1e-4, atol: 1e-3 });
-    q.add("ch3.calibrated.fiber_length_mean_mm", "mm", ca.fiber_length_regions_mm, "calibrated model fibre length", Tolerance { rtol: 1e-4, atol: 1e-3 });
-    q.add("ch3.calibrated.pennation_fibres_deg", "deg", ca.fiber_angle_regions_deg, "calibrated model fibre pennation", Tolerance { rtol: 1e-4, atol: 1e-3 });
-    let cpcsa = crate::arch::pcsa_cm2(r.calibrated.volume_eq4_mm3 / 1000.0, r.calibrated_angle_deg.to_radians(), ca.fiber_length_regions_mm);
-    q.add("ch3.calibrated.pcsa_cm2", "cm^2", cpcsa, "calibrated model PCSA, Eq. 2", Tolerance { rtol: 1e-4, atol: 1e-3 });
-    q.add("ch3.calibrated.objective", "1", objective(i, ca), "calibration distance to the cadaver (sum of squared SD-normalised differences)", Tolerance { rtol: 1e-3, atol: 1e-3 });
+    q.add(
+        "ch3.calibrated.guide_angle_deg",
+        "deg",
+        r.calibrated_angle_deg,
+        "calibrated guide angle (best match to the cadaver)",
+        Tolerance {
+            rtol: 1e-4,
+            atol: 1e-3,
+        },
+    );
+    q.add(
+        "ch3.calibrated.fiber_length_mean_mm",
+        "mm",
+        ca.fiber_length_regions_mm,
+        "calibrated model fibre length",
+        Tolerance {
+            rtol: 1e-4,
+            atol: 1e-3,
+        },
+    );
+    q.add(
+        "ch3.calibrated.pennation_fibres_deg",
+        "deg",
+        ca.fiber_angle_regions_deg,
+        "calibrated model fibre pennation",
+        Tolerance {
+            rtol: 1e-4,
+            atol: 1e-3,
+        },
+    );
+    let cpcsa = crate::arch::pcsa_cm2(
+        r.calibrated.volume_eq4_mm3 / 1000.0,
+        r.calibrated_angle_deg.to_radians(),
+        ca.fiber_length_regions_mm,
+    );
+    q.add(
+        "ch3.calibrated.pcsa_cm2",
+        "cm^2",
+        cpcsa,
+        "calibrated model PCSA, Eq. 2",
+        Tolerance {
+            rtol: 1e-4,
+            atol: 1e-3,
+        },
+    );
+    q.add(
+        "ch3.calibrated.objective",
+        "1",
+        objective(i, ca),
+        "calibration distance to the cadaver (sum of squared SD-normalised differences)",
+        Tolerance {
+            rtol: 1e-3,
+            atol: 1e-3,
+        },
+    );
     q
 }
 
@@ -312,29 +713,114 @@ fn tables(r: &Results) -> Vec<Table> {
         &["quantity", "cadaver (printed)", "cadaver (Eq. 2-3)", "model (reproduced)", "calibrated model (beyond the text)"],
     );
     fig33
-        .row("Volume (cm³)", vec![Cell::text("166.41"), Cell::graded("ch3.s3_4_2.volume.cadaver_cm3"), Cell::graded("ch3.s3_4_2.volume.model_cm3"), Cell::value("ch3.model.volume_cm3", 2)])
-        .row("Fibre length (mm)", vec![Cell::text("51.86 ± 5.38"), Cell::text("(input)"), Cell::graded("ch3.s3_4_2.fiber_length.model_mm"), Cell::value("ch3.calibrated.fiber_length_mean_mm", 2)])
-        .row("Pennation (°), guides' angle", vec![Cell::text("18.33 ± 2.36"), Cell::text("(input)"), Cell::graded("ch3.s3_4_2.pennation.model_deg"), Cell::value("ch3.calibrated.guide_angle_deg", 2)])
-        .row("Pennation (°), from the fibres", vec![Cell::text(""), Cell::text(""), Cell::value("ch3.model.pennation_fibres_deg", 2), Cell::value("ch3.calibrated.pennation_fibres_deg", 2)])
-        .row("PCSA (cm²)", vec![Cell::text("30.52"), Cell::graded("ch3.s3_4_2.pcsa.cadaver_cm2"), Cell::graded("ch3.s3_4_2.pcsa.model_cm2"), Cell::value("ch3.calibrated.pcsa_cm2", 2)])
-        .row("Lf/Lm", vec![Cell::text("0.19"), Cell::value("ch3.cadaver.lf_lm", 3), Cell::graded("ch3.s3_5.lf_lm_ratio"), Cell::text("")]);
+        .row(
+            "Volume (cm³)",
+            vec![
+                Cell::text("166.41"),
+                Cell::graded("ch3.s3_4_2.volume.cadaver_cm3"),
+                Cell::graded("ch3.s3_4_2.volume.model_cm3"),
+                Cell::value("ch3.model.volume_cm3", 2),
+            ],
+        )
+        .row(
+            "Fibre length (mm)",
+            vec![
+                Cell::text("51.86 ± 5.38"),
+                Cell::text("(input)"),
+                Cell::graded("ch3.s3_4_2.fiber_length.model_mm"),
+                Cell::value("ch3.calibrated.fiber_length_mean_mm", 2),
+            ],
+        )
+        .row(
+            "Pennation (°), guides' angle",
+            vec![
+                Cell::text("18.33 ± 2.36"),
+                Cell::text("(input)"),
+                Cell::graded("ch3.s3_4_2.pennation.model_deg"),
+                Cell::value("ch3.calibrated.guide_angle_deg", 2),
+            ],
+        )
+        .row(
+            "Pennation (°), from the fibres",
+            vec![
+                Cell::text(""),
+                Cell::text(""),
+                Cell::value("ch3.model.pennation_fibres_deg", 2),
+                Cell::value("ch3.calibrated.pennation_fibres_deg", 2),
+            ],
+        )
+        .row(
+            "PCSA (cm²)",
+            vec![
+                Cell::text("30.52"),
+                Cell::graded("ch3.s3_4_2.pcsa.cadaver_cm2"),
+                Cell::graded("ch3.s3_4_2.pcsa.model_cm2"),
+                Cell::value("ch3.calibrated.pcsa_cm2", 2),
+            ],
+        )
+        .row(
+            "Lf/Lm",
+            vec![
+                Cell::text("0.19"),
+                Cell::value("ch3.cadaver.lf_lm", 3),
+                Cell::graded("ch3.s3_5.lf_lm_ratio"),
+                Cell::text(""),
+            ],
+        );
     fig33.command = COMMAND.into();
     fig33.inputs = vec![INPUTS.into()];
 
-    let mut dist = Table::new("ch3.distribution", "§3.4.1: the fibre-length distribution", "All complete tracts of the model.", &["quantity", "model"]);
-    dist.row("shortest fibre (mm)", vec![Cell::graded("ch3.s3_4_1.fiber_length_range_min_mm")])
-        .row("longest fibre (mm)", vec![Cell::graded("ch3.s3_4_1.fiber_length_range_max_mm")])
-        .row("mode (mm)", vec![Cell::graded("ch3.s3_4_1.fiber_length_mode_mm")])
-        .row("mean ± SD, all tracts (mm)", vec![Cell::value("ch3.model.fiber_length_all_mean_mm", 2)])
-        .row("SD, all tracts (mm)", vec![Cell::value("ch3.model.fiber_length_all_sd_mm", 2)])
-        .row("complete tracts", vec![Cell::value("ch3.model.complete_tracts", 0)])
-        .row("parts after the cuts", vec![Cell::graded("ch3.s3_3_2.n_model_parts")]);
+    let mut dist = Table::new(
+        "ch3.distribution",
+        "§3.4.1: the fibre-length distribution",
+        "All complete tracts of the model.",
+        &["quantity", "model"],
+    );
+    dist.row(
+        "shortest fibre (mm)",
+        vec![Cell::graded("ch3.s3_4_1.fiber_length_range_min_mm")],
+    )
+    .row(
+        "longest fibre (mm)",
+        vec![Cell::graded("ch3.s3_4_1.fiber_length_range_max_mm")],
+    )
+    .row(
+        "mode (mm)",
+        vec![Cell::graded("ch3.s3_4_1.fiber_length_mode_mm")],
+    )
+    .row(
+        "mean ± SD, all tracts (mm)",
+        vec![Cell::value("ch3.model.fiber_length_all_mean_mm", 2)],
+    )
+    .row(
+        "SD, all tracts (mm)",
+        vec![Cell::value("ch3.model.fiber_length_all_sd_mm", 2)],
+    )
+    .row(
+        "complete tracts",
+        vec![Cell::value("ch3.model.complete_tracts", 0)],
+    )
+    .row(
+        "parts after the cuts",
+        vec![Cell::graded("ch3.s3_3_2.n_model_parts")],
+    );
     dist.command = COMMAND.into();
     dist.inputs = vec![INPUTS.into()];
 
-    let mut regions = Table::new("ch3.regions", "The three sampling regions (Figure 3.2B)", "Regional means of the complete tracts seeded in each box.", &["region", "tracts", "mean fibre length (mm)"]);
+    let mut regions = Table::new(
+        "ch3.regions",
+        "The three sampling regions (Figure 3.2B)",
+        "Regional means of the complete tracts seeded in each box.",
+        &["region", "tracts", "mean fibre length (mm)"],
+    );
     for name in ["proximal", "central", "distal"] {
-        regions.row(name, vec![Cell::value(format!("ch3.model.tracts_region_{name}"), 0), Cell::value(format!("ch3.model.fiber_length_region_{name}_mm"), 2)]);
+        regions.row(
+            name,
+            vec![
+                Cell::value(format!("ch3.model.tracts_region_{name}"), 0),
+                Cell::value(format!("ch3.model.fiber_length_region_{name}_mm"), 2),
+            ],
+        );
     }
     regions.command = COMMAND.into();
     regions.inputs = vec![INPUTS.into()];
@@ -342,21 +828,39 @@ fn tables(r: &Results) -> Vec<Table> {
     let mut conv = Table::new("ch3.convergence", "Mesh convergence", "The headline numbers at three mesh sizes (each factor multiplies the cell counts of [mesh]).", &["level", "factor", "tetrahedra", "fibre length (mm)", "fibre pennation (°)", "meshed volume (cm³)"]);
     for k in 0..r.convergence.len() {
         let p = format!("ch3.convergence.level{k}");
-        conv.row(&format!("{k}"), vec![
-            Cell::value(format!("{p}.scale"), 2),
-            Cell::value(format!("{p}.tets"), 0),
-            Cell::value(format!("{p}.fiber_length_mean_mm"), 3),
-            Cell::value(format!("{p}.pennation_fibres_deg"), 3),
-            Cell::value(format!("{p}.volume_mesh_cm3"), 3),
-        ]);
+        conv.row(
+            &format!("{k}"),
+            vec![
+                Cell::value(format!("{p}.scale"), 2),
+                Cell::value(format!("{p}.tets"), 0),
+                Cell::value(format!("{p}.fiber_length_mean_mm"), 3),
+                Cell::value(format!("{p}.pennation_fibres_deg"), 3),
+                Cell::value(format!("{p}.volume_mesh_cm3"), 3),
+            ],
+        );
     }
     conv.command = COMMAND.into();
     conv.inputs = vec![INPUTS.into()];
 
-    let mut sweep = Table::new("ch3.sweep", "The trade-off of §3.5: guide angle against fibre length and pennation", "Beyond the text: the guides turned about their mid-thickness lines.", &["guide angle (°)", "fibre length (mm)", "fibre pennation (°)"]);
+    let mut sweep = Table::new(
+        "ch3.sweep",
+        "The trade-off of §3.5: guide angle against fibre length and pennation",
+        "Beyond the text: the guides turned about their mid-thickness lines.",
+        &[
+            "guide angle (°)",
+            "fibre length (mm)",
+            "fibre pennation (°)",
+        ],
+    );
     for (angle, _) in &r.sweep {
         let p = format!("ch3.sweep.angle_{:02}", angle.round() as i64);
-        sweep.row(&format!("{angle}"), vec![Cell::value(format!("{p}.fiber_length_mean_mm"), 2), Cell::value(format!("{p}.pennation_fibres_deg"), 2)]);
+        sweep.row(
+            &format!("{angle}"),
+            vec![
+                Cell::value(format!("{p}.fiber_length_mean_mm"), 2),
+                Cell::value(format!("{p}.pennation_fibres_deg"), 2),
+            ],
+        );
     }
     sweep.command = COMMAND.into();
     sweep.inputs = vec![INPUTS.into()];
@@ -367,7 +871,8 @@ fn run(ctx: &Context) -> Result<ChapterReport, ChapterError> {
     let dir = ctx.chapter_dir(ENTRY.folder);
     let (inputs_path, inputs_text, inputs_hash) = read_chapter_file(&dir, "inputs.toml")?;
     let inputs: Inputs = crate::inputs::parse(&inputs_path, &inputs_text)?;
-    let (published_path, published_text, published_hash) = read_chapter_file(&dir, "published.toml")?;
+    let (published_path, published_text, published_hash) =
+        read_chapter_file(&dir, "published.toml")?;
     let published = Published::parse(&published_path, &published_text)?;
     let (_, narrative, narrative_hash) = read_chapter_file(&dir, "chapter.md.tera")?;
     let settings = serde_json::json!({

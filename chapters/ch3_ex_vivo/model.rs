@@ -181,7 +181,9 @@ pub const END_SNAP_MM: f64 = 0.05;
 
 fn end_label(solid: &Solid, e: &crate::tract::TractEnd) -> u32 {
     match e {
-        crate::tract::TractEnd::Surface { label, point } => solid.end_tendon(*label, *point, END_SNAP_MM),
+        crate::tract::TractEnd::Surface { label, point } => {
+            solid.end_tendon(*label, *point, END_SNAP_MM)
+        }
         _ => 0,
     }
 }
@@ -216,9 +218,17 @@ pub fn run(spec: &RunSpec) -> Result<RunResult, RunError> {
     );
     let mut mesh = hex.to_tets();
     mesh.label_faces(|c, n| solid.face_label(c, n));
-    let potential = crate::flow::solve_laplace(&mesh, &[(PROXIMAL_TENDON, 1.0), (DISTAL_TENDON, 0.0)], 1e-10)?;
+    let potential = crate::flow::solve_laplace(
+        &mesh,
+        &[(PROXIMAL_TENDON, 1.0), (DISTAL_TENDON, 0.0)],
+        1e-10,
+    )?;
     let field = FibreField::with_walls(&mesh, &potential.phi, &[PROXIMAL_TENDON, DISTAL_TENDON]);
-    let boxes = region_boxes(&solid, spec.region_length_fraction, spec.region_width_fraction);
+    let boxes = region_boxes(
+        &solid,
+        spec.region_length_fraction,
+        spec.region_width_fraction,
+    );
     let seeds: Vec<Vector3<f64>> = seeds(&solid, spec.seed_spacing_mm)
         .into_iter()
         .filter(|&p| field.locate(p).is_some())
@@ -228,7 +238,10 @@ pub fn run(spec: &RunSpec) -> Result<RunResult, RunError> {
         .iter()
         .zip(&tracts)
         .map(|(seed, t)| {
-            let end_labels = [end_label(&solid, &t.origin_end), end_label(&solid, &t.insertion_end)];
+            let end_labels = [
+                end_label(&solid, &t.origin_end),
+                end_label(&solid, &t.insertion_end),
+            ];
             let complete = end_labels == [PROXIMAL_TENDON, DISTAL_TENDON];
             let (length_mm, chord_angle_deg, mean_angle_deg) = measure(t);
             TractRecord {
@@ -304,7 +317,11 @@ pub struct Architecture {
 impl RunResult {
     /// Lengths of the complete tracts.
     pub fn complete_lengths(&self) -> Vec<f64> {
-        self.tracts.iter().filter(|t| t.complete).map(|t| t.length_mm).collect()
+        self.tracts
+            .iter()
+            .filter(|t| t.complete)
+            .map(|t| t.length_mm)
+            .collect()
     }
 
     pub fn architecture(&self, mode_bin_mm: f64) -> Architecture {
@@ -313,7 +330,11 @@ impl RunResult {
         let regional = |f: &dyn Fn(&TractRecord) -> f64| -> [f64; 3] {
             let mut out = [f64::NAN; 3];
             for (r, o) in out.iter_mut().enumerate() {
-                let vals: Vec<f64> = complete.iter().filter(|t| t.region == Some(r)).map(|t| f(t)).collect();
+                let vals: Vec<f64> = complete
+                    .iter()
+                    .filter(|t| t.region == Some(r))
+                    .map(|t| f(t))
+                    .collect();
                 *o = crate::arch::mean(&vals);
             }
             out
@@ -361,4 +382,3 @@ pub fn connected_components(mesh: &crate::mesh::TetMesh) -> usize {
     }
     count
 }
-

@@ -98,7 +98,12 @@ pub struct SolidSpec {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SolidError {
     #[error("guide at mid-thickness z = {mid_z:.2} mm with run {run:.2} mm reaches z = {end:.2} mm, outside the solid (0 to {length:.2} mm along the muscle, with room for the end tapers)")]
-    GuideOutside { mid_z: f64, run: f64, end: f64, length: f64 },
+    GuideOutside {
+        mid_z: f64,
+        run: f64,
+        end: f64,
+        length: f64,
+    },
     #[error("the guides overlap (their bands meet)")]
     GuidesOverlap,
     #[error("the sheared map folds over (1 − s·T/2·|b'| = {0:.3} ≤ 0.1): guides too flat for the solid's length")]
@@ -226,8 +231,14 @@ impl Solid {
     pub fn bands(&self) -> [(f64, f64); 2] {
         let g = self.spec.guides;
         [
-            (g.first_mid_z_mm - self.half_band, g.first_mid_z_mm + self.half_band),
-            (g.second_mid_z_mm - self.half_band, g.second_mid_z_mm + self.half_band),
+            (
+                g.first_mid_z_mm - self.half_band,
+                g.first_mid_z_mm + self.half_band,
+            ),
+            (
+                g.second_mid_z_mm - self.half_band,
+                g.second_mid_z_mm + self.half_band,
+            ),
         ]
     }
 
@@ -282,7 +293,10 @@ impl Solid {
         }
         let c = &self.spec;
         let in_width = p.x.abs() <= c.tendon_width_fraction * 0.5 * self.width_at(p.z) + snap_mm;
-        if in_width && (p.y - c.thickness_mm).abs() <= snap_mm && p.z >= c.muscle_length_mm - c.proximal_tendon_length_mm - snap_mm {
+        if in_width
+            && (p.y - c.thickness_mm).abs() <= snap_mm
+            && p.z >= c.muscle_length_mm - c.proximal_tendon_length_mm - snap_mm
+        {
             return PROXIMAL_TENDON;
         }
         if in_width && p.y.abs() <= snap_mm && p.z <= c.distal_tendon_length_mm + snap_mm {
@@ -292,11 +306,16 @@ impl Solid {
     }
 
     /// The label of a boundary face from its centroid and outward normal.
-    pub fn face_label(&self, centroid: nalgebra::Vector3<f64>, normal: nalgebra::Vector3<f64>) -> u32 {
+    pub fn face_label(
+        &self,
+        centroid: nalgebra::Vector3<f64>,
+        normal: nalgebra::Vector3<f64>,
+    ) -> u32 {
         let c = &self.spec;
         let t = c.thickness_mm;
         let tol = 1e-6 * t;
-        let in_tendon_width = centroid.x.abs() <= c.tendon_width_fraction * 0.5 * self.width_at(centroid.z);
+        let in_tendon_width =
+            centroid.x.abs() <= c.tendon_width_fraction * 0.5 * self.width_at(centroid.z);
         if normal.y > 0.99 && (centroid.y - t).abs() < tol {
             if centroid.z >= c.muscle_length_mm - c.proximal_tendon_length_mm && in_tendon_width {
                 return PROXIMAL_TENDON;
@@ -312,7 +331,10 @@ impl Solid {
         // A cut wall: its normal lies in the sagittal plane along ±(0, run, −T), perpendicular to
         // the cut's direction (0, T, run) (up to the outline's taper, which tilts it slightly in x).
         let g = nalgebra::Vector3::new(0.0, c.guides.run_mm, -c.thickness_mm).normalize();
-        if normal.dot(&g).abs() > 0.95 && centroid.z > 1e-6 && centroid.z < c.muscle_length_mm - 1e-6 {
+        if normal.dot(&g).abs() > 0.95
+            && centroid.z > 1e-6
+            && centroid.z < c.muscle_length_mm - 1e-6
+        {
             return GUIDE_WALL;
         }
         OUTER_SURFACE

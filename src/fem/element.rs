@@ -142,7 +142,13 @@ fn kinematics(
         }
         let jc_inv_t = jc.try_inverse().ok_or(Inverted { j })?.transpose();
         let grad_x = grads.iter().map(|g| jc_inv_t * g).collect();
-        out.push(Point { f, j, grad_x, dv: det0 * j * w, dv0: det0 * w });
+        out.push(Point {
+            f,
+            j,
+            grad_x,
+            dv: det0 * j * w,
+            dv0: det0 * w,
+        });
     }
     Ok(out)
 }
@@ -179,7 +185,11 @@ pub fn evaluate(
     let pts = kinematics(kind, xref, xcur)?;
     let three_field = kind == ElementKind::Hex8 && material.is_uncoupled();
     let mut force = DVector::zeros(3 * n);
-    let mut stiffness = if with_stiffness { DMatrix::zeros(3 * n, 3 * n) } else { DMatrix::zeros(0, 0) };
+    let mut stiffness = if with_stiffness {
+        DMatrix::zeros(3 * n, 3 * n)
+    } else {
+        DMatrix::zeros(0, 0)
+    };
     let mut stress_sum = Matrix3::zeros();
     let mut j_sum = 0.0;
 
@@ -197,7 +207,10 @@ pub fn evaluate(
     for p in &pts {
         let (sigma, c) = if three_field {
             let r = material.deviatoric(&p.f, fibre, activation);
-            (r.stress + Matrix3::identity() * p_bar, r.tangent + pressure_tangent(p_bar, 0.0))
+            (
+                r.stress + Matrix3::identity() * p_bar,
+                r.tangent + pressure_tangent(p_bar, 0.0),
+            )
         } else {
             let r = material.response(&p.f, fibre, activation);
             (r.stress, r.tangent)
@@ -215,7 +228,8 @@ pub fn evaluate(
                 let sga = sigma * p.grad_x[a];
                 for b in 0..n {
                     let geo = p.grad_x[b].dot(&sga);
-                    let kab = material_block(&p.grad_x[a], &c, &p.grad_x[b]) + Matrix3::identity() * geo;
+                    let kab =
+                        material_block(&p.grad_x[a], &c, &p.grad_x[b]) + Matrix3::identity() * geo;
                     for i in 0..3 {
                         for k in 0..3 {
                             stiffness[(3 * a + i, 3 * b + k)] += kab[(i, k)] * p.dv;
@@ -244,5 +258,10 @@ pub fn evaluate(
         }
     }
     let np = pts.len() as f64;
-    Ok(ElementResult { force, stiffness, stress: stress_sum / np, j: j_sum / np })
+    Ok(ElementResult {
+        force,
+        stiffness,
+        stress: stress_sum / np,
+        j: j_sum / np,
+    })
 }

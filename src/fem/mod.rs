@@ -27,7 +27,8 @@ pub use feb::{parse_feb, read_feb, FebFile, LogRequest, LogTarget};
 pub use logfile::{run_feb_file, FebRun, StepSummary};
 pub use material::{CoupledMaterial, DevMaterial, FiberExpPow, Material};
 pub use model::{
-    Control, ElementBlock, ElementKind, FixedBc, Interpolation, LoadCurve, Model, NodalLoad, Param, PrescribedBc,
+    Control, ElementBlock, ElementKind, FixedBc, Interpolation, LoadCurve, Model, NodalLoad, Param,
+    PrescribedBc,
 };
 pub use muscle::MuscleParams;
 pub use solver::{solve, IterationRecord, Solution, StepResult};
@@ -52,7 +53,10 @@ pub enum FemError {
     #[error("invalid model: {0}")]
     Model(String),
     /// The load stepping found no equilibrium path.
-    #[error("no convergence at step {step}, time {time} (dt {dt}): {reason}\n{}", format_history(history))]
+    #[error(
+        "no convergence at step {step}, time {time} (dt {dt}): {reason}\n{}",
+        format_history(history)
+    )]
     NoConvergence {
         /// The step that failed (1-based).
         step: usize,

@@ -135,7 +135,11 @@ fn activation_of(material: &Material, curve_values: &[f64]) -> f64 {
 impl<'m> Problem<'m> {
     fn new(model: &'m Model) -> Result<Self, FemError> {
         let nn = model.nodes.len();
-        let bad = |what: &str, i: usize| FemError::Model(format!("{what} refers to node {i}, but the model has {nn} nodes"));
+        let bad = |what: &str, i: usize| {
+            FemError::Model(format!(
+                "{what} refers to node {i}, but the model has {nn} nodes"
+            ))
+        };
         let mut dofs = vec![None; 3 * nn];
         for bc in &model.fixed {
             for &n in &bc.nodes {
@@ -151,7 +155,10 @@ impl<'m> Problem<'m> {
         }
         for (k, bc) in model.prescribed.iter().enumerate() {
             if bc.dof > 2 {
-                return Err(FemError::Model(format!("prescribed displacement {k} has dof {}, expected 0..2", bc.dof)));
+                return Err(FemError::Model(format!(
+                    "prescribed displacement {k} has dof {}, expected 0..2",
+                    bc.dof
+                )));
             }
             for &n in &bc.nodes {
                 if n >= nn {
@@ -203,24 +210,51 @@ impl<'m> Problem<'m> {
         let mut elems = Vec::new();
         for b in &model.blocks {
             if b.material >= model.materials.len() {
-                return Err(FemError::Model(format!("block {} uses material {} of {}", b.name, b.material, model.materials.len())));
+                return Err(FemError::Model(format!(
+                    "block {} uses material {} of {}",
+                    b.name,
+                    b.material,
+                    model.materials.len()
+                )));
             }
             if b.fibres.len() != b.connectivity.len() {
-                return Err(FemError::Model(format!("block {}: {} fibres for {} elements", b.name, b.fibres.len(), b.connectivity.len())));
+                return Err(FemError::Model(format!(
+                    "block {}: {} fibres for {} elements",
+                    b.name,
+                    b.fibres.len(),
+                    b.connectivity.len()
+                )));
             }
             for (c, f) in b.connectivity.iter().zip(&b.fibres) {
                 if c.len() != b.kind.nodes() {
-                    return Err(FemError::Model(format!("block {}: element with {} nodes, expected {}", b.name, c.len(), b.kind.nodes())));
+                    return Err(FemError::Model(format!(
+                        "block {}: element with {} nodes, expected {}",
+                        b.name,
+                        c.len(),
+                        b.kind.nodes()
+                    )));
                 }
                 if let Some(&n) = c.iter().find(|&&n| n >= nn) {
                     return Err(bad("an element", n));
                 }
                 let norm = f.norm();
                 let fibre = if norm > 0.0 { f / norm } else { Vector3::x() };
-                elems.push(Elem { kind: b.kind, material: b.material, nodes: c.clone(), fibre });
+                elems.push(Elem {
+                    kind: b.kind,
+                    material: b.material,
+                    nodes: c.clone(),
+                    fibre,
+                });
             }
         }
-        let mut p = Problem { model, dofs, n_eq, elems, system: None, last_factorisation: Factorisation::Llt };
+        let mut p = Problem {
+            model,
+            dofs,
+            n_eq,
+            elems,
+            system: None,
+            last_factorisation: Factorisation::Llt,
+        };
         if n_eq > 0 {
             let mut entries = Vec::new();
             for e in &p.elems {
@@ -257,7 +291,11 @@ impl<'m> Problem<'m> {
     fn assemble(&self, u: &[f64], du_p: Option<&[f64]>, t: f64) -> Result<Assembled, Failure> {
         let model = self.model;
         let cv = model.curve_values(t);
-        let acts: Vec<f64> = model.materials.iter().map(|m| activation_of(m, &cv)).collect();
+        let acts: Vec<f64> = model
+            .materials
+            .iter()
+            .map(|m| activation_of(m, &cv))
+            .collect();
         let nd = 3 * model.nodes.len();
         let mut out = Assembled {
             values: Vec::new(),
@@ -275,10 +313,20 @@ impl<'m> Problem<'m> {
                     let xcur: Vec<Vector3<f64>> = e
                         .nodes
                         .iter()
-                        .map(|&n| model.nodes[n] + Vector3::new(u[3 * n], u[3 * n + 1], u[3 * n + 2]))
+                        .map(|&n| {
+                            model.nodes[n] + Vector3::new(u[3 * n], u[3 * n + 1], u[3 * n + 2])
+                        })
                         .collect();
-                    evaluate(e.kind, &model.materials[e.material], &xref, &xcur, &e.fibre, acts[e.material], true)
-                        .map_err(|inv| Failure::Inverted(inv.j))
+                    evaluate(
+                        e.kind,
+                        &model.materials[e.material],
+                        &xref,
+                        &xcur,
+                        &e.fibre,
+                        acts[e.material],
+                        true,
+                    )
+                    .map_err(|inv| Failure::Inverted(inv.j))
                 })
                 .collect();
             for (e, r) in chunk.iter().zip(results) {
@@ -396,11 +444,22 @@ impl<'m> Problem<'m> {
             .dofs
             .iter()
             .enumerate()
-            .map(|(g, d)| if matches!(d, Dof::Prescribed(_)) { up_new[g] - u[g] } else { 0.0 })
+            .map(|(g, d)| {
+                if matches!(d, Dof::Prescribed(_)) {
+                    up_new[g] - u[g]
+                } else {
+                    0.0
+                }
+            })
             .collect();
         // Predictor at the old configuration.
         let a0 = self.assemble(u, Some(&du_p), t)?;
-        let r0: Vec<f64> = self.residual(&f_ext, &a0).iter().zip(&a0.predictor).map(|(r, p)| r - p).collect();
+        let r0: Vec<f64> = self
+            .residual(&f_ext, &a0)
+            .iter()
+            .zip(&a0.predictor)
+            .map(|(r, p)| r - p)
+            .collect();
         for (g, d) in self.dofs.iter().enumerate() {
             if matches!(d, Dof::Prescribed(_)) {
                 u[g] = up_new[g];
@@ -464,7 +523,10 @@ impl<'m> Problem<'m> {
             du = self.linear_solve(&a1.values, &r1)?;
             r_ref = r1;
         }
-        Err(Failure::Diverged(format!("no convergence in {} iterations", c.max_iter)))
+        Err(Failure::Diverged(format!(
+            "no convergence in {} iterations",
+            c.max_iter
+        )))
     }
 
     fn line_search(
@@ -503,7 +565,11 @@ impl<'m> Problem<'m> {
                     }
                     // One secant step of the line search, s ∈ [0.01, 1].
                     let a_sec = r0 - r1;
-                    let s_new = if a_sec != 0.0 { (s * r0 / a_sec).clamp(0.01, 1.0) } else { s };
+                    let s_new = if a_sec != 0.0 {
+                        (s * r0 / a_sec).clamp(0.01, 1.0)
+                    } else {
+                        s
+                    };
                     best = Some((s, a, r));
                     if (s_new - s).abs() < 1e-3 {
                         let (s, a, r) = best.take().expect("stored");
@@ -517,9 +583,18 @@ impl<'m> Problem<'m> {
         Err(Failure::Inverted(0.0))
     }
 
-    fn step_result(&self, step: usize, time: f64, u: &[f64], a: &Assembled, history: Vec<IterationRecord>) -> StepResult {
+    fn step_result(
+        &self,
+        step: usize,
+        time: f64,
+        u: &[f64],
+        a: &Assembled,
+        history: Vec<IterationRecord>,
+    ) -> StepResult {
         let nn = self.model.nodes.len();
-        let displacements = (0..nn).map(|n| Vector3::new(u[3 * n], u[3 * n + 1], u[3 * n + 2])).collect();
+        let displacements = (0..nn)
+            .map(|n| Vector3::new(u[3 * n], u[3 * n + 1], u[3 * n + 2]))
+            .collect();
         let reactions = (0..nn)
             .map(|n| {
                 Vector3::from_fn(|d, _| match self.dofs[3 * n + d] {
@@ -551,7 +626,9 @@ pub fn solve(model: &Model, on_step: &mut impl FnMut(&StepResult)) -> Result<Sol
     let mut p = Problem::new(model)?;
     let c = &model.control;
     if c.step_size <= 0.0 || c.time_steps == 0 {
-        return Err(FemError::Model("control needs time_steps > 0 and step_size > 0".into()));
+        return Err(FemError::Model(
+            "control needs time_steps > 0 and step_size > 0".into(),
+        ));
     }
     let nn = model.nodes.len();
     let ne = model.element_count();
@@ -568,8 +645,12 @@ pub fn solve(model: &Model, on_step: &mut impl FnMut(&StepResult)) -> Result<Sol
     });
     let t_end = model.end_time();
     let eps = 1e-10 * t_end.max(1.0);
-    let must_points: Vec<f64> = c.dtmax_curve.map(|k| model.curves[k].points.iter().map(|q| q.0).collect()).unwrap_or_default();
-    let (mut t, mut dt, mut step, mut retries, mut cutbacks) = (0.0, c.step_size, 0usize, 0usize, 0usize);
+    let must_points: Vec<f64> = c
+        .dtmax_curve
+        .map(|k| model.curves[k].points.iter().map(|q| q.0).collect())
+        .unwrap_or_default();
+    let (mut t, mut dt, mut step, mut retries, mut cutbacks) =
+        (0.0, c.step_size, 0usize, 0usize, 0usize);
     let mut last_increment: Option<(Vec<f64>, f64)> = None;
     while t < t_end - eps {
         let dtmax = match c.dtmax_curve {
@@ -587,11 +668,18 @@ pub fn solve(model: &Model, on_step: &mut impl FnMut(&StepResult)) -> Result<Sol
         }
         let saved = u.clone();
         let mut history = Vec::new();
-        let extrapolation: Option<Vec<f64>> =
-            last_increment.as_ref().map(|(d, h_prev)| d.iter().map(|x| x * h / h_prev).collect());
+        let extrapolation: Option<Vec<f64>> = last_increment
+            .as_ref()
+            .map(|(d, h_prev)| d.iter().map(|x| x * h / h_prev).collect());
         match p.newton(&mut u, t + h, extrapolation.as_deref(), &mut history) {
             Ok(a) => {
-                last_increment = Some((u.iter().zip(&saved).map(|(a, b)| a - b).collect::<Vec<f64>>(), h));
+                last_increment = Some((
+                    u.iter()
+                        .zip(&saved)
+                        .map(|(a, b)| a - b)
+                        .collect::<Vec<f64>>(),
+                    h,
+                ));
                 t += h;
                 step += 1;
                 retries = 0;
@@ -602,7 +690,9 @@ pub fn solve(model: &Model, on_step: &mut impl FnMut(&StepResult)) -> Result<Sol
                 let dtmax = if dtmax > 0.0 { dtmax } else { f64::INFINITY };
                 let scale = (c.opt_iter as f64 / niter as f64).sqrt();
                 if scale >= 1.0 {
-                    dt = (dt + (dtmax.min(5.0 * c.step_size) - dt).max(0.0) * (scale - 1.0).min(0.2)).min(dtmax);
+                    dt = (dt
+                        + (dtmax.min(5.0 * c.step_size) - dt).max(0.0) * (scale - 1.0).min(0.2))
+                    .min(dtmax);
                 } else {
                     dt = (dt - (dt - c.dtmin) * (1.0 - scale)).max(c.dtmin);
                 }
@@ -616,7 +706,13 @@ pub fn solve(model: &Model, on_step: &mut impl FnMut(&StepResult)) -> Result<Sol
                 retries += 1;
                 cutbacks += 1;
                 if retries > c.max_retries || h * c.cutback < c.dtmin * (1.0 - 1e-9) {
-                    return Err(FemError::NoConvergence { step: step + 1, time: t + h, dt: h, reason, history });
+                    return Err(FemError::NoConvergence {
+                        step: step + 1,
+                        time: t + h,
+                        dt: h,
+                        reason,
+                        history,
+                    });
                 }
                 dt = h * c.cutback;
             }
@@ -625,7 +721,9 @@ pub fn solve(model: &Model, on_step: &mut impl FnMut(&StepResult)) -> Result<Sol
     let norm = p.free_norm2(&u).sqrt();
     Ok(Solution {
         steps: step,
-        displacements: (0..nn).map(|n| Vector3::new(u[3 * n], u[3 * n + 1], u[3 * n + 2])).collect(),
+        displacements: (0..nn)
+            .map(|n| Vector3::new(u[3 * n], u[3 * n + 1], u[3 * n + 2]))
+            .collect(),
         norm,
         cutbacks,
     })

@@ -31,17 +31,31 @@ pub struct SparseSystem {
 
 impl std::fmt::Debug for SparseSystem {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "SparseSystem(n = {}, nnz = {})", self.n, self.symbolic.compute_nnz())
+        write!(
+            f,
+            "SparseSystem(n = {}, nnz = {})",
+            self.n,
+            self.symbolic.compute_nnz()
+        )
     }
 }
 
 impl SparseSystem {
     /// Pattern from the (row, column) list, in the order values will be supplied.
     pub fn new(n: usize, entries: &[(usize, usize)]) -> Result<Self, String> {
-        let pairs: Vec<Pair<usize, usize>> = entries.iter().map(|&(row, col)| Pair { row, col }).collect();
-        let (symbolic, argsort) =
-            SymbolicSparseColMat::try_new_from_indices(n, n, &pairs).map_err(|e| format!("{e:?}"))?;
-        Ok(SparseSystem { n, symbolic, argsort, llt: None, lu: None })
+        let pairs: Vec<Pair<usize, usize>> = entries
+            .iter()
+            .map(|&(row, col)| Pair { row, col })
+            .collect();
+        let (symbolic, argsort) = SymbolicSparseColMat::try_new_from_indices(n, n, &pairs)
+            .map_err(|e| format!("{e:?}"))?;
+        Ok(SparseSystem {
+            n,
+            symbolic,
+            argsort,
+            llt: None,
+            lu: None,
+        })
     }
 
     /// Number of unknowns.
@@ -56,15 +70,22 @@ impl SparseSystem {
 
     /// The matrix for values given in the order of the pattern's entries.
     pub fn matrix(&self, values: &[f64]) -> Result<SparseColMat<usize, f64>, String> {
-        SparseColMat::new_from_argsort(self.symbolic.clone(), &self.argsort, values).map_err(|e| format!("{e:?}"))
+        SparseColMat::new_from_argsort(self.symbolic.clone(), &self.argsort, values)
+            .map_err(|e| format!("{e:?}"))
     }
 
     /// Solves `K x = b` (Cholesky first, LU if `K` is not positive definite).
-    pub fn solve(&mut self, values: &[f64], rhs: &[f64]) -> Result<(Vec<f64>, Factorisation), String> {
+    pub fn solve(
+        &mut self,
+        values: &[f64],
+        rhs: &[f64],
+    ) -> Result<(Vec<f64>, Factorisation), String> {
         let k = self.matrix(values)?;
         let mut x = Mat::from_fn(self.n, 1, |i, _| rhs[i]);
         if self.llt.is_none() {
-            self.llt = Some(SymbolicLlt::try_new(k.symbolic(), Side::Lower).map_err(|e| format!("{e:?}"))?);
+            self.llt = Some(
+                SymbolicLlt::try_new(k.symbolic(), Side::Lower).map_err(|e| format!("{e:?}"))?,
+            );
         }
         let sym = self.llt.clone().expect("symbolic Cholesky present");
         if let Ok(llt) = Llt::try_new_with_symbolic(sym, k.as_ref(), Side::Lower) {
@@ -75,7 +96,8 @@ impl SparseSystem {
             self.lu = Some(SymbolicLu::try_new(k.symbolic()).map_err(|e| format!("{e:?}"))?);
         }
         let sym = self.lu.clone().expect("symbolic LU present");
-        let lu = Lu::try_new_with_symbolic(sym, k.as_ref()).map_err(|e| format!("singular stiffness: {e:?}"))?;
+        let lu = Lu::try_new_with_symbolic(sym, k.as_ref())
+            .map_err(|e| format!("singular stiffness: {e:?}"))?;
         lu.solve_in_place_with_conj(Conj::No, x.as_mut());
         let out: Vec<f64> = (0..self.n).map(|i| x[(i, 0)]).collect();
         if out.iter().any(|v| !v.is_finite()) {

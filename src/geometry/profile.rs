@@ -89,7 +89,11 @@ impl Profile {
         if s >= self.s[n - 1] {
             return self.f[n - 1];
         }
-        let i = self.s.partition_point(|&x| x <= s).saturating_sub(1).min(n - 2);
+        let i = self
+            .s
+            .partition_point(|&x| x <= s)
+            .saturating_sub(1)
+            .min(n - 2);
         let h = self.s[i + 1] - self.s[i];
         let t = (s - self.s[i]) / h;
         let (t2, t3) = (t * t, t * t * t);
@@ -198,7 +202,10 @@ mod tests {
 
     #[test]
     fn rejects_bad_control_points() {
-        assert_eq!(Profile::new(&[(0.0, 1.0)]), Err(ProfileError::TooFewPoints(1)));
+        assert_eq!(
+            Profile::new(&[(0.0, 1.0)]),
+            Err(ProfileError::TooFewPoints(1))
+        );
         assert_eq!(
             Profile::new(&[(0.0, 1.0), (0.0, 2.0)]),
             Err(ProfileError::NotIncreasing(1))

@@ -81,7 +81,10 @@ pub fn grade(number: &PublishedNumber, reproduced: Option<f64>) -> Verdict {
                 let why = if deviation.abs() <= half_unit {
                     "an input, used as printed".to_string()
                 } else {
-                    format!("an input, used as {r} (printed {p}); {}", number.why.clone().unwrap_or_default())
+                    format!(
+                        "an input, used as {r} (printed {p}); {}",
+                        number.why.clone().unwrap_or_default()
+                    )
                 };
                 return Verdict {
                     deviation: Some(deviation),
@@ -90,7 +93,10 @@ pub fn grade(number: &PublishedNumber, reproduced: Option<f64>) -> Verdict {
                 };
             }
             let (grade, why) = if deviation.abs() <= half_unit {
-                (Grade::Reproduced, "within the printed precision".to_string())
+                (
+                    Grade::Reproduced,
+                    "within the printed precision".to_string(),
+                )
             } else if number.sd.is_some_and(|sd| deviation.abs() <= sd) {
                 (Grade::Reproduced, "within the printed SD".to_string())
             } else if let Some(a) = number

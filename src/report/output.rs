@@ -32,7 +32,11 @@ impl Staging {
     }
 
     /// Stages `bytes` as `relative` (for example `report/index.html`).
-    pub fn write(&mut self, relative: impl AsRef<Path>, bytes: impl AsRef<[u8]>) -> std::io::Result<()> {
+    pub fn write(
+        &mut self,
+        relative: impl AsRef<Path>,
+        bytes: impl AsRef<[u8]>,
+    ) -> std::io::Result<()> {
         let relative = relative.as_ref().to_path_buf();
         let path = self.staging.join(&relative);
         if let Some(parent) = path.parent() {

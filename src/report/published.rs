@@ -86,15 +86,27 @@ impl Published {
     /// Parses `published.toml` text; errors name the file and the key.
     pub fn parse(file: &Path, text: &str) -> Result<Published, InputError> {
         let p: Published = toml::from_str(text).map_err(|e| {
-            InputError::new(file, "number", format!("a list of printed numbers: {}", e.message()))
+            InputError::new(
+                file,
+                "number",
+                format!("a list of printed numbers: {}", e.message()),
+            )
         })?;
         for (i, n) in p.number.iter().enumerate() {
             let key = |k: &str| format!("number[{i}] ({}).{k}", n.id);
             if matches!(n.role, Role::Result | Role::Input) && n.quantity.is_none() {
-                return Err(InputError::new(file, key("quantity"), "the name of the emitted quantity"));
+                return Err(InputError::new(
+                    file,
+                    key("quantity"),
+                    "the name of the emitted quantity",
+                ));
             }
             if n.role == Role::Context && n.why.is_none() {
-                return Err(InputError::new(file, key("why"), "the reason nothing computes it"));
+                return Err(InputError::new(
+                    file,
+                    key("why"),
+                    "the reason nothing computes it",
+                ));
             }
             if n.role != Role::Context && n.value().is_none() {
                 return Err(InputError::new(file, key("printed"), "a number"));

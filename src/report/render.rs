@@ -83,11 +83,7 @@ fn tera() -> tera::Tera {
     t
 }
 
-fn render_one(
-    name: &str,
-    template: &str,
-    context: &tera::Context,
-) -> Result<String, RenderError> {
+fn render_one(name: &str, template: &str, context: &tera::Context) -> Result<String, RenderError> {
     let mut t = tera();
     t.add_raw_template(name, template)
         .and_then(|_| t.render(name, context))
@@ -123,7 +119,10 @@ fn number_rows(ch: &ChapterReport, summary: &mut GradeSummary) -> Vec<NumberRow>
                     Some(sd) => format!("{} ± {sd}", n.printed),
                     None => n.printed.clone(),
                 },
-                reproduced: v.reproduced.map(|r| fixed(r, d)).unwrap_or_else(|| "—".into()),
+                reproduced: v
+                    .reproduced
+                    .map(|r| fixed(r, d))
+                    .unwrap_or_else(|| "—".into()),
                 deviation: v
                     .deviation
                     .map(|x| format!("{}{}", if x >= 0.0 { "+" } else { "" }, fixed(x, d)))
@@ -144,7 +143,11 @@ fn number_rows(ch: &ChapterReport, summary: &mut GradeSummary) -> Vec<NumberRow>
 fn render_chapter(ch: &ChapterReport) -> Result<RenderedChapter, RenderError> {
     let mut ctx = tera::Context::new();
     ctx.insert("v", &values(ch));
-    let narrative_md = render_one(&format!("{}/chapter.md", ch.id), &ch.narrative_template, &ctx)?;
+    let narrative_md = render_one(
+        &format!("{}/chapter.md", ch.id),
+        &ch.narrative_template,
+        &ctx,
+    )?;
     let mut summary = GradeSummary::default();
     let numbers = number_rows(ch, &mut summary);
     let tables: Vec<RenderedTable> = ch
@@ -203,7 +206,10 @@ pub fn render(chapters: &[ChapterReport]) -> Result<BTreeMap<String, Vec<u8>>, R
     for (ch, r) in chapters.iter().zip(&rendered) {
         for f in &ch.figures {
             files.insert(format!("figures/{}.svg", f.id), f.svg.clone().into_bytes());
-            files.insert(format!("figures/{}.csv", f.id), f.series_csv.clone().into_bytes());
+            files.insert(
+                format!("figures/{}.csv", f.id),
+                f.series_csv.clone().into_bytes(),
+            );
             if let Some(png) = &f.png {
                 files.insert(format!("figures/{}.png", f.id), png.clone());
             }
@@ -222,7 +228,10 @@ pub fn render(chapters: &[ChapterReport]) -> Result<BTreeMap<String, Vec<u8>>, R
         "report/index.html".into(),
         render_one("report.html", REPORT_HTML, &c)?.into_bytes(),
     );
-    files.insert("report/results.json".into(), results_json(chapters).into_bytes());
+    files.insert(
+        "report/results.json".into(),
+        results_json(chapters).into_bytes(),
+    );
     let manifest = manifest_json(chapters, &files);
     files.insert("report/manifest.json".into(), manifest.into_bytes());
     Ok(files)
@@ -234,7 +243,10 @@ pub fn results_json(chapters: &[ChapterReport]) -> String {
     for ch in chapters {
         for q in ch.registry.iter() {
             let numbers: Vec<_> = ch.published.for_quantity(&q.name).collect();
-            let first = numbers.iter().find(|n| n.role == Role::Result).or(numbers.first());
+            let first = numbers
+                .iter()
+                .find(|n| n.role == Role::Result)
+                .or(numbers.first());
             let verdict = first.map(|n| grade(n, Some(q.value)));
             out.insert(
                 q.name.clone(),
@@ -274,7 +286,8 @@ fn manifest_json(chapters: &[ChapterReport], files: &BTreeMap<String, Vec<u8>>) 
             )
         })
         .collect();
-    let outputs: BTreeMap<&String, String> = files.iter().map(|(k, v)| (k, sha256_hex(v))).collect();
+    let outputs: BTreeMap<&String, String> =
+        files.iter().map(|(k, v)| (k, sha256_hex(v))).collect();
     let m = json!({
         "program": "fascicle",
         "version": env!("CARGO_PKG_VERSION"),

@@ -13,9 +13,14 @@ use serde::Serialize;
 pub enum Cell {
     Text(String),
     /// The printed number with this reference id, against the quantity it is keyed to.
-    Graded { id: String },
+    Graded {
+        id: String,
+    },
     /// A reproduced quantity with no printed counterpart (shown with `decimals`).
-    Value { quantity: String, decimals: usize },
+    Value {
+        quantity: String,
+        decimals: usize,
+    },
 }
 
 impl Cell {
@@ -174,7 +179,11 @@ fn rendered_verdict(v: &Verdict, decimals: usize, printed: &str, sd: &Option<f64
             if d >= 0.0 { "+" } else { "" },
             fixed(100.0 * d / p.abs(), 1)
         )),
-        (Some(d), _) => Some(format!("{}{}", if d >= 0.0 { "+" } else { "" }, fixed(d, decimals))),
+        (Some(d), _) => Some(format!(
+            "{}{}",
+            if d >= 0.0 { "+" } else { "" },
+            fixed(d, decimals)
+        )),
         _ => None,
     };
     RenderedCell {
