@@ -70,10 +70,16 @@ pub fn select(chapters: &[String]) -> Result<Vec<&'static ChapterEntry>, BuildEr
         .collect()
 }
 
-/// Runs the chapters and returns their reports and per-chapter seconds.
-pub fn run_chapters(
-    opts: &BuildOptions,
-) -> Result<(Vec<ChapterReport>, Vec<(String, f64)>, Vec<String>), BuildError> {
+/// What running the chapters gave: their reports, the seconds each took, and the cache's log.
+#[derive(Debug)]
+pub struct ChapterRun {
+    pub reports: Vec<ChapterReport>,
+    pub seconds: Vec<(String, f64)>,
+    pub cache_log: Vec<String>,
+}
+
+/// Runs the chapters.
+pub fn run_chapters(opts: &BuildOptions) -> Result<ChapterRun, BuildError> {
     let entries = select(&opts.chapters)?;
     let cache = if opts.use_cache {
         Cache::new(opts.out_dir.join(".fascicle-cache"))
