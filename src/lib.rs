@@ -8,8 +8,10 @@
 //! (+ proximal).
 
 pub mod arch;
+pub mod bmode;
 pub mod cache;
 pub mod chapter;
+pub mod curvature;
 pub mod fem;
 pub mod flow;
 pub mod geometry;
