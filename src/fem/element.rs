@@ -19,7 +19,7 @@
 //! An element with `J ≤ 0` at a point is reported as inverted (the solver then cuts the step).
 use super::material::{pressure_tangent, volumetric, Material};
 use super::model::ElementKind;
-use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
 /// What one element contributes at the current configuration.
 #[derive(Debug, Clone)]
@@ -147,11 +147,15 @@ fn kinematics(
     Ok(out)
 }
 
-/// `Bᵀ c B` block for the node pair (a, b): `K_ab[i][k] = Σ_jl ∇_j N_a c_ijkl ∇_l N_b`.
-fn material_block(ga: &Vector3<f64>, c: &Matrix6<f64>, gb: &Vector3<f64>) -> Matrix3<f64> {
-    let ba = b_matrix(ga);
-    let bb = b_matrix(gb);
-    ba.transpose() * c * bb
+/// `Bᵀ (c B_b)` for the node pair (a, b), `K_ab[i][k] = Σ_jl ∇_j N_a c_ijkl ∇_l N_b`, with
+/// `cb = c B_b` precomputed per node; `B_aᵀ` has three nonzeros per row.
+fn material_block(ga: &Vector3<f64>, cb: &nalgebra::Matrix6x3<f64>) -> Matrix3<f64> {
+    let (x, y, z) = (ga.x, ga.y, ga.z);
+    Matrix3::from_fn(|i, k| match i {
+        0 => x * cb[(0, k)] + y * cb[(3, k)] + z * cb[(5, k)],
+        1 => y * cb[(1, k)] + x * cb[(3, k)] + z * cb[(4, k)],
+        _ => z * cb[(2, k)] + y * cb[(4, k)] + x * cb[(5, k)],
+    })
 }
 
 fn b_matrix(g: &Vector3<f64>) -> nalgebra::Matrix6x3<f64> {
@@ -211,11 +215,12 @@ pub fn evaluate(
             }
         }
         if with_stiffness {
+            let cb: Vec<nalgebra::Matrix6x3<f64>> = p.grad_x.iter().map(|g| c * b_matrix(g)).collect();
             for a in 0..n {
                 let sga = sigma * p.grad_x[a];
                 for b in 0..n {
                     let geo = p.grad_x[b].dot(&sga);
-                    let kab = material_block(&p.grad_x[a], &c, &p.grad_x[b]) + Matrix3::identity() * geo;
+                    let kab = material_block(&p.grad_x[a], &cb[b]) + Matrix3::identity() * geo;
                     for i in 0..3 {
                         for k in 0..3 {
                             stiffness[(3 * a + i, 3 * b + k)] += kab[(i, k)] * p.dv;

@@ -18,6 +18,7 @@ pub mod material;
 pub mod model;
 pub mod muscle;
 pub mod solver;
+pub mod slab;
 pub mod sparse;
 pub mod tensor;
 pub mod writer;
@@ -30,7 +31,7 @@ pub use model::{
     Control, ElementBlock, ElementKind, FixedBc, Interpolation, LoadCurve, Model, NodalLoad, Param, PrescribedBc,
 };
 pub use muscle::MuscleParams;
-pub use solver::{solve, IterationRecord, Solution, StepResult};
+pub use solver::{linearize, solve, IterationRecord, Linearization, Solution, StepResult};
 pub use writer::{write_feb, write_vtu};
 
 /// Errors of the finite-element core.

@@ -545,6 +545,33 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
+/// The linearised system at one state, for benchmarks and diagnostics: the stiffness `K_ff` on
+/// its fixed pattern and the residual `R_f = f_ext − f_int` over the free dofs.
+pub struct Linearization {
+    /// Pattern and reusable factorisations.
+    pub system: SparseSystem,
+    /// Stiffness values in pattern order.
+    pub values: Vec<f64>,
+    /// Residual over the free dofs.
+    pub residual: Vec<f64>,
+}
+
+/// Assembles `K_ff` and `R_f` at nodal displacements `u` and time `t` (one assembly, no solve).
+pub fn linearize(model: &Model, u: &[Vector3<f64>], t: f64) -> Result<Linearization, FemError> {
+    let p = Problem::new(model)?;
+    let flat: Vec<f64> = u.iter().flat_map(|v| [v.x, v.y, v.z]).collect();
+    if flat.len() != 3 * model.nodes.len() {
+        return Err(FemError::Model(format!("{} displacements for {} nodes", u.len(), model.nodes.len())));
+    }
+    let a = p.assemble(&flat, None, t).map_err(|f| match f {
+        Failure::Inverted(j) => FemError::Model(format!("inverted element (J = {j:.3e})")),
+        Failure::Diverged(m) => FemError::Model(m),
+    })?;
+    let residual = p.residual(&p.external(t), &a);
+    let system = p.system.ok_or_else(|| FemError::Model("the model has no free dofs".into()))?;
+    Ok(Linearization { system, values: a.values, residual })
+}
+
 /// Solves the quasi-static problem, calling `on_step` with the initial state (step 0, zero
 /// stress and `J = 1`, as FEBio logs it) and every converged step.
 pub fn solve(model: &Model, on_step: &mut impl FnMut(&StepResult)) -> Result<Solution, FemError> {
