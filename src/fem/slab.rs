@@ -66,7 +66,7 @@ impl Default for SlabParams {
 /// Builds the slab model. Blocks: 0 muscle, 1 deep aponeurosis, 2 superficial aponeurosis. Node
 /// sets: `proximal` (fixed), `distal` (displaced).
 pub fn pennate_slab(p: &SlabParams) -> Model {
-    let [nx, ny, nz] = p.cells;
+    let [nx, ny, _] = p.cells;
     let mesh = block_mesh(p.cells, p.size_mm, p.kind);
     let per_cell = match p.kind {
         ElementKind::Tet4 => 6,

@@ -46,7 +46,7 @@ pub struct IterationRecord {
     /// Line-search factor s.
     pub line_search: f64,
     /// Whether the stiffness that gave this iteration's direction was not positive definite
-    /// (solved by LU instead of Cholesky): a sign of instability near this state.
+    /// (solved by LBLᵀ or LU instead of Cholesky): a sign of instability near this state.
     pub indefinite: bool,
 }
 
@@ -411,7 +411,7 @@ impl<'m> Problem<'m> {
         }
         let norm_ri = dot(&r0, &r0);
         let mut du = self.linear_solve(&a0.values, &r0)?;
-        if self.last_factorisation == Factorisation::Lu {
+        if self.last_factorisation != Factorisation::Llt {
             if let Some(ex) = extrapolation {
                 for (g, d) in self.dofs.iter().enumerate() {
                     if let Dof::Free(q) = d {
@@ -427,7 +427,7 @@ impl<'m> Problem<'m> {
             increment_norm2: dot(&du, &du),
             energy: norm_ei,
             line_search: 0.0,
-            indefinite: self.last_factorisation == Factorisation::Lu,
+            indefinite: self.last_factorisation != Factorisation::Llt,
         });
         let mut r_ref = r0;
         let mut polish = 0;
@@ -446,7 +446,7 @@ impl<'m> Problem<'m> {
                 increment_norm2: norm_u,
                 energy: norm_e1,
                 line_search: s,
-                indefinite: self.last_factorisation == Factorisation::Lu,
+                indefinite: self.last_factorisation != Factorisation::Llt,
             });
             if !norm_r1.is_finite() {
                 return Err(Failure::Diverged("residual is not finite".into()));

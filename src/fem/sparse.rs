@@ -5,8 +5,11 @@
 //! duplicate entries); each Newton iteration only refills the values in element order
 //! (`SparseColMat::new_from_argsort`). The symbolic Cholesky factorisation (AMD ordering,
 //! supernodal) is computed once and reused; when `K_ff` is not positive definite (near an
-//! instability) the solve falls back to sparse LU with its own reused symbolic factorisation.
+//! instability) the same symbolic structure serves a symmetric indefinite `LBLᵀ` factorisation
+//! (Bunch–Kaufman pivoting within supernodes), and sparse LU is the last resort.
+use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::solvers::SolveCore;
+use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, SymbolicCholesky};
 use faer::sparse::linalg::solvers::{Llt, Lu, SymbolicLlt, SymbolicLu};
 use faer::sparse::{Argsort, Pair, SparseColMat, SymbolicSparseColMat};
 use faer::{Conj, Mat, Side};
@@ -16,7 +19,9 @@ use faer::{Conj, Mat, Side};
 pub enum Factorisation {
     /// Sparse Cholesky (positive definite).
     Llt,
-    /// Sparse LU (fallback for an indefinite stiffness).
+    /// Symmetric indefinite `LBLᵀ` (fallback for an indefinite stiffness).
+    Lblt,
+    /// Sparse LU (last resort).
     Lu,
 }
 
@@ -26,6 +31,7 @@ pub struct SparseSystem {
     symbolic: SymbolicSparseColMat<usize>,
     argsort: Argsort<usize>,
     llt: Option<SymbolicLlt<usize>>,
+    lblt: Option<SymbolicCholesky<usize>>,
     lu: Option<SymbolicLu<usize>>,
 }
 
@@ -35,13 +41,26 @@ impl std::fmt::Debug for SparseSystem {
     }
 }
 
+/// `K x` for a matrix stored in full (both triangles).
+fn matvec(k: &SparseColMat<usize, f64>, x: &[f64]) -> Vec<f64> {
+    let mut y = vec![0.0; k.nrows()];
+    let sym = k.symbolic();
+    let (cp, ri, val) = (sym.col_ptr(), sym.row_idx(), k.val());
+    for j in 0..k.ncols() {
+        for p in cp[j]..cp[j + 1] {
+            y[ri[p]] += val[p] * x[j];
+        }
+    }
+    y
+}
+
 impl SparseSystem {
     /// Pattern from the (row, column) list, in the order values will be supplied.
     pub fn new(n: usize, entries: &[(usize, usize)]) -> Result<Self, String> {
         let pairs: Vec<Pair<usize, usize>> = entries.iter().map(|&(row, col)| Pair { row, col }).collect();
         let (symbolic, argsort) =
             SymbolicSparseColMat::try_new_from_indices(n, n, &pairs).map_err(|e| format!("{e:?}"))?;
-        Ok(SparseSystem { n, symbolic, argsort, llt: None, lu: None })
+        Ok(SparseSystem { n, symbolic, argsort, llt: None, lblt: None, lu: None })
     }
 
     /// Number of unknowns.
@@ -71,6 +90,9 @@ impl SparseSystem {
             llt.solve_in_place_with_conj(Conj::No, x.as_mut());
             return Ok(((0..self.n).map(|i| x[(i, 0)]).collect(), Factorisation::Llt));
         }
+        if let Some(x) = self.solve_lblt(&k, rhs)? {
+            return Ok((x, Factorisation::Lblt));
+        }
         if self.lu.is_none() {
             self.lu = Some(SymbolicLu::try_new(k.symbolic()).map_err(|e| format!("{e:?}"))?);
         }
@@ -82,5 +104,45 @@ impl SparseSystem {
             return Err("singular stiffness: LU solution not finite".into());
         }
         Ok((out, Factorisation::Lu))
+    }
+
+    /// Symmetric indefinite solve; `None` if the factors give a non-finite answer.
+    fn solve_lblt(&mut self, k: &SparseColMat<usize, f64>, rhs: &[f64]) -> Result<Option<Vec<f64>>, String> {
+        if self.lblt.is_none() {
+            self.lblt = Some(
+                factorize_symbolic_cholesky(k.symbolic(), Side::Lower, Default::default(), Default::default())
+                    .map_err(|e| format!("{e:?}"))?,
+            );
+        }
+        let sym = self.lblt.as_ref().expect("symbolic LBLT present");
+        let n = self.n;
+        let par = faer::get_global_parallelism();
+        let mut l_values = vec![0.0; sym.len_val()];
+        let mut subdiag = vec![0.0; n];
+        let mut perm_fwd = vec![0usize; n];
+        let mut perm_inv = vec![0usize; n];
+        let mut mem = MemBuffer::try_new(sym.factorize_numeric_intranode_lblt_scratch::<f64>(par, Default::default()))
+            .map_err(|e| format!("{e:?}"))?;
+        let lblt = sym.factorize_numeric_intranode_lblt(
+            &mut l_values,
+            &mut subdiag,
+            &mut perm_fwd,
+            &mut perm_inv,
+            k.as_ref(),
+            Side::Lower,
+            par,
+            MemStack::new(&mut mem),
+            Default::default(),
+        );
+        let mut x = Mat::from_fn(n, 1, |i, _| rhs[i]);
+        let mut smem = MemBuffer::try_new(sym.solve_in_place_scratch::<f64>(1, par)).map_err(|e| format!("{e:?}"))?;
+        lblt.solve_in_place_with_conj(Conj::No, x.as_mut(), par, MemStack::new(&mut smem));
+        let out: Vec<f64> = (0..n).map(|i| x[(i, 0)]).collect();
+        // Pivoting only within supernodes can lose accuracy: accept the answer only if its
+        // relative residual is small.
+        let kx = matvec(k, &out);
+        let err: f64 = kx.iter().zip(rhs).map(|(a, b)| (a - b) * (a - b)).sum::<f64>().sqrt();
+        let scale: f64 = rhs.iter().map(|b| b * b).sum::<f64>().sqrt();
+        Ok((out.iter().all(|v| v.is_finite()) && err <= 1e-8 * scale.max(f64::MIN_POSITIVE)).then_some(out))
     }
 }
