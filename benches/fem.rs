@@ -2,18 +2,24 @@
 //! solve on unit-block HEX8 meshes of the muscle material (three-field), ~10k and ~50k dofs.
 use fascicle::fem::block::block_mesh;
 use fascicle::fem::material::{DevMaterial, Material};
-use fascicle::fem::{linearize, ElementBlock, ElementKind, FixedBc, LoadCurve, Model, MuscleParams, Param};
+use fascicle::fem::{
+    linearize, ElementBlock, ElementKind, FixedBc, LoadCurve, Model, MuscleParams, Param,
+};
 use nalgebra::Vector3;
 
 fn main() {
     divan::main();
 }
 
-/// A unit block of `n³` HEX8 (3(n+1)³ dofs), base fixed, activated muscle.
-fn block(n: usize) -> (Model, Vec<Vector3<f64>>) {
+/// A unit block of `n³` HEX8 (3(n+1)³ dofs), base fixed, muscle; `active` gives activation 0.5
+/// and a deformed state (indefinite stiffness: LBLᵀ), otherwise the reference state (Cholesky).
+fn block(n: usize, active: bool) -> (Model, Vec<Vector3<f64>>) {
     let mesh = block_mesh([n, n, n], Vector3::new(1.0, 1.0, 1.0), ElementKind::Hex8);
     let ne = mesh.elements.len();
-    let muscle = MuscleParams { activation: Param::constant(0.5), ..MuscleParams::dissertation() };
+    let muscle = MuscleParams {
+        activation: Param::constant(if active { 0.5 } else { 0.0 }),
+        ..MuscleParams::dissertation()
+    };
     let mut model = Model {
         nodes: mesh.nodes.clone(),
         blocks: vec![ElementBlock {
@@ -23,28 +29,61 @@ fn block(n: usize) -> (Model, Vec<Vector3<f64>>) {
             connectivity: mesh.elements.clone(),
             fibres: vec![Vector3::new(0.0, 0.3, 1.0).normalize(); ne],
         }],
-        materials: vec![Material::Uncoupled { k: 10.0, parts: vec![DevMaterial::Muscle(muscle)] }],
+        materials: vec![Material::Uncoupled {
+            k: 10.0,
+            parts: vec![DevMaterial::Muscle(muscle)],
+        }],
         material_names: vec!["muscle".into()],
         curves: vec![LoadCurve::linear(vec![(0.0, 0.0), (1.0, 1.0)])],
         ..Model::default()
     };
-    model.fixed.push(FixedBc { nodes: mesh.nodes_on(2, 0.0), dofs: [true; 3] });
+    model.fixed.push(FixedBc {
+        nodes: mesh.nodes_on(2, 0.0),
+        dofs: [true; 3],
+    });
     // A smooth non-trivial deformation to evaluate at.
-    let u = mesh.nodes.iter().map(|x| Vector3::new(0.02 * x.z * x.y, -0.01 * x.z, -0.05 * x.z * x.z)).collect();
+    let s = if active { 1.0 } else { 0.0 };
+    let u = mesh
+        .nodes
+        .iter()
+        .map(|x| Vector3::new(0.02 * x.z * x.y, -0.01 * x.z, -0.05 * x.z * x.z) * s)
+        .collect();
     (model, u)
 }
 
 #[divan::bench(args = [14, 25], sample_count = 5, sample_size = 1)]
 fn assemble(bencher: divan::Bencher, n: usize) {
-    let (model, u) = block(n);
+    let (model, u) = block(n, true);
     bencher.bench_local(|| linearize(&model, &u, 1.0).unwrap().values.len());
 }
 
-#[divan::bench(args = [14, 25], sample_count = 3, sample_size = 1)]
-fn factorise_and_solve(bencher: divan::Bencher, n: usize) {
-    let (model, u) = block(n);
+fn factorise(bencher: divan::Bencher, n: usize, active: bool) {
+    let (model, u) = block(n, active);
     let mut lin = linearize(&model, &u, 1.0).unwrap();
     // First solve: symbolic factorisation (reused afterwards, as in Newton iterations).
-    lin.system.solve(&lin.values, &lin.residual).unwrap();
-    bencher.bench_local(|| lin.system.solve(&lin.values, &lin.residual).unwrap().0.len());
+    let (_, kind) = lin.system.solve(&lin.values, &lin.residual).unwrap();
+    eprintln!(
+        "n = {n}: {} dofs, {} nonzeros, {kind:?}",
+        lin.residual.len(),
+        lin.system.nnz()
+    );
+    bencher.bench_local(|| {
+        lin.system
+            .solve(&lin.values, &lin.residual)
+            .unwrap()
+            .0
+            .len()
+    });
+}
+
+/// Numeric Cholesky + solve of a positive definite stiffness (symbolic factorisation reused).
+#[divan::bench(args = [14, 25], sample_count = 3, sample_size = 1)]
+fn factorise_spd(bencher: divan::Bencher, n: usize) {
+    factorise(bencher, n, false);
+}
+
+/// Indefinite stiffness of the activated, deformed muscle: failed Cholesky, then LBLᵀ + solve.
+#[divan::bench(args = [14, 25], sample_count = 3, sample_size = 1)]
+fn factorise_indefinite(bencher: divan::Bencher, n: usize) {
+    factorise(bencher, n, true);
 }

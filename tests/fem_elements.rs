@@ -2,7 +2,10 @@
 //! Newton convergence, volumetric locking of TET4 and its cure by three-field HEX8.
 use fascicle::fem::block::{block_mesh, BlockMesh};
 use fascicle::fem::material::{CoupledMaterial, DevMaterial, Material};
-use fascicle::fem::{solve, ElementBlock, ElementKind, FixedBc, LoadCurve, Model, MuscleParams, NodalLoad, Param, PrescribedBc};
+use fascicle::fem::{
+    solve, ElementBlock, ElementKind, FixedBc, LoadCurve, Model, MuscleParams, NodalLoad, Param,
+    PrescribedBc,
+};
 use nalgebra::{Matrix3, Vector3};
 
 fn model_of(mesh: &BlockMesh, kind: ElementKind, material: Material) -> Model {
@@ -28,7 +31,14 @@ fn prescribe(model: &mut Model, nodes: &[usize], g: impl Fn(&Vector3<f64>) -> Ve
     for &n in nodes {
         let u = g(&model.nodes[n]);
         for d in 0..3 {
-            model.prescribed.push(PrescribedBc { nodes: vec![n], dof: d, value: Param { value: u[d], curve: Some(0) } });
+            model.prescribed.push(PrescribedBc {
+                nodes: vec![n],
+                dof: d,
+                value: Param {
+                    value: u[d],
+                    curve: Some(0),
+                },
+            });
         }
     }
 }
@@ -49,11 +59,34 @@ fn boundary(mesh: &BlockMesh) -> Vec<usize> {
 }
 
 fn materials() -> Vec<(&'static str, Material)> {
-    let muscle = MuscleParams { activation: Param { value: 0.8, curve: Some(0) }, ..MuscleParams::dissertation() };
+    let muscle = MuscleParams {
+        activation: Param {
+            value: 0.8,
+            curve: Some(0),
+        },
+        ..MuscleParams::dissertation()
+    };
     vec![
-        ("muscle", Material::Uncoupled { k: 10.0, parts: vec![DevMaterial::Muscle(muscle)] }),
-        ("mooney-rivlin", Material::Uncoupled { k: 100.0, parts: vec![DevMaterial::MooneyRivlin { c1: 1.0, c2: 0.3 }] }),
-        ("neo-hookean", Material::Coupled { parts: vec![CoupledMaterial::neo_hookean(10.0, 0.3)] }),
+        (
+            "muscle",
+            Material::Uncoupled {
+                k: 10.0,
+                parts: vec![DevMaterial::Muscle(muscle)],
+            },
+        ),
+        (
+            "mooney-rivlin",
+            Material::Uncoupled {
+                k: 100.0,
+                parts: vec![DevMaterial::MooneyRivlin { c1: 1.0, c2: 0.3 }],
+            },
+        ),
+        (
+            "neo-hookean",
+            Material::Coupled {
+                parts: vec![CoupledMaterial::neo_hookean(10.0, 0.3)],
+            },
+        ),
     ]
 }
 
@@ -64,7 +97,10 @@ fn patch_test_reproduces_a_homogeneous_deformation_on_a_distorted_mesh() {
         for (name, mat) in materials() {
             let mut mesh = block_mesh([3, 3, 3], Vector3::new(1.0, 1.2, 0.9), kind);
             // Distort the interior nodes.
-            for (idx, (i, j, k)) in [(1, 1, 1), (2, 1, 2), (1, 2, 2), (2, 2, 1)].into_iter().enumerate() {
+            for (idx, (i, j, k)) in [(1, 1, 1), (2, 1, 2), (1, 2, 2), (2, 2, 1)]
+                .into_iter()
+                .enumerate()
+            {
                 let n = mesh.node(i, j, k);
                 mesh.nodes[n] += Vector3::new(0.07, -0.05, 0.04) * (1.0 - 0.4 * idx as f64);
             }
@@ -74,17 +110,27 @@ fn patch_test_reproduces_a_homogeneous_deformation_on_a_distorted_mesh() {
             model.control.time_steps = 4;
             model.control.step_size = 0.25;
             let mut last = None;
-            solve(&model, &mut |s| last = Some(s.clone())).unwrap_or_else(|e| panic!("{name} {kind:?}: {e}"));
+            solve(&model, &mut |s| last = Some(s.clone()))
+                .unwrap_or_else(|e| panic!("{name} {kind:?}: {e}"));
             let last = last.unwrap();
             let mut worst = 0.0f64;
             for (n, x) in mesh.nodes.iter().enumerate() {
                 worst = worst.max((last.displacements[n] - a * x).norm());
             }
-            assert!(worst < 1e-9, "{name} {kind:?}: interior nodes off the linear field by {worst:.2e}");
+            assert!(
+                worst < 1e-9,
+                "{name} {kind:?}: interior nodes off the linear field by {worst:.2e}"
+            );
             let s0 = last.element_stress[0];
-            assert!(s0.norm() > 1e-4, "{name} {kind:?}: the patch should be stressed");
+            assert!(
+                s0.norm() > 1e-4,
+                "{name} {kind:?}: the patch should be stressed"
+            );
             for s in &last.element_stress {
-                assert!((s - s0).norm() < 1e-8 * s0.norm().max(1.0), "{name} {kind:?}: stress not uniform");
+                assert!(
+                    (s - s0).norm() < 1e-8 * s0.norm().max(1.0),
+                    "{name} {kind:?}: stress not uniform"
+                );
             }
         }
     }
@@ -93,7 +139,11 @@ fn patch_test_reproduces_a_homogeneous_deformation_on_a_distorted_mesh() {
 #[test]
 fn rigid_rotation_leaves_no_stress() {
     let angle = 1.0f64;
-    let rot = nalgebra::Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(Vector3::new(0.2, 1.0, 0.4)), angle).into_inner();
+    let rot = nalgebra::Rotation3::from_axis_angle(
+        &nalgebra::Unit::new_normalize(Vector3::new(0.2, 1.0, 0.4)),
+        angle,
+    )
+    .into_inner();
     for kind in [ElementKind::Tet4, ElementKind::Hex8] {
         for (name, mat) in materials() {
             let mesh = block_mesh([2, 2, 2], Vector3::new(1.0, 1.0, 1.0), kind);
@@ -108,9 +158,14 @@ fn rigid_rotation_leaves_no_stress() {
             prescribe(&mut model, &bnd, |x| rot * x - x);
             model.control.time_steps = 10;
             let mut last = None;
-            solve(&model, &mut |s| last = Some(s.clone())).unwrap_or_else(|e| panic!("{name} {kind:?}: {e}"));
+            solve(&model, &mut |s| last = Some(s.clone()))
+                .unwrap_or_else(|e| panic!("{name} {kind:?}: {e}"));
             for s in &last.unwrap().element_stress {
-                assert!(s.norm() < 1e-9, "{name} {kind:?}: |σ| = {:.2e} after a rigid rotation", s.norm());
+                assert!(
+                    s.norm() < 1e-9,
+                    "{name} {kind:?}: |σ| = {:.2e} after a rigid rotation",
+                    s.norm()
+                );
             }
         }
     }
@@ -121,10 +176,17 @@ fn cantilever(kind: ElementKind, cells: [usize; 3], material: Material, force: f
     let size = Vector3::new(1.0, 1.0, 4.0);
     let mesh = block_mesh(cells, size, kind);
     let mut model = model_of(&mesh, kind, material);
-    model.fixed.push(FixedBc { nodes: mesh.nodes_on(2, 0.0), dofs: [true; 3] });
+    model.fixed.push(FixedBc {
+        nodes: mesh.nodes_on(2, 0.0),
+        dofs: [true; 3],
+    });
     let top = mesh.nodes_on(2, size.z);
     let per_node = force / top.len() as f64;
-    model.loads.push(NodalLoad { nodes: top.clone(), force: Vector3::new(per_node, 0.0, 0.0), curve: Some(0) });
+    model.loads.push(NodalLoad {
+        nodes: top.clone(),
+        force: Vector3::new(per_node, 0.0, 0.0),
+        curve: Some(0),
+    });
     model.node_sets.insert("top".into(), top);
     model
 }
@@ -140,7 +202,10 @@ fn tip_displacement(model: &Model) -> f64 {
 #[test]
 fn newton_converges_quadratically() {
     for kind in [ElementKind::Tet4, ElementKind::Hex8] {
-        let mat = Material::Uncoupled { k: 50.0, parts: vec![DevMaterial::MooneyRivlin { c1: 1.0, c2: 0.2 }] };
+        let mat = Material::Uncoupled {
+            k: 50.0,
+            parts: vec![DevMaterial::MooneyRivlin { c1: 1.0, c2: 0.2 }],
+        };
         let mut model = cantilever(kind, [2, 2, 6], mat, 0.15);
         model.control.time_steps = 1;
         model.control.step_size = 1.0;
@@ -159,20 +224,46 @@ fn newton_converges_quadratically() {
         })
         .unwrap_or_else(|e| panic!("{kind:?}: {e}"));
         // Record 0 is the predictor (the applied load before the first update): skip it.
-        let r: Vec<f64> = hist.iter().skip(1).map(|h| h.residual_norm2.sqrt()).collect();
-        eprintln!("{kind:?} residual history: {:?}", r.iter().map(|x| format!("{x:.3e}")).collect::<Vec<_>>());
-        eprintln!("{kind:?} indefinite: {:?}", hist.iter().map(|h| h.indefinite).collect::<Vec<_>>());
-        assert!(r.len() >= 4, "{kind:?}: too few iterations to see the rate: {r:?}");
+        let r: Vec<f64> = hist
+            .iter()
+            .skip(1)
+            .map(|h| h.residual_norm2.sqrt())
+            .collect();
+        eprintln!(
+            "{kind:?} residual history: {:?}",
+            r.iter().map(|x| format!("{x:.3e}")).collect::<Vec<_>>()
+        );
+        eprintln!(
+            "{kind:?} indefinite: {:?}",
+            hist.iter().map(|h| h.indefinite).collect::<Vec<_>>()
+        );
+        assert!(
+            r.len() >= 4,
+            "{kind:?}: too few iterations to see the rate: {r:?}"
+        );
         // Convergence order p = ln(r_{k+1}/r_k) / ln(r_k/r_{k-1}) over the asymptotic iterations
         // (below 1 % of the largest residual, above the round-off floor): 2 for Newton, 1 for a
         // linear method.
         let rmax = r.iter().copied().fold(0.0, f64::max);
-        let asym: Vec<f64> = r.iter().copied().filter(|&x| x < 1e-2 * rmax && x > 1e-13 * rmax).collect();
-        assert!(asym.len() >= 3, "{kind:?}: too few asymptotic iterations in {r:?}");
-        let orders: Vec<f64> = asym.windows(3).map(|w| (w[2] / w[1]).ln() / (w[1] / w[0]).ln()).collect();
+        let asym: Vec<f64> = r
+            .iter()
+            .copied()
+            .filter(|&x| x < 1e-2 * rmax && x > 1e-13 * rmax)
+            .collect();
+        assert!(
+            asym.len() >= 3,
+            "{kind:?}: too few asymptotic iterations in {r:?}"
+        );
+        let orders: Vec<f64> = asym
+            .windows(3)
+            .map(|w| (w[2] / w[1]).ln() / (w[1] / w[0]).ln())
+            .collect();
         let mean = orders.iter().sum::<f64>() / orders.len() as f64;
         eprintln!("{kind:?}: convergence orders {orders:?}");
-        assert!(mean > 1.7, "{kind:?}: mean convergence order {mean:.2} in {r:?}");
+        assert!(
+            mean > 1.7,
+            "{kind:?}: mean convergence order {mean:.2} in {r:?}"
+        );
     }
 }
 
@@ -180,18 +271,33 @@ fn newton_converges_quadratically() {
 fn tet4_locks_at_k_over_g_2e4_and_three_field_hex8_does_not() {
     let c1 = 0.5; // G = 2 c1 = 1
     let k = 2e4 * 2.0 * c1;
-    let mat = || Material::Uncoupled { k, parts: vec![DevMaterial::MooneyRivlin { c1, c2: 0.0 }] };
+    let mat = || Material::Uncoupled {
+        k,
+        parts: vec![DevMaterial::MooneyRivlin { c1, c2: 0.0 }],
+    };
     let force = 1e-3;
-    let hex: Vec<f64> = [1, 2, 4].iter().map(|&n| tip_displacement(&cantilever(ElementKind::Hex8, [n, n, 4 * n], mat(), force))).collect();
-    let tet: Vec<f64> = [1, 2, 4].iter().map(|&n| tip_displacement(&cantilever(ElementKind::Tet4, [n, n, 4 * n], mat(), force))).collect();
+    let hex: Vec<f64> = [1, 2, 4]
+        .iter()
+        .map(|&n| tip_displacement(&cantilever(ElementKind::Hex8, [n, n, 4 * n], mat(), force)))
+        .collect();
+    let tet: Vec<f64> = [1, 2, 4]
+        .iter()
+        .map(|&n| tip_displacement(&cantilever(ElementKind::Tet4, [n, n, 4 * n], mat(), force)))
+        .collect();
     eprintln!("tip displacement, HEX8 three-field: {hex:?}");
     eprintln!("tip displacement, TET4: {tet:?}");
     let finest = hex[2];
     // Three-field HEX8: within 10 % of its finest answer already at 2 cells across.
-    assert!((hex[1] - finest).abs() < 0.1 * finest, "HEX8 not converged: {hex:?}");
+    assert!(
+        (hex[1] - finest).abs() < 0.1 * finest,
+        "HEX8 not converged: {hex:?}"
+    );
     // TET4 displacement-only: far too stiff even at the finest mesh.
     for (t, n) in tet.iter().zip([1, 2, 4]) {
-        assert!(*t < 0.5 * finest, "TET4 with {n} cells across is not locking: {t} vs {finest}");
+        assert!(
+            *t < 0.5 * finest,
+            "TET4 with {n} cells across is not locking: {t} vs {finest}"
+        );
     }
 }
 
@@ -205,7 +311,13 @@ fn element_stiffness_is_the_derivative_of_the_internal_force() {
             let xcur: Vec<Vector3<f64>> = xref
                 .iter()
                 .enumerate()
-                .map(|(a, x)| x + Vector3::new(0.05 * (a as f64).sin(), 0.04 * (1.3 * a as f64).cos(), 0.03 * a as f64 / 8.0) + x * 0.1)
+                .map(|(a, x)| {
+                    x + Vector3::new(
+                        0.05 * (a as f64).sin(),
+                        0.04 * (1.3 * a as f64).cos(),
+                        0.03 * a as f64 / 8.0,
+                    ) + x * 0.1
+                })
                 .collect();
             let fibre = Vector3::new(1.0, 0.2, 0.1).normalize();
             let r = evaluate(kind, &mat, &xref, &xcur, &fibre, 0.6, true).unwrap();
@@ -218,13 +330,21 @@ fn element_stiffness_is_the_derivative_of_the_internal_force() {
                     xp[b][k] += h;
                     let mut xm = xcur.clone();
                     xm[b][k] -= h;
-                    let fp = evaluate(kind, &mat, &xref, &xp, &fibre, 0.6, false).unwrap().force;
-                    let fm = evaluate(kind, &mat, &xref, &xm, &fibre, 0.6, false).unwrap().force;
+                    let fp = evaluate(kind, &mat, &xref, &xp, &fibre, 0.6, false)
+                        .unwrap()
+                        .force;
+                    let fm = evaluate(kind, &mat, &xref, &xm, &fibre, 0.6, false)
+                        .unwrap()
+                        .force;
                     let col = (fp - fm) / (2.0 * h);
-                    worst = worst.max((col - r.stiffness.column(3 * b + k)).norm() / r.stiffness.norm());
+                    worst = worst
+                        .max((col - r.stiffness.column(3 * b + k)).norm() / r.stiffness.norm());
                 }
             }
-            assert!(worst < 1e-7, "{name} {kind:?}: stiffness vs finite differences {worst:.2e}");
+            assert!(
+                worst < 1e-7,
+                "{name} {kind:?}: stiffness vs finite differences {worst:.2e}"
+            );
         }
     }
 }

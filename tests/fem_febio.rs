@@ -5,7 +5,9 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 fn reference(dir: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/reference").join(dir)
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/reference")
+        .join(dir)
 }
 
 fn scratch(name: &str) -> PathBuf {
@@ -39,17 +41,30 @@ fn parse_log(text: &str) -> BTreeMap<String, Vec<(usize, Vec<f64>)>> {
 fn compare_case(name: &str) -> usize {
     let dir = reference("febio-cases");
     let out = scratch(name);
-    let run = run_feb_file(&dir.join(format!("{name}.feb")), &out).unwrap_or_else(|e| panic!("{name}: {e}"));
+    let run = run_feb_file(&dir.join(format!("{name}.feb")), &out)
+        .unwrap_or_else(|e| panic!("{name}: {e}"));
     let mut checked = 0;
     let mut worst = 0.0f64;
     for suffix in ["Rx0", "Rx1", "u1", "s"] {
         let file = format!("{name}_{suffix}.txt");
         let theirs = parse_log(&std::fs::read_to_string(dir.join(&file)).unwrap());
         let ours = parse_log(&std::fs::read_to_string(out.join(&file)).unwrap());
-        let scale = theirs.values().flatten().flat_map(|(_, v)| v.iter()).fold(0.0f64, |m, v| m.max(v.abs()));
-        assert_eq!(theirs.len(), ours.len(), "{file}: FEBio logged {} steps, fascicle {}", theirs.len(), ours.len());
+        let scale = theirs
+            .values()
+            .flatten()
+            .flat_map(|(_, v)| v.iter())
+            .fold(0.0f64, |m, v| m.max(v.abs()));
+        assert_eq!(
+            theirs.len(),
+            ours.len(),
+            "{file}: FEBio logged {} steps, fascicle {}",
+            theirs.len(),
+            ours.len()
+        );
         for (time, rows) in &theirs {
-            let mine = ours.get(time).unwrap_or_else(|| panic!("{file}: no step at time {time}"));
+            let mine = ours
+                .get(time)
+                .unwrap_or_else(|| panic!("{file}: no step at time {time}"));
             assert_eq!(rows.len(), mine.len());
             for ((id, a), (id2, b)) in rows.iter().zip(mine) {
                 assert_eq!(id, id2);
@@ -58,7 +73,10 @@ fn compare_case(name: &str) -> usize {
                     if x.abs() > 1e-6 * scale {
                         worst = worst.max((x - y).abs() / x.abs());
                     }
-                    assert!((x - y).abs() <= tol, "{file} t={time} item {id} column {k}: FEBio {x:e}, fascicle {y:e}");
+                    assert!(
+                        (x - y).abs() <= tol,
+                        "{file} t={time} item {id} column {k}: FEBio {x:e}, fascicle {y:e}"
+                    );
                     checked += 1;
                 }
             }
@@ -107,10 +125,21 @@ fn case_e3_shear_rotating_fibre() {
 
 fn gold(name: &str, expected: f64) {
     let out = scratch(name);
-    let run = run_feb_file(&reference("febio-testsuite").join(format!("{name}.feb")), &out).unwrap();
+    let run = run_feb_file(
+        &reference("febio-testsuite").join(format!("{name}.feb")),
+        &out,
+    )
+    .unwrap();
     let rel = (run.norm - expected).abs() / expected;
-    eprintln!("{name}: norm {:.12} FEBio {expected} rel {rel:.2e}", run.norm);
-    assert!(rel < 1e-6, "{name}: norm {:.12} vs FEBio {expected} (rel {rel:.2e})", run.norm);
+    eprintln!(
+        "{name}: norm {:.12} FEBio {expected} rel {rel:.2e}",
+        run.norm
+    );
+    assert!(
+        rel < 1e-6,
+        "{name}: norm {:.12} vs FEBio {expected} (rel {rel:.2e})",
+        run.norm
+    );
     let _ = std::fs::remove_dir_all(&out);
 }
 

@@ -8,7 +8,10 @@ use nalgebra::{Matrix3, Vector3};
 struct Lcg(u64);
 impl Lcg {
     fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
         ((self.0 >> 11) as f64) / ((1u64 << 53) as f64) * 2.0 - 1.0
     }
     fn deformation(&mut self, amp: f64) -> Matrix3<f64> {
@@ -20,26 +23,58 @@ impl Lcg {
 }
 
 fn muscle(alpha: f64) -> MuscleParams {
-    MuscleParams { g1: 0.05, g2: 0.08, g3: 0.01, activation: Param::constant(alpha), ..MuscleParams::dissertation() }
+    MuscleParams {
+        g1: 0.05,
+        g2: 0.08,
+        g3: 0.01,
+        activation: Param::constant(alpha),
+        ..MuscleParams::dissertation()
+    }
 }
 
 fn materials() -> Vec<(&'static str, Material)> {
-    let fep = FiberExpPow { alpha: 0.3, beta: 2.5, ksi: 5.0 };
-    let only = |g1: f64, g2: f64, g3: f64, smax: f64| {
-        Material::Uncoupled { k: 10.0, parts: vec![DevMaterial::Muscle(MuscleParams { g1, g2, g3, smax, ..muscle(0.7) })] }
+    let fep = FiberExpPow {
+        alpha: 0.3,
+        beta: 2.5,
+        ksi: 5.0,
+    };
+    let only = |g1: f64, g2: f64, g3: f64, smax: f64| Material::Uncoupled {
+        k: 10.0,
+        parts: vec![DevMaterial::Muscle(MuscleParams {
+            g1,
+            g2,
+            g3,
+            smax,
+            ..muscle(0.7)
+        })],
     };
     vec![
         ("muscle G1", only(0.05, 0.0, 0.0, 0.0)),
         ("muscle G2", only(0.0, 0.05, 0.0, 0.0)),
         ("muscle G3", only(0.0, 0.0, 0.05, 0.0)),
         ("muscle fibre", only(0.0, 0.0, 0.0, 0.3)),
-        ("muscle", Material::Uncoupled { k: 10.0, parts: vec![DevMaterial::Muscle(muscle(0.7))] }),
-        ("mooney-rivlin", Material::Uncoupled { k: 30.0, parts: vec![DevMaterial::MooneyRivlin { c1: 1.5, c2: 0.7 }] }),
+        (
+            "muscle",
+            Material::Uncoupled {
+                k: 10.0,
+                parts: vec![DevMaterial::Muscle(muscle(0.7))],
+            },
+        ),
+        (
+            "mooney-rivlin",
+            Material::Uncoupled {
+                k: 30.0,
+                parts: vec![DevMaterial::MooneyRivlin { c1: 1.5, c2: 0.7 }],
+            },
+        ),
         (
             "uncoupled mixture",
             Material::Uncoupled {
                 k: 333.0,
-                parts: vec![DevMaterial::MooneyRivlin { c1: 250.0, c2: 0.0 }, DevMaterial::FiberExpPow(fep)],
+                parts: vec![
+                    DevMaterial::MooneyRivlin { c1: 250.0, c2: 0.0 },
+                    DevMaterial::FiberExpPow(fep),
+                ],
             },
         ),
         (
@@ -47,7 +82,10 @@ fn materials() -> Vec<(&'static str, Material)> {
             Material::Coupled {
                 parts: vec![
                     CoupledMaterial::neo_hookean(1000.0, 0.3),
-                    CoupledMaterial::FiberExpPow { fiber: fep, lam0: 1.0 },
+                    CoupledMaterial::FiberExpPow {
+                        fiber: fep,
+                        lam0: 1.0,
+                    },
                 ],
             },
         ),
@@ -82,7 +120,10 @@ fn spatial_tangent_is_the_derivative_of_the_stress() {
                 let analytic = contract(&r.tangent, &d) * j;
                 let scale = r.tangent.norm().max(1e-12);
                 let err = (lie - analytic).norm() / scale;
-                assert!(err < 1e-6, "{name} trial {trial} direction ({k},{l}): tangent error {err:.3e}");
+                assert!(
+                    err < 1e-6,
+                    "{name} trial {trial} direction ({k},{l}): tangent error {err:.3e}"
+                );
             }
         }
     }
@@ -91,7 +132,10 @@ fn spatial_tangent_is_the_derivative_of_the_stress() {
 #[test]
 fn stress_is_the_derivative_of_the_energy() {
     let mut rng = Lcg(11);
-    for (name, m) in materials().into_iter().filter(|(n, _)| !n.starts_with("muscle")) {
+    for (name, m) in materials()
+        .into_iter()
+        .filter(|(n, _)| !n.starts_with("muscle"))
+    {
         for trial in 0..20 {
             let a0 = rng.unit();
             let mut f = rng.deformation(0.2);
@@ -105,7 +149,8 @@ fn stress_is_the_derivative_of_the_energy() {
                     fp[(i, k)] += h;
                     let mut fm = f;
                     fm[(i, k)] -= h;
-                    p[(i, k)] = (m.energy(&fp, &a0).unwrap() - m.energy(&fm, &a0).unwrap()) / (2.0 * h);
+                    p[(i, k)] =
+                        (m.energy(&fp, &a0).unwrap() - m.energy(&fm, &a0).unwrap()) / (2.0 * h);
                 }
             }
             let sigma_fd = p * f.transpose() / j;
@@ -119,13 +164,18 @@ fn stress_is_the_derivative_of_the_energy() {
 #[test]
 fn rigid_rotation_gives_zero_stress() {
     let (s, c) = (0.6f64.sin(), 0.6f64.cos());
-    let rot = Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0) * Matrix3::new(1.0, 0.0, 0.0, 0.0, 0.8, -0.6, 0.0, 0.6, 0.8);
+    let rot = Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
+        * Matrix3::new(1.0, 0.0, 0.0, 0.0, 0.8, -0.6, 0.0, 0.6, 0.8);
     for (name, m) in materials() {
         let a0 = Vector3::new(1.0, 2.0, 0.5).normalize();
         // Muscle without activation: at λ̃ = 1 the passive and active curves are zero only for α = 0.
         let alpha = if name.starts_with("muscle") { 0.0 } else { 0.7 };
         let sigma = m.response(&rot, &a0, alpha).stress;
-        assert!(sigma.norm() < 1e-12, "{name}: |σ| = {:.3e} under a rigid rotation", sigma.norm());
+        assert!(
+            sigma.norm() < 1e-12,
+            "{name}: |σ| = {:.3e} under a rigid rotation",
+            sigma.norm()
+        );
     }
 }
 
@@ -141,31 +191,55 @@ fn uniaxial_stretch_matches_closed_forms() {
 
     // Coupled neo-Hookean: σ = μ/J (b − I) + λ lnJ/J I.
     let (e, nu) = (1000.0, 0.3);
-    let (mu, lam) = (e / (2.0 * (1.0 + nu)), e * nu / ((1.0 + nu) * (1.0 - 2.0 * nu)));
-    let nh = Material::Coupled { parts: vec![CoupledMaterial::neo_hookean(e, nu)] };
+    let (mu, lam) = (
+        e / (2.0 * (1.0 + nu)),
+        e * nu / ((1.0 + nu) * (1.0 - 2.0 * nu)),
+    );
+    let nh = Material::Coupled {
+        parts: vec![CoupledMaterial::neo_hookean(e, nu)],
+    };
     let expect = (b - Matrix3::identity()) * (mu / j) + Matrix3::identity() * (lam * j.ln() / j);
     assert!((nh.response(&f, &a0, 0.0).stress - expect).norm() < 1e-10 * expect.norm());
 
     // Uncoupled Mooney–Rivlin: σ = p I + (2/J) dev[(c1 + c2 Ĩ1) B̃ − c2 B̃²].
     let (c1, c2, k) = (1.5, 0.7, 30.0);
-    let mr = Material::Uncoupled { k, parts: vec![DevMaterial::MooneyRivlin { c1, c2 }] };
-    let expect = Matrix3::identity() * p(k) + dev(&((bt * (c1 + c2 * bt.trace()) - bt * bt * c2) * (2.0 / j)));
+    let mr = Material::Uncoupled {
+        k,
+        parts: vec![DevMaterial::MooneyRivlin { c1, c2 }],
+    };
+    let expect = Matrix3::identity() * p(k)
+        + dev(&((bt * (c1 + c2 * bt.trace()) - bt * bt * c2) * (2.0 / j)));
     assert!((mr.response(&f, &a0, 0.0).stress - expect).norm() < 1e-10 * expect.norm());
 
     // Muscle fibre alone (G1 = G2 = 0): σ = p I + (1/J) dev[smax (f_p + α f_a) λ̃/Lofl a⊗a].
-    let m = MuscleParams { g1: 0.0, g2: 0.0, ..MuscleParams::dissertation() };
+    let m = MuscleParams {
+        g1: 0.0,
+        g2: 0.0,
+        ..MuscleParams::dissertation()
+    };
     let lt_dev = l * j.powf(-1.0 / 3.0);
     let x = lt_dev / m.lofl;
     let fp = m.p1 * ((m.p2 * (x - 1.0)).exp() - 1.0);
     let fa = 1.0 - 4.0 * (1.0 - x).powi(2);
     let alpha = 0.6;
-    let mm = Material::Uncoupled { k: 10.0, parts: vec![DevMaterial::Muscle(m.clone())] };
-    let expect = Matrix3::identity() * p(10.0) + dev(&(a0 * a0.transpose() * (m.smax * (fp + alpha * fa) * x / j)));
+    let mm = Material::Uncoupled {
+        k: 10.0,
+        parts: vec![DevMaterial::Muscle(m.clone())],
+    };
+    let expect = Matrix3::identity() * p(10.0)
+        + dev(&(a0 * a0.transpose() * (m.smax * (fp + alpha * fa) * x / j)));
     assert!((mm.response(&f, &a0, alpha).stress - expect).norm() < 1e-12);
 
     // fiber-exp-pow-uncoupled (α = 0): σ = p I + dev[(2/J) ξ (Ĩ4 − 1)^{β−1} ñ⊗ñ].
-    let fep = FiberExpPow { alpha: 0.0, beta: 2.5, ksi: 50.0 };
-    let fm = Material::Uncoupled { k: 333.0, parts: vec![DevMaterial::FiberExpPow(fep)] };
+    let fep = FiberExpPow {
+        alpha: 0.0,
+        beta: 2.5,
+        ksi: 50.0,
+    };
+    let fm = Material::Uncoupled {
+        k: 333.0,
+        parts: vec![DevMaterial::FiberExpPow(fep)],
+    };
     let i4 = lt_dev * lt_dev;
     let expect = Matrix3::identity() * p(333.0)
         + dev(&(a0 * a0.transpose() * (2.0 / j * 50.0 * (i4 - 1.0).powf(1.5) * i4)));
@@ -177,7 +251,10 @@ fn muscle_curves_are_continuous_at_their_breakpoints() {
     let m = MuscleParams::dissertation();
     for &x in &[m.lam_max, 0.6, 1.4] {
         let (a, da) = (m.passive(x - 1e-9), m.passive(x + 1e-9));
-        assert!((a.0 - da.0).abs() < 1e-7 && (a.1 - da.1).abs() < 1e-6, "passive at {x}");
+        assert!(
+            (a.0 - da.0).abs() < 1e-7 && (a.1 - da.1).abs() < 1e-6,
+            "passive at {x}"
+        );
         // The active curve is only C0 at its breakpoints (FEBio's definition).
         let (a, b) = (m.active(x - 1e-9), m.active(x + 1e-9));
         assert!((a.0 - b.0).abs() < 1e-7, "active at {x}");

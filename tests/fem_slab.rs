@@ -4,9 +4,13 @@ use fascicle::fem::slab::{pennate_slab, SlabParams};
 use fascicle::fem::{solve, ElementKind, StepResult};
 
 fn run(kind: ElementKind) -> Vec<StepResult> {
-    let model = pennate_slab(&SlabParams { kind, ..SlabParams::default() });
+    let model = pennate_slab(&SlabParams {
+        kind,
+        ..SlabParams::default()
+    });
     let mut steps = Vec::new();
-    let sol = solve(&model, &mut |s| steps.push(s.clone())).unwrap_or_else(|e| panic!("{kind:?}: {e}"));
+    let sol =
+        solve(&model, &mut |s| steps.push(s.clone())).unwrap_or_else(|e| panic!("{kind:?}: {e}"));
     assert_eq!(sol.steps + 1, steps.len());
     // The distal end reached its prescribed displacement.
     let last = steps.last().unwrap();
@@ -24,16 +28,29 @@ fn slab_reaches_full_activation_and_the_must_points() {
     for kind in [ElementKind::Tet4, ElementKind::Hex8] {
         let steps = run(kind);
         let times: Vec<f64> = steps.iter().map(|s| s.time).collect();
-        assert!(times.iter().any(|&t| (t - 0.5).abs() < 1e-12), "{kind:?}: no step at t = 0.5: {times:?}");
+        assert!(
+            times.iter().any(|&t| (t - 0.5).abs() < 1e-12),
+            "{kind:?}: no step at t = 0.5: {times:?}"
+        );
         assert!((times.last().unwrap() - 1.0).abs() < 1e-12);
         // Active fibres pull: in the muscle (block 0, the first elements) the deviatoric stress
         // along the reference fibre direction is tensile on average at full activation.
-        let model = pennate_slab(&SlabParams { kind, ..SlabParams::default() });
+        let model = pennate_slab(&SlabParams {
+            kind,
+            ..SlabParams::default()
+        });
         let nm = model.blocks[0].connectivity.len();
         let last = steps.last().unwrap();
         let a = model.blocks[0].fibres[0];
-        let mean: f64 = last.element_stress[..nm].iter().map(|s| a.dot(&(s * a)) - s.trace() / 3.0).sum::<f64>() / nm as f64;
-        eprintln!("{kind:?}: {} steps, mean deviatoric fibre stress {mean:.4} MPa", steps.len() - 1);
+        let mean: f64 = last.element_stress[..nm]
+            .iter()
+            .map(|s| a.dot(&(s * a)) - s.trace() / 3.0)
+            .sum::<f64>()
+            / nm as f64;
+        eprintln!(
+            "{kind:?}: {} steps, mean deviatoric fibre stress {mean:.4} MPa",
+            steps.len() - 1
+        );
         assert!(mean > 0.0, "{kind:?}: mean deviatoric fibre stress {mean}");
     }
 }

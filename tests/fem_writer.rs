@@ -2,8 +2,8 @@
 use fascicle::fem::block::block_mesh;
 use fascicle::fem::material::{CoupledMaterial, DevMaterial, FiberExpPow, Material};
 use fascicle::fem::{
-    parse_feb, read_feb, solve, write_feb, write_vtu, ElementBlock, ElementKind, FixedBc, LoadCurve, Model, MuscleParams,
-    NodalLoad, Param, PrescribedBc, StepResult,
+    parse_feb, read_feb, solve, write_feb, write_vtu, ElementBlock, ElementKind, FixedBc,
+    LoadCurve, Model, MuscleParams, NodalLoad, Param, PrescribedBc, StepResult,
 };
 use nalgebra::Vector3;
 use std::path::Path;
@@ -30,7 +30,8 @@ fn assert_same_answer(a: &[StepResult], b: &[StepResult], tol: f64) {
 
 #[test]
 fn febio_case_round_trips_to_the_same_answer() {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/reference/febio-cases/A_tet4_sym_stretch_act.feb");
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/reference/febio-cases/A_tet4_sym_stretch_act.feb");
     let first = read_feb(&path).unwrap();
     let text = write_feb(&first.model, &first.logs);
     let second = parse_feb(&text, "written.feb").unwrap();
@@ -61,10 +62,20 @@ fn two_block_model() -> Model {
             }
         })
         .collect();
-    let tets: Vec<Vec<usize>> = tet.elements.iter().map(|e| e.iter().map(|&n| map[n]).collect()).collect();
+    let tets: Vec<Vec<usize>> = tet
+        .elements
+        .iter()
+        .map(|e| e.iter().map(|&n| map[n]).collect())
+        .collect();
     let nh = hex.elements.len();
     let nt = tets.len();
-    let muscle = MuscleParams { activation: Param { value: 0.05, curve: Some(1) }, ..MuscleParams::dissertation() };
+    let muscle = MuscleParams {
+        activation: Param {
+            value: 0.05,
+            curve: Some(1),
+        },
+        ..MuscleParams::dissertation()
+    };
     let mut model = Model {
         nodes,
         blocks: vec![
@@ -73,7 +84,9 @@ fn two_block_model() -> Model {
                 kind: ElementKind::Hex8,
                 material: 0,
                 connectivity: hex.elements.clone(),
-                fibres: (0..nh).map(|e| Vector3::new(0.3, 0.1 * e as f64 / nh as f64, 1.0).normalize()).collect(),
+                fibres: (0..nh)
+                    .map(|e| Vector3::new(0.3, 0.1 * e as f64 / nh as f64, 1.0).normalize())
+                    .collect(),
             },
             ElementBlock {
                 name: "apo".into(),
@@ -84,22 +97,49 @@ fn two_block_model() -> Model {
             },
         ],
         materials: vec![
-            Material::Uncoupled { k: 10.0, parts: vec![DevMaterial::Muscle(muscle)] },
+            Material::Uncoupled {
+                k: 10.0,
+                parts: vec![DevMaterial::Muscle(muscle)],
+            },
             Material::Coupled {
                 parts: vec![
                     CoupledMaterial::neo_hookean(100.0, 0.3),
-                    CoupledMaterial::FiberExpPow { fiber: FiberExpPow { alpha: 0.0, beta: 2.5, ksi: 5.0 }, lam0: 1.0 },
+                    CoupledMaterial::FiberExpPow {
+                        fiber: FiberExpPow {
+                            alpha: 0.0,
+                            beta: 2.5,
+                            ksi: 5.0,
+                        },
+                        lam0: 1.0,
+                    },
                 ],
             },
         ],
         material_names: vec!["muscle".into(), "apo".into()],
-        curves: vec![LoadCurve::linear(vec![(0.0, 0.0), (1.0, 1.0)]), LoadCurve::linear(vec![(0.0, 0.0), (0.5, 0.0), (1.0, 0.5)])],
+        curves: vec![
+            LoadCurve::linear(vec![(0.0, 0.0), (1.0, 1.0)]),
+            LoadCurve::linear(vec![(0.0, 0.0), (0.5, 0.0), (1.0, 0.5)]),
+        ],
         ..Model::default()
     };
-    model.fixed.push(FixedBc { nodes: hex.nodes_on(2, 0.0), dofs: [true; 3] });
+    model.fixed.push(FixedBc {
+        nodes: hex.nodes_on(2, 0.0),
+        dofs: [true; 3],
+    });
     let top: Vec<usize> = hex.nodes_on(2, 3.0);
-    model.prescribed.push(PrescribedBc { nodes: top.clone(), dof: 2, value: Param { value: 0.05, curve: Some(0) } });
-    model.loads.push(NodalLoad { nodes: vec![top[0]], force: Vector3::new(1e-4, 0.0, 0.0), curve: Some(0) });
+    model.prescribed.push(PrescribedBc {
+        nodes: top.clone(),
+        dof: 2,
+        value: Param {
+            value: 0.05,
+            curve: Some(0),
+        },
+    });
+    model.loads.push(NodalLoad {
+        nodes: vec![top[0]],
+        force: Vector3::new(1e-4, 0.0, 0.0),
+        curve: Some(0),
+    });
     model.node_sets.insert("top".into(), top);
     model.control.time_steps = 5;
     model.control.step_size = 0.2;
@@ -127,15 +167,22 @@ fn code_built_model_round_trips_with_per_element_fibres() {
     // (μ, λ) differ in the last bit after passing through (E, ν): allow round-off.
     assert_same_answer(&run(&model), &run(&back), 1e-9);
     // Writing the read-back model again gives a model with the same solution.
-    let again = parse_feb(&write_feb(&back, &[]), "again.feb").unwrap().model;
+    let again = parse_feb(&write_feb(&back, &[]), "again.feb")
+        .unwrap()
+        .model;
     assert_same_materials(&again.materials[1], &model.materials[1]);
 }
 
 fn assert_same_materials(a: &Material, b: &Material) {
-    let (Material::Coupled { parts: pa }, Material::Coupled { parts: pb }) = (a, b) else { panic!("expected coupled") };
+    let (Material::Coupled { parts: pa }, Material::Coupled { parts: pb }) = (a, b) else {
+        panic!("expected coupled")
+    };
     for (x, y) in pa.iter().zip(pb) {
         match (x, y) {
-            (CoupledMaterial::NeoHookean { mu: m1, lambda: l1 }, CoupledMaterial::NeoHookean { mu: m2, lambda: l2 }) => {
+            (
+                CoupledMaterial::NeoHookean { mu: m1, lambda: l1 },
+                CoupledMaterial::NeoHookean { mu: m2, lambda: l2 },
+            ) => {
                 assert!((m1 - m2).abs() < 1e-14 * m1 && (l1 - l2).abs() < 1e-14 * l1);
             }
             _ => assert_eq!(x, y),
@@ -150,13 +197,36 @@ fn vtu_has_every_point_cell_and_field() {
     let last = steps.last().unwrap();
     let vtu = write_vtu(&model, last);
     let ne = model.element_count();
-    assert!(vtu.contains(&format!("NumberOfPoints=\"{}\" NumberOfCells=\"{ne}\"", model.nodes.len())));
-    for name in ["displacement", "stress", "\"J\"", "fibre", "connectivity", "offsets", "types"] {
+    assert!(vtu.contains(&format!(
+        "NumberOfPoints=\"{}\" NumberOfCells=\"{ne}\"",
+        model.nodes.len()
+    )));
+    for name in [
+        "displacement",
+        "stress",
+        "\"J\"",
+        "fibre",
+        "connectivity",
+        "offsets",
+        "types",
+    ] {
         assert!(vtu.contains(name), "missing {name}");
     }
-    let types = vtu.split("Name=\"types\" format=\"ascii\">\n").nth(1).unwrap().split("</DataArray>").next().unwrap();
+    let types = vtu
+        .split("Name=\"types\" format=\"ascii\">\n")
+        .nth(1)
+        .unwrap()
+        .split("</DataArray>")
+        .next()
+        .unwrap();
     let t: Vec<&str> = types.lines().collect();
     assert_eq!(t.len(), ne);
-    assert_eq!(t.iter().filter(|&&x| x == "12").count(), model.blocks[0].connectivity.len());
-    assert_eq!(t.iter().filter(|&&x| x == "10").count(), model.blocks[1].connectivity.len());
+    assert_eq!(
+        t.iter().filter(|&&x| x == "12").count(),
+        model.blocks[0].connectivity.len()
+    );
+    assert_eq!(
+        t.iter().filter(|&&x| x == "10").count(),
+        model.blocks[1].connectivity.len()
+    );
 }

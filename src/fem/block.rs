@@ -28,7 +28,9 @@ impl BlockMesh {
     /// Nodes with coordinate `axis` equal to `value` (within 1e-9 of the block size).
     pub fn nodes_on(&self, axis: usize, value: f64) -> Vec<usize> {
         let scale = self.nodes.iter().fold(1.0f64, |m, p| m.max(p.abs().max()));
-        (0..self.nodes.len()).filter(|&n| (self.nodes[n][axis] - value).abs() <= 1e-9 * scale).collect()
+        (0..self.nodes.len())
+            .filter(|&n| (self.nodes[n][axis] - value).abs() <= 1e-9 * scale)
+            .collect()
     }
 }
 
@@ -47,11 +49,30 @@ pub fn block_mesh(cells: [usize; 3], size: Vector3<f64>, kind: ElementKind) -> B
             }
         }
     }
-    let mut mesh = BlockMesh { nodes, elements: Vec::new(), cells };
+    let mut mesh = BlockMesh {
+        nodes,
+        elements: Vec::new(),
+        cells,
+    };
     let mut elements = Vec::new();
-    const CORNERS: [[usize; 3]; 8] =
-        [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0, 0, 1], [1, 0, 1], [1, 1, 1], [0, 1, 1]];
-    const PERMS: [[usize; 3]; 6] = [[0, 1, 2], [0, 2, 1], [1, 0, 2], [1, 2, 0], [2, 0, 1], [2, 1, 0]];
+    const CORNERS: [[usize; 3]; 8] = [
+        [0, 0, 0],
+        [1, 0, 0],
+        [1, 1, 0],
+        [0, 1, 0],
+        [0, 0, 1],
+        [1, 0, 1],
+        [1, 1, 1],
+        [0, 1, 1],
+    ];
+    const PERMS: [[usize; 3]; 6] = [
+        [0, 1, 2],
+        [0, 2, 1],
+        [1, 0, 2],
+        [1, 2, 0],
+        [2, 0, 1],
+        [2, 1, 0],
+    ];
     for k in 0..nz {
         for j in 0..ny {
             for i in 0..nx {

@@ -137,12 +137,18 @@ fn kinematics(
         let j0_inv = j0.try_inverse().ok_or(Inverted { j: 0.0 })?;
         let f = jc * j0_inv;
         let j = f.determinant();
-        if !(j > 0.0) || det0 <= 0.0 {
+        if j.is_nan() || j <= 0.0 || det0 <= 0.0 {
             return Err(Inverted { j });
         }
         let jc_inv_t = jc.try_inverse().ok_or(Inverted { j })?.transpose();
         let grad_x = grads.iter().map(|g| jc_inv_t * g).collect();
-        out.push(Point { f, j, grad_x, dv: det0 * j * w, dv0: det0 * w });
+        out.push(Point {
+            f,
+            j,
+            grad_x,
+            dv: det0 * j * w,
+            dv0: det0 * w,
+        });
     }
     Ok(out)
 }
@@ -183,7 +189,11 @@ pub fn evaluate(
     let pts = kinematics(kind, xref, xcur)?;
     let three_field = kind == ElementKind::Hex8 && material.is_uncoupled();
     let mut force = DVector::zeros(3 * n);
-    let mut stiffness = if with_stiffness { DMatrix::zeros(3 * n, 3 * n) } else { DMatrix::zeros(0, 0) };
+    let mut stiffness = if with_stiffness {
+        DMatrix::zeros(3 * n, 3 * n)
+    } else {
+        DMatrix::zeros(0, 0)
+    };
     let mut stress_sum = Matrix3::zeros();
     let mut j_sum = 0.0;
 
@@ -201,7 +211,10 @@ pub fn evaluate(
     for p in &pts {
         let (sigma, c) = if three_field {
             let r = material.deviatoric(&p.f, fibre, activation);
-            (r.stress + Matrix3::identity() * p_bar, r.tangent + pressure_tangent(p_bar, 0.0))
+            (
+                r.stress + Matrix3::identity() * p_bar,
+                r.tangent + pressure_tangent(p_bar, 0.0),
+            )
         } else {
             let r = material.response(&p.f, fibre, activation);
             (r.stress, r.tangent)
@@ -215,7 +228,8 @@ pub fn evaluate(
             }
         }
         if with_stiffness {
-            let cb: Vec<nalgebra::Matrix6x3<f64>> = p.grad_x.iter().map(|g| c * b_matrix(g)).collect();
+            let cb: Vec<nalgebra::Matrix6x3<f64>> =
+                p.grad_x.iter().map(|g| c * b_matrix(g)).collect();
             for a in 0..n {
                 let sga = sigma * p.grad_x[a];
                 for b in 0..n {
@@ -233,8 +247,8 @@ pub fn evaluate(
     if three_field && with_stiffness {
         let mut g = vec![Vector3::zeros(); n];
         for p in &pts {
-            for a in 0..n {
-                g[a] += p.grad_x[a] * p.dv;
+            for (ga, gx) in g.iter_mut().zip(&p.grad_x) {
+                *ga += gx * p.dv;
             }
         }
         let scale = upp_bar / vol0;
@@ -249,5 +263,10 @@ pub fn evaluate(
         }
     }
     let np = pts.len() as f64;
-    Ok(ElementResult { force, stiffness, stress: stress_sum / np, j: j_sum / np })
+    Ok(ElementResult {
+        force,
+        stiffness,
+        stress: stress_sum / np,
+        j: j_sum / np,
+    })
 }

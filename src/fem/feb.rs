@@ -11,7 +11,10 @@
 //! attribute, a malformed number or a reference to a missing node is an error naming the file,
 //! line and tag. Node ids must be 1..n in order, element ids 1..m in order over the parts.
 use super::material::{CoupledMaterial, DevMaterial, FiberExpPow, Material};
-use super::model::{Control, ElementBlock, ElementKind, FixedBc, Interpolation, LoadCurve, Model, NodalLoad, Param, PrescribedBc};
+use super::model::{
+    Control, ElementBlock, ElementKind, FixedBc, Interpolation, LoadCurve, Model, NodalLoad, Param,
+    PrescribedBc,
+};
 use super::muscle::MuscleParams;
 use super::xml::{parse, XmlNode};
 use super::FemError;
@@ -65,13 +68,24 @@ struct Ctx<'a> {
 
 impl Ctx<'_> {
     fn err<T>(&self, node: &XmlNode, message: impl Into<String>) -> Result<T, FemError> {
-        Err(FemError::Input { file: self.file.to_string(), line: node.line, tag: node.tag.clone(), message: message.into() })
+        Err(FemError::Input {
+            file: self.file.to_string(),
+            line: node.line,
+            tag: node.tag.clone(),
+            message: message.into(),
+        })
     }
 
     fn allow_attrs(&self, node: &XmlNode, allowed: &[&str]) -> Result<(), FemError> {
         for (k, _) in &node.attrs {
             if !allowed.contains(&k.as_str()) {
-                return self.err(node, format!("unsupported attribute '{k}' (expected one of: {})", allowed.join(", ")));
+                return self.err(
+                    node,
+                    format!(
+                        "unsupported attribute '{k}' (expected one of: {})",
+                        allowed.join(", ")
+                    ),
+                );
             }
         }
         Ok(())
@@ -94,14 +108,23 @@ impl Ctx<'_> {
     fn real(&self, node: &XmlNode, s: &str) -> Result<f64, FemError> {
         match s.trim().parse::<f64>() {
             Ok(v) if v.is_finite() => Ok(v),
-            _ => self.err(node, format!("malformed number '{}', expected a real number", s.trim())),
+            _ => self.err(
+                node,
+                format!("malformed number '{}', expected a real number", s.trim()),
+            ),
         }
     }
 
     fn int(&self, node: &XmlNode, s: &str) -> Result<usize, FemError> {
         match s.trim().parse::<usize>() {
             Ok(v) => Ok(v),
-            _ => self.err(node, format!("malformed integer '{}', expected a non-negative integer", s.trim())),
+            _ => self.err(
+                node,
+                format!(
+                    "malformed integer '{}', expected a non-negative integer",
+                    s.trim()
+                ),
+            ),
         }
     }
 
@@ -112,17 +135,26 @@ impl Ctx<'_> {
     }
 
     fn list(&self, node: &XmlNode, text: &str) -> Result<Vec<f64>, FemError> {
-        text.split(|c: char| c == ',' || c.is_whitespace()).filter(|t| !t.is_empty()).map(|t| self.real(node, t)).collect()
+        text.split(|c: char| c == ',' || c.is_whitespace())
+            .filter(|t| !t.is_empty())
+            .map(|t| self.real(node, t))
+            .collect()
     }
 
     fn ints(&self, node: &XmlNode, text: &str) -> Result<Vec<usize>, FemError> {
-        text.split(|c: char| c == ',' || c.is_whitespace()).filter(|t| !t.is_empty()).map(|t| self.int(node, t)).collect()
+        text.split(|c: char| c == ',' || c.is_whitespace())
+            .filter(|t| !t.is_empty())
+            .map(|t| self.int(node, t))
+            .collect()
     }
 
     fn vec3(&self, node: &XmlNode, text: &str) -> Result<Vector3<f64>, FemError> {
         let v = self.list(node, text)?;
         if v.len() != 3 {
-            return self.err(node, format!("expected 3 comma-separated numbers, found {}", v.len()));
+            return self.err(
+                node,
+                format!("expected 3 comma-separated numbers, found {}", v.len()),
+            );
         }
         Ok(Vector3::new(v[0], v[1], v[2]))
     }
@@ -130,10 +162,15 @@ impl Ctx<'_> {
 
 /// Reads and parses a `.feb` file.
 pub fn read_feb(path: &Path) -> Result<FebFile, FemError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| FemError::Io { path: path.display().to_string(), message: e.to_string() })?;
+    let text = std::fs::read_to_string(path).map_err(|e| FemError::Io {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    })?;
     parse_feb(&text, &path.display().to_string())
 }
+
+/// An ElementData fibre map: its line and (global element, direction) pairs.
+type FibreMap = (usize, Vec<(usize, Vector3<f64>)>);
 
 /// Material as read, before the domains assign it.
 struct MaterialDef {
@@ -162,23 +199,35 @@ pub fn parse_feb(text: &str, file: &str) -> Result<FebFile, FemError> {
     }
     cx.allow_attrs(&root, &["version"])?;
     if root.attr("version") != Some("4.0") {
-        return cx.err(&root, format!("unsupported version {:?}, expected \"4.0\"", root.attr("version").unwrap_or("")));
+        return cx.err(
+            &root,
+            format!(
+                "unsupported version {:?}, expected \"4.0\"",
+                root.attr("version").unwrap_or("")
+            ),
+        );
     }
     let mut model = Model::default();
     let mut mats: Vec<MaterialDef> = Vec::new();
     let mut curve_ids: BTreeMap<usize, usize> = BTreeMap::new();
-    let mut fibre_maps: BTreeMap<String, (usize, Vec<(usize, Vector3<f64>)>)> = BTreeMap::new();
+    let mut fibre_maps: BTreeMap<String, FibreMap> = BTreeMap::new();
     let mut logs = Vec::new();
     // Load curves first: other sections refer to them by id.
     for sec in root.children.iter().filter(|s| s.tag == "LoadData") {
         cx.allow_attrs(sec, &[])?;
         for lc in &sec.children {
             if lc.tag != "load_controller" {
-                return cx.err(lc, "unsupported element in LoadData, expected <load_controller>");
+                return cx.err(
+                    lc,
+                    "unsupported element in LoadData, expected <load_controller>",
+                );
             }
             cx.allow_attrs(lc, &["id", "name", "type"])?;
             if cx.attr(lc, "type")? != "loadcurve" {
-                return cx.err(lc, "unsupported load controller type, expected \"loadcurve\"");
+                return cx.err(
+                    lc,
+                    "unsupported load controller type, expected \"loadcurve\"",
+                );
             }
             let id = cx.int(lc, cx.attr(lc, "id")?)?;
             let mut curve = LoadCurve::linear(Vec::new());
@@ -189,11 +238,18 @@ pub fn parse_feb(text: &str, file: &str) -> Result<FebFile, FemError> {
                         curve.interpolation = match ch.text.trim().to_ascii_uppercase().as_str() {
                             "LINEAR" => Interpolation::Linear,
                             "STEP" => Interpolation::Step,
-                            o => return cx.err(ch, format!("unsupported interpolation {o}, expected LINEAR or STEP")),
+                            o => {
+                                return cx.err(
+                                    ch,
+                                    format!(
+                                        "unsupported interpolation {o}, expected LINEAR or STEP"
+                                    ),
+                                )
+                            }
                         }
                     }
                     "extend" => {
-                        if ch.text.trim().to_ascii_uppercase() != "CONSTANT" {
+                        if !ch.text.trim().eq_ignore_ascii_case("CONSTANT") {
                             return cx.err(ch, "unsupported extend mode, expected CONSTANT");
                         }
                     }
@@ -237,7 +293,10 @@ pub fn parse_feb(text: &str, file: &str) -> Result<FebFile, FemError> {
     let param = |node: &XmlNode| -> Result<Param, FemError> {
         cx.allow_attrs(node, &["lc"])?;
         cx.no_children(node)?;
-        Ok(Param { value: cx.real(node, &node.text)?, curve: curve_of(node)? })
+        Ok(Param {
+            value: cx.real(node, &node.text)?,
+            curve: curve_of(node)?,
+        })
     };
 
     for sec in &root.children {
@@ -260,7 +319,11 @@ pub fn parse_feb(text: &str, file: &str) -> Result<FebFile, FemError> {
                     cx.allow_attrs(m, &["id", "name", "type"])?;
                     let name = cx.attr(m, "name")?.to_string();
                     let (material, fibre) = read_material(&cx, m, &param)?;
-                    mats.push(MaterialDef { name, material, fibre });
+                    mats.push(MaterialDef {
+                        name,
+                        material,
+                        fibre,
+                    });
                 }
             }
             "Mesh" => read_mesh(&cx, sec, &mut model)?,
@@ -299,7 +362,9 @@ pub fn parse_feb(text: &str, file: &str) -> Result<FebFile, FemError> {
                         Some(e) => e.clone(),
                         None => match block_elements(&model, set) {
                             Some(e) => e,
-                            None => return cx.err(d, format!("no element set or part named '{set}'")),
+                            None => {
+                                return cx.err(d, format!("no element set or part named '{set}'"))
+                            }
                         },
                     };
                     let mut vals = Vec::new();
@@ -310,7 +375,10 @@ pub fn parse_feb(text: &str, file: &str) -> Result<FebFile, FemError> {
                         cx.allow_attrs(e, &["lid"])?;
                         let lid = cx.int(e, cx.attr(e, "lid")?)?;
                         if lid == 0 || lid > elems.len() {
-                            return cx.err(e, format!("lid {lid} outside the set of {} elements", elems.len()));
+                            return cx.err(
+                                e,
+                                format!("lid {lid} outside the set of {} elements", elems.len()),
+                            );
                         }
                         vals.push((elems[lid - 1], cx.vec3(e, &e.text)?));
                     }
@@ -329,12 +397,16 @@ pub fn parse_feb(text: &str, file: &str) -> Result<FebFile, FemError> {
                         "zero displacement" => {
                             let mut dofs = [false; 3];
                             for ch in &bc.children {
-                                let k = match ch.tag.as_str() {
-                                    "x_dof" => 0,
-                                    "y_dof" => 1,
-                                    "z_dof" => 2,
-                                    _ => return cx.err(ch, "unsupported element, expected x_dof, y_dof or z_dof"),
-                                };
+                                let k =
+                                    match ch.tag.as_str() {
+                                        "x_dof" => 0,
+                                        "y_dof" => 1,
+                                        "z_dof" => 2,
+                                        _ => return cx.err(
+                                            ch,
+                                            "unsupported element, expected x_dof, y_dof or z_dof",
+                                        ),
+                                    };
                                 dofs[k] = cx.value(ch)? != 0.0;
                             }
                             model.fixed.push(FixedBc { nodes, dofs });
@@ -349,24 +421,42 @@ pub fn parse_feb(text: &str, file: &str) -> Result<FebFile, FemError> {
                                             "x" => 0,
                                             "y" => 1,
                                             "z" => 2,
-                                            o => return cx.err(ch, format!("unsupported dof '{o}', expected x, y or z")),
+                                            o => {
+                                                return cx.err(
+                                                    ch,
+                                                    format!(
+                                                        "unsupported dof '{o}', expected x, y or z"
+                                                    ),
+                                                )
+                                            }
                                         });
                                     }
                                     "value" => value = Some(param(ch)?),
                                     "relative" => {
                                         if cx.value(ch)? != 0.0 {
-                                            return cx.err(ch, "relative prescribed displacement is not supported");
+                                            return cx.err(
+                                                ch,
+                                                "relative prescribed displacement is not supported",
+                                            );
                                         }
                                     }
-                                    _ => return cx.err(ch, "unsupported element in prescribed displacement"),
+                                    _ => {
+                                        return cx.err(
+                                            ch,
+                                            "unsupported element in prescribed displacement",
+                                        )
+                                    }
                                 }
                             }
                             let (Some(dof), Some(value)) = (dof, value) else {
-                                return cx.err(bc, "prescribed displacement needs <dof> and <value>");
+                                return cx
+                                    .err(bc, "prescribed displacement needs <dof> and <value>");
                             };
                             model.prescribed.push(PrescribedBc { nodes, dof, value });
                         }
-                        o => return cx.err(bc, format!("unsupported boundary condition type '{o}'")),
+                        o => {
+                            return cx.err(bc, format!("unsupported boundary condition type '{o}'"))
+                        }
                     }
                 }
             }
@@ -381,7 +471,11 @@ pub fn parse_feb(text: &str, file: &str) -> Result<FebFile, FemError> {
                         return cx.err(l, "unsupported nodal load type, expected \"nodal_force\"");
                     }
                     let nodes = node_set(&cx, l, &model, cx.attr(l, "node_set")?)?;
-                    let mut load = NodalLoad { nodes, force: Vector3::zeros(), curve: None };
+                    let mut load = NodalLoad {
+                        nodes,
+                        force: Vector3::zeros(),
+                        curve: None,
+                    };
                     for ch in &l.children {
                         match ch.tag.as_str() {
                             "value" => {
@@ -461,7 +555,10 @@ pub fn parse_feb(text: &str, file: &str) -> Result<FebFile, FemError> {
                     file: file.into(),
                     line: *line,
                     tag: "fiber".into(),
-                    message: format!("fibre map '{name}' gives no (or a zero) direction for element {}", offset + k + 1),
+                    message: format!(
+                        "fibre map '{name}' gives no (or a zero) direction for element {}",
+                        offset + k + 1
+                    ),
                 });
             }
         }
@@ -490,8 +587,15 @@ fn node_set(cx: &Ctx, node: &XmlNode, model: &Model, name: &str) -> Result<Vec<u
     }
 }
 
-const IGNORED_CONTROL: [&str; 7] =
-    ["analysis", "plot_zero_state", "plot_range", "plot_level", "output_level", "plot_stride", "adaptor_re_solve"];
+const IGNORED_CONTROL: [&str; 7] = [
+    "analysis",
+    "plot_zero_state",
+    "plot_range",
+    "plot_level",
+    "output_level",
+    "plot_stride",
+    "adaptor_re_solve",
+];
 const IGNORED_SOLVER: [&str; 22] = [
     "symmetric_stiffness",
     "equation_scheme",
@@ -591,14 +695,21 @@ fn read_fibre(cx: &Ctx, node: &XmlNode) -> Result<FibreSource, FemError> {
             cx.no_children(node)?;
             Ok(FibreSource::Map(node.text.trim().to_string(), node.line))
         }
-        o => cx.err(node, format!("unsupported fiber type '{o}', expected vector or map")),
+        o => cx.err(
+            node,
+            format!("unsupported fiber type '{o}', expected vector or map"),
+        ),
     }
 }
 
 type ParamFn<'a> = dyn Fn(&XmlNode) -> Result<Param, FemError> + 'a;
 
 /// Reads one material (or mixture child). Returns the material and its fibre source.
-fn read_material(cx: &Ctx, m: &XmlNode, param: &ParamFn) -> Result<(Material, FibreSource), FemError> {
+fn read_material(
+    cx: &Ctx,
+    m: &XmlNode,
+    param: &ParamFn,
+) -> Result<(Material, FibreSource), FemError> {
     let ty = cx.attr(m, "type")?;
     let mut fibre = FibreSource::Vector(Vector3::x());
     let mut k = None;
@@ -623,7 +734,10 @@ fn read_material(cx: &Ctx, m: &XmlNode, param: &ParamFn) -> Result<(Material, Fi
             "pressure_model" => {
                 cx.allow_attrs(ch, &[])?;
                 if !matches!(ch.text.trim(), "default" | "0") {
-                    return cx.err(ch, "unsupported pressure_model, expected default (U = K/2 (ln J)^2)");
+                    return cx.err(
+                        ch,
+                        "unsupported pressure_model, expected default (U = K/2 (ln J)^2)",
+                    );
                 }
             }
             "fiber" => fibre = read_fibre(cx, ch)?,
@@ -647,7 +761,11 @@ fn read_material(cx: &Ctx, m: &XmlNode, param: &ParamFn) -> Result<(Material, Fi
         }
     }
     let g = |n: &str, d: f64| *num.get(n).unwrap_or(&d);
-    let fep = || FiberExpPow { alpha: g("alpha", 0.0), beta: g("beta", 2.0), ksi: g("ksi", 0.0) };
+    let fep = || FiberExpPow {
+        alpha: g("alpha", 0.0),
+        beta: g("beta", 2.0),
+        ksi: g("ksi", 0.0),
+    };
     if ty.contains("fiber-exp-pow") && g("beta", 2.0) < 2.0 {
         return cx.err(m, "fiber-exp-pow needs beta >= 2");
     }
@@ -666,33 +784,58 @@ fn read_material(cx: &Ctx, m: &XmlNode, param: &ParamFn) -> Result<(Material, Fi
                 activation,
             })],
         },
-        "Mooney-Rivlin" => Material::Uncoupled { k: k.unwrap_or(0.0), parts: vec![DevMaterial::MooneyRivlin { c1: g("c1", 0.0), c2: g("c2", 0.0) }] },
+        "Mooney-Rivlin" => Material::Uncoupled {
+            k: k.unwrap_or(0.0),
+            parts: vec![DevMaterial::MooneyRivlin {
+                c1: g("c1", 0.0),
+                c2: g("c2", 0.0),
+            }],
+        },
         "fiber-exp-pow-uncoupled" => {
             if g("mu", 0.0) != 0.0 {
                 return cx.err(m, "fiber-exp-pow-uncoupled with mu > 0 is not supported");
             }
-            Material::Uncoupled { k: k.unwrap_or(0.0), parts: vec![DevMaterial::FiberExpPow(fep())] }
+            Material::Uncoupled {
+                k: k.unwrap_or(0.0),
+                parts: vec![DevMaterial::FiberExpPow(fep())],
+            }
         }
-        "neo-Hookean" => Material::Coupled { parts: vec![CoupledMaterial::neo_hookean(g("E", 0.0), g("v", 0.0))] },
-        "fiber-exp-pow" => Material::Coupled { parts: vec![CoupledMaterial::FiberExpPow { fiber: fep(), lam0: g("lam0", 1.0) }] },
+        "neo-Hookean" => Material::Coupled {
+            parts: vec![CoupledMaterial::neo_hookean(g("E", 0.0), g("v", 0.0))],
+        },
+        "fiber-exp-pow" => Material::Coupled {
+            parts: vec![CoupledMaterial::FiberExpPow {
+                fiber: fep(),
+                lam0: g("lam0", 1.0),
+            }],
+        },
         "uncoupled solid mixture" => {
             let mut parts = Vec::new();
             for (node, s) in solids {
                 match s {
                     Material::Uncoupled { parts: p, .. } => parts.extend(p),
-                    Material::Coupled { .. } => {
-                        return cx.err(node, "an uncoupled solid mixture accepts only uncoupled materials (as FEBio 4)")
-                    }
+                    Material::Coupled { .. } => return cx.err(
+                        node,
+                        "an uncoupled solid mixture accepts only uncoupled materials (as FEBio 4)",
+                    ),
                 }
             }
-            Material::Uncoupled { k: k.unwrap_or(0.0), parts }
+            Material::Uncoupled {
+                k: k.unwrap_or(0.0),
+                parts,
+            }
         }
         _ => {
             let mut parts = Vec::new();
             for (node, s) in solids {
                 match s {
                     Material::Coupled { parts: p } => parts.extend(p),
-                    Material::Uncoupled { .. } => return cx.err(node, "a solid mixture of uncoupled materials is not supported"),
+                    Material::Uncoupled { .. } => {
+                        return cx.err(
+                            node,
+                            "a solid mixture of uncoupled materials is not supported",
+                        )
+                    }
                 }
             }
             Material::Coupled { parts }
@@ -715,7 +858,13 @@ fn read_mesh(cx: &Ctx, sec: &XmlNode, model: &mut Model) -> Result<(), FemError>
                     cx.allow_attrs(n, &["id"])?;
                     let id = cx.int(n, cx.attr(n, "id")?)?;
                     if id != model.nodes.len() + 1 {
-                        return cx.err(n, format!("node id {id} out of sequence, expected {}", model.nodes.len() + 1));
+                        return cx.err(
+                            n,
+                            format!(
+                                "node id {id} out of sequence, expected {}",
+                                model.nodes.len() + 1
+                            ),
+                        );
                     }
                     model.nodes.push(cx.vec3(n, &n.text)?);
                 }
@@ -725,7 +874,12 @@ fn read_mesh(cx: &Ctx, sec: &XmlNode, model: &mut Model) -> Result<(), FemError>
                 let kind = match cx.attr(ch, "type")? {
                     "tet4" => ElementKind::Tet4,
                     "hex8" => ElementKind::Hex8,
-                    o => return cx.err(ch, format!("unsupported element type '{o}', expected tet4 or hex8")),
+                    o => {
+                        return cx.err(
+                            ch,
+                            format!("unsupported element type '{o}', expected tet4 or hex8"),
+                        )
+                    }
                 };
                 let name = cx.attr(ch, "name")?.to_string();
                 let mut conn = Vec::new();
@@ -736,23 +890,46 @@ fn read_mesh(cx: &Ctx, sec: &XmlNode, model: &mut Model) -> Result<(), FemError>
                     cx.allow_attrs(e, &["id"])?;
                     let id = cx.int(e, cx.attr(e, "id")?)?;
                     if id != next_elem {
-                        return cx.err(e, format!("element id {id} out of sequence, expected {next_elem}"));
+                        return cx.err(
+                            e,
+                            format!("element id {id} out of sequence, expected {next_elem}"),
+                        );
                     }
                     next_elem += 1;
                     let nodes = cx.ints(e, &e.text)?;
                     if nodes.len() != kind.nodes() {
-                        return cx.err(e, format!("{} nodes given, {} expects {}", nodes.len(), kind.febio_name(), kind.nodes()));
+                        return cx.err(
+                            e,
+                            format!(
+                                "{} nodes given, {} expects {}",
+                                nodes.len(),
+                                kind.febio_name(),
+                                kind.nodes()
+                            ),
+                        );
                     }
                     let mut c = Vec::with_capacity(nodes.len());
                     for n in nodes {
                         if n == 0 || n > model.nodes.len() {
-                            return cx.err(e, format!("node {n} does not exist (the mesh has {} nodes)", model.nodes.len()));
+                            return cx.err(
+                                e,
+                                format!(
+                                    "node {n} does not exist (the mesh has {} nodes)",
+                                    model.nodes.len()
+                                ),
+                            );
                         }
                         c.push(n - 1);
                     }
                     conn.push(c);
                 }
-                model.blocks.push(ElementBlock { name, kind, material: usize::MAX, connectivity: conn, fibres: Vec::new() });
+                model.blocks.push(ElementBlock {
+                    name,
+                    kind,
+                    material: usize::MAX,
+                    connectivity: conn,
+                    fibres: Vec::new(),
+                });
             }
             "NodeSet" => {
                 cx.allow_attrs(ch, &["name"])?;
@@ -760,11 +937,19 @@ fn read_mesh(cx: &Ctx, sec: &XmlNode, model: &mut Model) -> Result<(), FemError>
                 let mut set = Vec::new();
                 for n in cx.ints(ch, &ch.text)? {
                     if n == 0 || n > model.nodes.len() {
-                        return cx.err(ch, format!("node {n} does not exist (the mesh has {} nodes)", model.nodes.len()));
+                        return cx.err(
+                            ch,
+                            format!(
+                                "node {n} does not exist (the mesh has {} nodes)",
+                                model.nodes.len()
+                            ),
+                        );
                     }
                     set.push(n - 1);
                 }
-                model.node_sets.insert(cx.attr(ch, "name")?.to_string(), set);
+                model
+                    .node_sets
+                    .insert(cx.attr(ch, "name")?.to_string(), set);
             }
             "ElementSet" => {
                 cx.allow_attrs(ch, &["name"])?;
@@ -773,11 +958,16 @@ fn read_mesh(cx: &Ctx, sec: &XmlNode, model: &mut Model) -> Result<(), FemError>
                 let mut set = Vec::new();
                 for n in cx.ints(ch, &ch.text)? {
                     if n == 0 || n > total {
-                        return cx.err(ch, format!("element {n} does not exist (the mesh has {total} elements)"));
+                        return cx.err(
+                            ch,
+                            format!("element {n} does not exist (the mesh has {total} elements)"),
+                        );
                     }
                     set.push(n - 1);
                 }
-                model.element_sets.insert(cx.attr(ch, "name")?.to_string(), set);
+                model
+                    .element_sets
+                    .insert(cx.attr(ch, "name")?.to_string(), set);
             }
             _ => return cx.err(ch, "unsupported Mesh element"),
         }
@@ -789,13 +979,28 @@ fn read_log(cx: &Ctx, d: &XmlNode, model: &Model) -> Result<LogRequest, FemError
     let (target, vars, set_attr): (LogTarget, &[&str], &str) = match d.tag.as_str() {
         "node_data" => (LogTarget::Node, &NODE_VARS, "node_set"),
         "element_data" => (LogTarget::Element, &ELEMENT_VARS, "elem_set"),
-        _ => return cx.err(d, "unsupported logfile entry, expected node_data or element_data"),
+        _ => {
+            return cx.err(
+                d,
+                "unsupported logfile entry, expected node_data or element_data",
+            )
+        }
     };
     cx.allow_attrs(d, &["data", "delim", "file", "name", set_attr])?;
     cx.no_children(d)?;
-    let data: Vec<String> = cx.attr(d, "data")?.split(';').map(|s| s.trim().to_string()).collect();
+    let data: Vec<String> = cx
+        .attr(d, "data")?
+        .split(';')
+        .map(|s| s.trim().to_string())
+        .collect();
     if let Some(v) = data.iter().find(|v| !vars.contains(&v.as_str())) {
-        return cx.err(d, format!("unsupported variable '{v}', expected one of {}", vars.join(";")));
+        return cx.err(
+            d,
+            format!(
+                "unsupported variable '{v}', expected one of {}",
+                vars.join(";")
+            ),
+        );
     }
     let set = d.attr(set_attr).map(str::to_string);
     let items = match (&set, target) {
@@ -809,7 +1014,17 @@ fn read_log(cx: &Ctx, d: &XmlNode, model: &Model) -> Result<LogRequest, FemError
     };
     let file = cx.attr(d, "file")?.to_string();
     if file.contains('/') || file.contains('\\') || file.starts_with('.') {
-        return cx.err(d, format!("log file name '{file}' must be a plain file name"));
+        return cx.err(
+            d,
+            format!("log file name '{file}' must be a plain file name"),
+        );
     }
-    Ok(LogRequest { target, data, delim: d.attr("delim").unwrap_or(" ").to_string(), items, set, file })
+    Ok(LogRequest {
+        target,
+        data,
+        delim: d.attr("delim").unwrap_or(" ").to_string(),
+        items,
+        set,
+        file,
+    })
 }

@@ -10,7 +10,9 @@
 //! fictitious quantities are `s̄ = J⁻¹ F̃ S̄ F̃ᵀ`, `c̄ = J⁻¹ F̃F̃F̃F̃ ℂ̄`, and the deviatoric Cauchy
 //! stress and tangent follow by the isochoric projection (`tensor::isochoric_projection`). This is
 //! FEBio's construction for its uncoupled materials (FEUncoupledMaterial, FEMuscleMaterial).
-use super::tensor::{dyad, identity4, identity_outer, isochoric_projection, odot, outer, push_forward};
+use super::tensor::{
+    dyad, identity4, identity_outer, isochoric_projection, odot, outer, push_forward,
+};
 use nalgebra::{Matrix3, Matrix6, Vector3};
 
 /// The four invariants of `C̃` used by the uncoupled materials.

@@ -50,7 +50,12 @@ pub fn format_g(x: f64, prec: usize) -> String {
 
 /// The rows of one step for one request.
 pub fn format_block(req: &LogRequest, model: &Model, step: &StepResult) -> String {
-    let mut s = format!("*Step  = {}\n*Time  = {}\n*Data  = {}\n", step.step, format_g(step.time, 6), req.data.join(";"));
+    let mut s = format!(
+        "*Step  = {}\n*Time  = {}\n*Data  = {}\n",
+        step.step,
+        format_g(step.time, 6),
+        req.data.join(";")
+    );
     for &item in &req.items {
         s.push_str(&(item + 1).to_string());
         for v in &req.data {
@@ -94,7 +99,10 @@ pub fn format_block(req: &LogRequest, model: &Model, step: &StepResult) -> Strin
 
 /// Writes `contents` to `path` atomically (temporary file in the same folder, then rename).
 pub fn write_atomic(path: &Path, contents: &str) -> Result<(), FemError> {
-    let io = |e: std::io::Error| FemError::Io { path: path.display().to_string(), message: e.to_string() };
+    let io = |e: std::io::Error| FemError::Io {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    };
     let tmp = path.with_extension("tmp~");
     std::fs::write(&tmp, contents).map_err(io)?;
     std::fs::rename(&tmp, path).map_err(io)
@@ -126,13 +134,20 @@ pub struct FebRun {
 /// a solve that fails leaves every converged step in the logfiles and returns the error.
 pub fn run_feb_file(path: &Path, out_dir: &Path) -> Result<FebRun, FemError> {
     let feb = read_feb(path)?;
-    std::fs::create_dir_all(out_dir).map_err(|e| FemError::Io { path: out_dir.display().to_string(), message: e.to_string() })?;
+    std::fs::create_dir_all(out_dir).map_err(|e| FemError::Io {
+        path: out_dir.display().to_string(),
+        message: e.to_string(),
+    })?;
     let files: Vec<PathBuf> = feb.logs.iter().map(|l| out_dir.join(&l.file)).collect();
     let mut contents = vec![String::new(); feb.logs.len()];
     let mut history = Vec::new();
     let mut write_err = None;
     let result = solve(&feb.model, &mut |step: &StepResult| {
-        history.push(StepSummary { step: step.step, time: step.time, iterations: step.iterations });
+        history.push(StepSummary {
+            step: step.step,
+            time: step.time,
+            iterations: step.iterations,
+        });
         for (k, req) in feb.logs.iter().enumerate() {
             contents[k].push_str(&format_block(req, &feb.model, step));
             if let Err(e) = write_atomic(&files[k], &contents[k]) {
@@ -144,7 +159,11 @@ pub fn run_feb_file(path: &Path, out_dir: &Path) -> Result<FebRun, FemError> {
         return Err(e);
     }
     let sol = result?;
-    Ok(FebRun { norm: sol.norm, history, files })
+    Ok(FebRun {
+        norm: sol.norm,
+        history,
+        files,
+    })
 }
 
 #[cfg(test)]

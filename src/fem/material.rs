@@ -59,7 +59,8 @@ impl FiberExpPow {
             self.ksi / (self.alpha * self.beta) * (e - 1.0)
         };
         let w1 = self.ksi * x.powf(self.beta - 1.0) * e;
-        let w2 = self.ksi * x.powf(self.beta - 2.0) * ((self.alpha * xb + 1.0) * self.beta - 1.0) * e;
+        let w2 =
+            self.ksi * x.powf(self.beta - 2.0) * ((self.alpha * xb + 1.0) * self.beta - 1.0) * e;
         (w, w1, w2)
     }
 }
@@ -170,7 +171,10 @@ impl Material {
 
     /// Deviatoric stress and tangent of an uncoupled material (zero for a coupled one).
     pub fn deviatoric(&self, f: &Matrix3<f64>, a0: &Vector3<f64>, activation: f64) -> Response {
-        let mut r = Response { stress: Matrix3::zeros(), tangent: Matrix6::zeros() };
+        let mut r = Response {
+            stress: Matrix3::zeros(),
+            tangent: Matrix6::zeros(),
+        };
         if let Material::Uncoupled { parts, .. } = self {
             let j = f.determinant();
             let ft = f * j.powf(-1.0 / 3.0);
@@ -199,7 +203,10 @@ impl Material {
                 r
             }
             Material::Coupled { parts } => {
-                let mut r = Response { stress: Matrix3::zeros(), tangent: Matrix6::zeros() };
+                let mut r = Response {
+                    stress: Matrix3::zeros(),
+                    tangent: Matrix6::zeros(),
+                };
                 for part in parts {
                     let (s, c) = coupled_response(part, f, a0);
                     r.stress += s;
@@ -248,7 +255,11 @@ impl Material {
     }
 }
 
-fn coupled_response(part: &CoupledMaterial, f: &Matrix3<f64>, a0: &Vector3<f64>) -> (Matrix3<f64>, Matrix6<f64>) {
+fn coupled_response(
+    part: &CoupledMaterial,
+    f: &Matrix3<f64>,
+    a0: &Vector3<f64>,
+) -> (Matrix3<f64>, Matrix6<f64>) {
     let j = f.determinant();
     match part {
         CoupledMaterial::NeoHookean { mu, lambda } => {

@@ -17,8 +17,8 @@ pub mod logfile;
 pub mod material;
 pub mod model;
 pub mod muscle;
-pub mod solver;
 pub mod slab;
+pub mod solver;
 pub mod sparse;
 pub mod tensor;
 pub mod writer;
@@ -28,7 +28,8 @@ pub use feb::{parse_feb, read_feb, FebFile, LogRequest, LogTarget};
 pub use logfile::{run_feb_file, FebRun, StepSummary};
 pub use material::{CoupledMaterial, DevMaterial, FiberExpPow, Material};
 pub use model::{
-    Control, ElementBlock, ElementKind, FixedBc, Interpolation, LoadCurve, Model, NodalLoad, Param, PrescribedBc,
+    Control, ElementBlock, ElementKind, FixedBc, Interpolation, LoadCurve, Model, NodalLoad, Param,
+    PrescribedBc,
 };
 pub use muscle::MuscleParams;
 pub use solver::{linearize, solve, IterationRecord, Linearization, Solution, StepResult};
@@ -53,7 +54,10 @@ pub enum FemError {
     #[error("invalid model: {0}")]
     Model(String),
     /// The load stepping found no equilibrium path.
-    #[error("no convergence at step {step}, time {time} (dt {dt}): {reason}\n{}", format_history(history))]
+    #[error(
+        "no convergence at step {step}, time {time} (dt {dt}): {reason}\n{}",
+        format_history(history)
+    )]
     NoConvergence {
         /// The step that failed (1-based).
         step: usize,

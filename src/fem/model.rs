@@ -53,7 +53,10 @@ pub struct LoadCurve {
 impl LoadCurve {
     /// Piecewise-linear curve.
     pub fn linear(points: Vec<(f64, f64)>) -> Self {
-        LoadCurve { points, interpolation: Interpolation::Linear }
+        LoadCurve {
+            points,
+            interpolation: Interpolation::Linear,
+        }
     }
 
     /// Value at time `t`.

@@ -109,10 +109,18 @@ impl MuscleParams {
         } else {
             (1.0, -1.0 / 3.0)
         };
-        let dw = [0.5 * lam, 0.25 * i1 / lam + 0.25 * i5 / (i4 * lam), -0.5 / lam];
+        let dw = [
+            0.5 * lam,
+            0.25 * i1 / lam + 0.25 * i5 / (i4 * lam),
+            -0.5 / lam,
+        ];
         let d2w = [
             [0.0, 0.25 / lam, 0.0],
-            [0.25 / lam, -0.125 * i1 / (i4 * lam) - 0.375 * i5 / (i4 * i4 * lam), 0.25 / (i4 * lam)],
+            [
+                0.25 / lam,
+                -0.125 * i1 / (i4 * lam) - 0.375 * i5 / (i4 * i4 * lam),
+                0.25 / (i4 * lam),
+            ],
             [0.0, 0.25 / (i4 * lam), 0.0],
         ];
         let slots = [0usize, 2, 3];

@@ -54,7 +54,14 @@ impl Default for SlabParams {
             aponeurosis: Material::Coupled {
                 parts: vec![
                     CoupledMaterial::neo_hookean(1000.0, 0.0),
-                    CoupledMaterial::FiberExpPow { fiber: FiberExpPow { alpha: 0.0, beta: 2.5, ksi: 50.0 }, lam0: 1.0 },
+                    CoupledMaterial::FiberExpPow {
+                        fiber: FiberExpPow {
+                            alpha: 0.0,
+                            beta: 2.5,
+                            ksi: 50.0,
+                        },
+                        lam0: 1.0,
+                    },
                 ],
             },
             distal_displacement: Vector3::new(0.0, -4.1, 21.1),
@@ -76,7 +83,13 @@ pub fn pennate_slab(p: &SlabParams) -> Model {
     let mut conn: [Vec<Vec<usize>>; 3] = Default::default();
     for (e, c) in mesh.elements.iter().enumerate() {
         let j = (e / per_cell / nx) % ny;
-        let b = if j < apo { 1 } else if j >= ny - apo { 2 } else { 0 };
+        let b = if j < apo {
+            1
+        } else if j >= ny - apo {
+            2
+        } else {
+            0
+        };
         conn[b].push(c.clone());
     }
     let fibre = Vector3::new(0.0, p.pennation_rad.sin(), p.pennation_rad.cos());
@@ -92,11 +105,23 @@ pub fn pennate_slab(p: &SlabParams) -> Model {
             connectivity: c,
         })
         .collect();
-    let muscle = MuscleParams { activation: Param { value: 1.0, curve: Some(0) }, ..p.muscle.clone() };
+    let muscle = MuscleParams {
+        activation: Param {
+            value: 1.0,
+            curve: Some(0),
+        },
+        ..p.muscle.clone()
+    };
     let mut model = Model {
         nodes: mesh.nodes.clone(),
         blocks,
-        materials: vec![Material::Uncoupled { k: p.muscle_k, parts: vec![DevMaterial::Muscle(muscle)] }, p.aponeurosis.clone()],
+        materials: vec![
+            Material::Uncoupled {
+                k: p.muscle_k,
+                parts: vec![DevMaterial::Muscle(muscle)],
+            },
+            p.aponeurosis.clone(),
+        ],
         material_names: vec!["muscle".into(), "aponeurosis".into()],
         curves: vec![
             LoadCurve::linear(vec![(0.0, 0.0), (1.0, 1.0)]),
@@ -106,16 +131,28 @@ pub fn pennate_slab(p: &SlabParams) -> Model {
     };
     let dy = p.size_mm.y / ny as f64;
     let (t, l) = (p.size_mm.y, p.size_mm.z);
-    let proximal: Vec<usize> =
-        mesh.nodes_on(2, l).into_iter().filter(|&n| mesh.nodes[n].y >= apo as f64 * dy - 1e-9 * t).collect();
-    let distal: Vec<usize> =
-        mesh.nodes_on(2, 0.0).into_iter().filter(|&n| mesh.nodes[n].y <= t - apo as f64 * dy + 1e-9 * t).collect();
-    model.fixed.push(FixedBc { nodes: proximal.clone(), dofs: [true; 3] });
+    let proximal: Vec<usize> = mesh
+        .nodes_on(2, l)
+        .into_iter()
+        .filter(|&n| mesh.nodes[n].y >= apo as f64 * dy - 1e-9 * t)
+        .collect();
+    let distal: Vec<usize> = mesh
+        .nodes_on(2, 0.0)
+        .into_iter()
+        .filter(|&n| mesh.nodes[n].y <= t - apo as f64 * dy + 1e-9 * t)
+        .collect();
+    model.fixed.push(FixedBc {
+        nodes: proximal.clone(),
+        dofs: [true; 3],
+    });
     for d in 0..3 {
         model.prescribed.push(PrescribedBc {
             nodes: distal.clone(),
             dof: d,
-            value: Param { value: p.distal_displacement[d], curve: Some(0) },
+            value: Param {
+                value: p.distal_displacement[d],
+                curve: Some(0),
+            },
         });
     }
     model.node_sets.insert("proximal".into(), proximal);

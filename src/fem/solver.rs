@@ -15,6 +15,7 @@
 //! - residual `|R1|² ≤ rtol |R0|²`,
 //! - displacement `s²|Δu|² ≤ dtol² |U|²` (`U` the total free displacement),
 //! - energy `s|Δu·R1| ≤ etol |Δu0·R0|`,
+//!
 //! each active when its tolerance is positive, or `|R1|² < min_residual`. `polish_iter` extra
 //! iterations then tighten the answer (full Newton converges quadratically, so this costs little).
 //!
@@ -135,7 +136,11 @@ fn activation_of(material: &Material, curve_values: &[f64]) -> f64 {
 impl<'m> Problem<'m> {
     fn new(model: &'m Model) -> Result<Self, FemError> {
         let nn = model.nodes.len();
-        let bad = |what: &str, i: usize| FemError::Model(format!("{what} refers to node {i}, but the model has {nn} nodes"));
+        let bad = |what: &str, i: usize| {
+            FemError::Model(format!(
+                "{what} refers to node {i}, but the model has {nn} nodes"
+            ))
+        };
         let mut dofs = vec![None; 3 * nn];
         for bc in &model.fixed {
             for &n in &bc.nodes {
@@ -151,7 +156,10 @@ impl<'m> Problem<'m> {
         }
         for (k, bc) in model.prescribed.iter().enumerate() {
             if bc.dof > 2 {
-                return Err(FemError::Model(format!("prescribed displacement {k} has dof {}, expected 0..2", bc.dof)));
+                return Err(FemError::Model(format!(
+                    "prescribed displacement {k} has dof {}, expected 0..2",
+                    bc.dof
+                )));
             }
             for &n in &bc.nodes {
                 if n >= nn {
@@ -203,24 +211,51 @@ impl<'m> Problem<'m> {
         let mut elems = Vec::new();
         for b in &model.blocks {
             if b.material >= model.materials.len() {
-                return Err(FemError::Model(format!("block {} uses material {} of {}", b.name, b.material, model.materials.len())));
+                return Err(FemError::Model(format!(
+                    "block {} uses material {} of {}",
+                    b.name,
+                    b.material,
+                    model.materials.len()
+                )));
             }
             if b.fibres.len() != b.connectivity.len() {
-                return Err(FemError::Model(format!("block {}: {} fibres for {} elements", b.name, b.fibres.len(), b.connectivity.len())));
+                return Err(FemError::Model(format!(
+                    "block {}: {} fibres for {} elements",
+                    b.name,
+                    b.fibres.len(),
+                    b.connectivity.len()
+                )));
             }
             for (c, f) in b.connectivity.iter().zip(&b.fibres) {
                 if c.len() != b.kind.nodes() {
-                    return Err(FemError::Model(format!("block {}: element with {} nodes, expected {}", b.name, c.len(), b.kind.nodes())));
+                    return Err(FemError::Model(format!(
+                        "block {}: element with {} nodes, expected {}",
+                        b.name,
+                        c.len(),
+                        b.kind.nodes()
+                    )));
                 }
                 if let Some(&n) = c.iter().find(|&&n| n >= nn) {
                     return Err(bad("an element", n));
                 }
                 let norm = f.norm();
                 let fibre = if norm > 0.0 { f / norm } else { Vector3::x() };
-                elems.push(Elem { kind: b.kind, material: b.material, nodes: c.clone(), fibre });
+                elems.push(Elem {
+                    kind: b.kind,
+                    material: b.material,
+                    nodes: c.clone(),
+                    fibre,
+                });
             }
         }
-        let mut p = Problem { model, dofs, n_eq, elems, system: None, last_factorisation: Factorisation::Llt };
+        let mut p = Problem {
+            model,
+            dofs,
+            n_eq,
+            elems,
+            system: None,
+            last_factorisation: Factorisation::Llt,
+        };
         if n_eq > 0 {
             let mut entries = Vec::new();
             for e in &p.elems {
@@ -257,7 +292,11 @@ impl<'m> Problem<'m> {
     fn assemble(&self, u: &[f64], du_p: Option<&[f64]>, t: f64) -> Result<Assembled, Failure> {
         let model = self.model;
         let cv = model.curve_values(t);
-        let acts: Vec<f64> = model.materials.iter().map(|m| activation_of(m, &cv)).collect();
+        let acts: Vec<f64> = model
+            .materials
+            .iter()
+            .map(|m| activation_of(m, &cv))
+            .collect();
         let nd = 3 * model.nodes.len();
         let mut out = Assembled {
             values: Vec::new(),
@@ -275,10 +314,20 @@ impl<'m> Problem<'m> {
                     let xcur: Vec<Vector3<f64>> = e
                         .nodes
                         .iter()
-                        .map(|&n| model.nodes[n] + Vector3::new(u[3 * n], u[3 * n + 1], u[3 * n + 2]))
+                        .map(|&n| {
+                            model.nodes[n] + Vector3::new(u[3 * n], u[3 * n + 1], u[3 * n + 2])
+                        })
                         .collect();
-                    evaluate(e.kind, &model.materials[e.material], &xref, &xcur, &e.fibre, acts[e.material], true)
-                        .map_err(|inv| Failure::Inverted(inv.j))
+                    evaluate(
+                        e.kind,
+                        &model.materials[e.material],
+                        &xref,
+                        &xcur,
+                        &e.fibre,
+                        acts[e.material],
+                        true,
+                    )
+                    .map_err(|inv| Failure::Inverted(inv.j))
                 })
                 .collect();
             for (e, r) in chunk.iter().zip(results) {
@@ -290,10 +339,10 @@ impl<'m> Problem<'m> {
                         out.f_int[3 * n + d] += r.force[3 * a + d];
                     }
                 }
-                for i in 0..nl {
-                    if let Some(row) = eqs[i] {
-                        for j in 0..nl {
-                            if eqs[j].is_some() {
+                for (i, eq) in eqs.iter().enumerate() {
+                    if let Some(row) = *eq {
+                        for (j, col) in eqs.iter().enumerate() {
+                            if col.is_some() {
                                 out.values.push(r.stiffness[(i, j)]);
                             }
                         }
@@ -396,11 +445,22 @@ impl<'m> Problem<'m> {
             .dofs
             .iter()
             .enumerate()
-            .map(|(g, d)| if matches!(d, Dof::Prescribed(_)) { up_new[g] - u[g] } else { 0.0 })
+            .map(|(g, d)| {
+                if matches!(d, Dof::Prescribed(_)) {
+                    up_new[g] - u[g]
+                } else {
+                    0.0
+                }
+            })
             .collect();
         // Predictor at the old configuration.
         let a0 = self.assemble(u, Some(&du_p), t)?;
-        let r0: Vec<f64> = self.residual(&f_ext, &a0).iter().zip(&a0.predictor).map(|(r, p)| r - p).collect();
+        let r0: Vec<f64> = self
+            .residual(&f_ext, &a0)
+            .iter()
+            .zip(&a0.predictor)
+            .map(|(r, p)| r - p)
+            .collect();
         for (g, d) in self.dofs.iter().enumerate() {
             if matches!(d, Dof::Prescribed(_)) {
                 u[g] = up_new[g];
@@ -464,7 +524,10 @@ impl<'m> Problem<'m> {
             du = self.linear_solve(&a1.values, &r1)?;
             r_ref = r1;
         }
-        Err(Failure::Diverged(format!("no convergence in {} iterations", c.max_iter)))
+        Err(Failure::Diverged(format!(
+            "no convergence in {} iterations",
+            c.max_iter
+        )))
     }
 
     fn line_search(
@@ -503,7 +566,11 @@ impl<'m> Problem<'m> {
                     }
                     // One secant step of the line search, s ∈ [0.01, 1].
                     let a_sec = r0 - r1;
-                    let s_new = if a_sec != 0.0 { (s * r0 / a_sec).clamp(0.01, 1.0) } else { s };
+                    let s_new = if a_sec != 0.0 {
+                        (s * r0 / a_sec).clamp(0.01, 1.0)
+                    } else {
+                        s
+                    };
                     best = Some((s, a, r));
                     if (s_new - s).abs() < 1e-3 {
                         let (s, a, r) = best.take().expect("stored");
@@ -517,9 +584,18 @@ impl<'m> Problem<'m> {
         Err(Failure::Inverted(0.0))
     }
 
-    fn step_result(&self, step: usize, time: f64, u: &[f64], a: &Assembled, history: Vec<IterationRecord>) -> StepResult {
+    fn step_result(
+        &self,
+        step: usize,
+        time: f64,
+        u: &[f64],
+        a: &Assembled,
+        history: Vec<IterationRecord>,
+    ) -> StepResult {
         let nn = self.model.nodes.len();
-        let displacements = (0..nn).map(|n| Vector3::new(u[3 * n], u[3 * n + 1], u[3 * n + 2])).collect();
+        let displacements = (0..nn)
+            .map(|n| Vector3::new(u[3 * n], u[3 * n + 1], u[3 * n + 2]))
+            .collect();
         let reactions = (0..nn)
             .map(|n| {
                 Vector3::from_fn(|d, _| match self.dofs[3 * n + d] {
@@ -561,15 +637,25 @@ pub fn linearize(model: &Model, u: &[Vector3<f64>], t: f64) -> Result<Linearizat
     let p = Problem::new(model)?;
     let flat: Vec<f64> = u.iter().flat_map(|v| [v.x, v.y, v.z]).collect();
     if flat.len() != 3 * model.nodes.len() {
-        return Err(FemError::Model(format!("{} displacements for {} nodes", u.len(), model.nodes.len())));
+        return Err(FemError::Model(format!(
+            "{} displacements for {} nodes",
+            u.len(),
+            model.nodes.len()
+        )));
     }
     let a = p.assemble(&flat, None, t).map_err(|f| match f {
         Failure::Inverted(j) => FemError::Model(format!("inverted element (J = {j:.3e})")),
         Failure::Diverged(m) => FemError::Model(m),
     })?;
     let residual = p.residual(&p.external(t), &a);
-    let system = p.system.ok_or_else(|| FemError::Model("the model has no free dofs".into()))?;
-    Ok(Linearization { system, values: a.values, residual })
+    let system = p
+        .system
+        .ok_or_else(|| FemError::Model("the model has no free dofs".into()))?;
+    Ok(Linearization {
+        system,
+        values: a.values,
+        residual,
+    })
 }
 
 /// Solves the quasi-static problem, calling `on_step` with the initial state (step 0, zero
@@ -578,7 +664,9 @@ pub fn solve(model: &Model, on_step: &mut impl FnMut(&StepResult)) -> Result<Sol
     let mut p = Problem::new(model)?;
     let c = &model.control;
     if c.step_size <= 0.0 || c.time_steps == 0 {
-        return Err(FemError::Model("control needs time_steps > 0 and step_size > 0".into()));
+        return Err(FemError::Model(
+            "control needs time_steps > 0 and step_size > 0".into(),
+        ));
     }
     let nn = model.nodes.len();
     let ne = model.element_count();
@@ -595,8 +683,12 @@ pub fn solve(model: &Model, on_step: &mut impl FnMut(&StepResult)) -> Result<Sol
     });
     let t_end = model.end_time();
     let eps = 1e-10 * t_end.max(1.0);
-    let must_points: Vec<f64> = c.dtmax_curve.map(|k| model.curves[k].points.iter().map(|q| q.0).collect()).unwrap_or_default();
-    let (mut t, mut dt, mut step, mut retries, mut cutbacks) = (0.0, c.step_size, 0usize, 0usize, 0usize);
+    let must_points: Vec<f64> = c
+        .dtmax_curve
+        .map(|k| model.curves[k].points.iter().map(|q| q.0).collect())
+        .unwrap_or_default();
+    let (mut t, mut dt, mut step, mut retries, mut cutbacks) =
+        (0.0, c.step_size, 0usize, 0usize, 0usize);
     let mut last_increment: Option<(Vec<f64>, f64)> = None;
     while t < t_end - eps {
         let dtmax = match c.dtmax_curve {
@@ -614,11 +706,18 @@ pub fn solve(model: &Model, on_step: &mut impl FnMut(&StepResult)) -> Result<Sol
         }
         let saved = u.clone();
         let mut history = Vec::new();
-        let extrapolation: Option<Vec<f64>> =
-            last_increment.as_ref().map(|(d, h_prev)| d.iter().map(|x| x * h / h_prev).collect());
+        let extrapolation: Option<Vec<f64>> = last_increment
+            .as_ref()
+            .map(|(d, h_prev)| d.iter().map(|x| x * h / h_prev).collect());
         match p.newton(&mut u, t + h, extrapolation.as_deref(), &mut history) {
             Ok(a) => {
-                last_increment = Some((u.iter().zip(&saved).map(|(a, b)| a - b).collect::<Vec<f64>>(), h));
+                last_increment = Some((
+                    u.iter()
+                        .zip(&saved)
+                        .map(|(a, b)| a - b)
+                        .collect::<Vec<f64>>(),
+                    h,
+                ));
                 t += h;
                 step += 1;
                 retries = 0;
@@ -629,7 +728,9 @@ pub fn solve(model: &Model, on_step: &mut impl FnMut(&StepResult)) -> Result<Sol
                 let dtmax = if dtmax > 0.0 { dtmax } else { f64::INFINITY };
                 let scale = (c.opt_iter as f64 / niter as f64).sqrt();
                 if scale >= 1.0 {
-                    dt = (dt + (dtmax.min(5.0 * c.step_size) - dt).max(0.0) * (scale - 1.0).min(0.2)).min(dtmax);
+                    dt = (dt
+                        + (dtmax.min(5.0 * c.step_size) - dt).max(0.0) * (scale - 1.0).min(0.2))
+                    .min(dtmax);
                 } else {
                     dt = (dt - (dt - c.dtmin) * (1.0 - scale)).max(c.dtmin);
                 }
@@ -643,7 +744,13 @@ pub fn solve(model: &Model, on_step: &mut impl FnMut(&StepResult)) -> Result<Sol
                 retries += 1;
                 cutbacks += 1;
                 if retries > c.max_retries || h * c.cutback < c.dtmin * (1.0 - 1e-9) {
-                    return Err(FemError::NoConvergence { step: step + 1, time: t + h, dt: h, reason, history });
+                    return Err(FemError::NoConvergence {
+                        step: step + 1,
+                        time: t + h,
+                        dt: h,
+                        reason,
+                        history,
+                    });
                 }
                 dt = h * c.cutback;
             }
@@ -652,7 +759,9 @@ pub fn solve(model: &Model, on_step: &mut impl FnMut(&StepResult)) -> Result<Sol
     let norm = p.free_norm2(&u).sqrt();
     Ok(Solution {
         steps: step,
-        displacements: (0..nn).map(|n| Vector3::new(u[3 * n], u[3 * n + 1], u[3 * n + 2])).collect(),
+        displacements: (0..nn)
+            .map(|n| Vector3::new(u[3 * n], u[3 * n + 1], u[3 * n + 2]))
+            .collect(),
         norm,
         cutbacks,
     })

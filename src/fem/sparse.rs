@@ -37,7 +37,12 @@ pub struct SparseSystem {
 
 impl std::fmt::Debug for SparseSystem {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "SparseSystem(n = {}, nnz = {})", self.n, self.symbolic.compute_nnz())
+        write!(
+            f,
+            "SparseSystem(n = {}, nnz = {})",
+            self.n,
+            self.symbolic.compute_nnz()
+        )
     }
 }
 
@@ -57,10 +62,20 @@ fn matvec(k: &SparseColMat<usize, f64>, x: &[f64]) -> Vec<f64> {
 impl SparseSystem {
     /// Pattern from the (row, column) list, in the order values will be supplied.
     pub fn new(n: usize, entries: &[(usize, usize)]) -> Result<Self, String> {
-        let pairs: Vec<Pair<usize, usize>> = entries.iter().map(|&(row, col)| Pair { row, col }).collect();
-        let (symbolic, argsort) =
-            SymbolicSparseColMat::try_new_from_indices(n, n, &pairs).map_err(|e| format!("{e:?}"))?;
-        Ok(SparseSystem { n, symbolic, argsort, llt: None, lblt: None, lu: None })
+        let pairs: Vec<Pair<usize, usize>> = entries
+            .iter()
+            .map(|&(row, col)| Pair { row, col })
+            .collect();
+        let (symbolic, argsort) = SymbolicSparseColMat::try_new_from_indices(n, n, &pairs)
+            .map_err(|e| format!("{e:?}"))?;
+        Ok(SparseSystem {
+            n,
+            symbolic,
+            argsort,
+            llt: None,
+            lblt: None,
+            lu: None,
+        })
     }
 
     /// Number of unknowns.
@@ -75,15 +90,22 @@ impl SparseSystem {
 
     /// The matrix for values given in the order of the pattern's entries.
     pub fn matrix(&self, values: &[f64]) -> Result<SparseColMat<usize, f64>, String> {
-        SparseColMat::new_from_argsort(self.symbolic.clone(), &self.argsort, values).map_err(|e| format!("{e:?}"))
+        SparseColMat::new_from_argsort(self.symbolic.clone(), &self.argsort, values)
+            .map_err(|e| format!("{e:?}"))
     }
 
     /// Solves `K x = b` (Cholesky first, LU if `K` is not positive definite).
-    pub fn solve(&mut self, values: &[f64], rhs: &[f64]) -> Result<(Vec<f64>, Factorisation), String> {
+    pub fn solve(
+        &mut self,
+        values: &[f64],
+        rhs: &[f64],
+    ) -> Result<(Vec<f64>, Factorisation), String> {
         let k = self.matrix(values)?;
         let mut x = Mat::from_fn(self.n, 1, |i, _| rhs[i]);
         if self.llt.is_none() {
-            self.llt = Some(SymbolicLlt::try_new(k.symbolic(), Side::Lower).map_err(|e| format!("{e:?}"))?);
+            self.llt = Some(
+                SymbolicLlt::try_new(k.symbolic(), Side::Lower).map_err(|e| format!("{e:?}"))?,
+            );
         }
         let sym = self.llt.clone().expect("symbolic Cholesky present");
         if let Ok(llt) = Llt::try_new_with_symbolic(sym, k.as_ref(), Side::Lower) {
@@ -97,7 +119,8 @@ impl SparseSystem {
             self.lu = Some(SymbolicLu::try_new(k.symbolic()).map_err(|e| format!("{e:?}"))?);
         }
         let sym = self.lu.clone().expect("symbolic LU present");
-        let lu = Lu::try_new_with_symbolic(sym, k.as_ref()).map_err(|e| format!("singular stiffness: {e:?}"))?;
+        let lu = Lu::try_new_with_symbolic(sym, k.as_ref())
+            .map_err(|e| format!("singular stiffness: {e:?}"))?;
         lu.solve_in_place_with_conj(Conj::No, x.as_mut());
         let out: Vec<f64> = (0..self.n).map(|i| x[(i, 0)]).collect();
         if out.iter().any(|v| !v.is_finite()) {
@@ -107,11 +130,20 @@ impl SparseSystem {
     }
 
     /// Symmetric indefinite solve; `None` if the factors give a non-finite answer.
-    fn solve_lblt(&mut self, k: &SparseColMat<usize, f64>, rhs: &[f64]) -> Result<Option<Vec<f64>>, String> {
+    fn solve_lblt(
+        &mut self,
+        k: &SparseColMat<usize, f64>,
+        rhs: &[f64],
+    ) -> Result<Option<Vec<f64>>, String> {
         if self.lblt.is_none() {
             self.lblt = Some(
-                factorize_symbolic_cholesky(k.symbolic(), Side::Lower, Default::default(), Default::default())
-                    .map_err(|e| format!("{e:?}"))?,
+                factorize_symbolic_cholesky(
+                    k.symbolic(),
+                    Side::Lower,
+                    Default::default(),
+                    Default::default(),
+                )
+                .map_err(|e| format!("{e:?}"))?,
             );
         }
         let sym = self.lblt.as_ref().expect("symbolic LBLT present");
@@ -121,8 +153,10 @@ impl SparseSystem {
         let mut subdiag = vec![0.0; n];
         let mut perm_fwd = vec![0usize; n];
         let mut perm_inv = vec![0usize; n];
-        let mut mem = MemBuffer::try_new(sym.factorize_numeric_intranode_lblt_scratch::<f64>(par, Default::default()))
-            .map_err(|e| format!("{e:?}"))?;
+        let mut mem = MemBuffer::try_new(
+            sym.factorize_numeric_intranode_lblt_scratch::<f64>(par, Default::default()),
+        )
+        .map_err(|e| format!("{e:?}"))?;
         let lblt = sym.factorize_numeric_intranode_lblt(
             &mut l_values,
             &mut subdiag,
@@ -135,14 +169,23 @@ impl SparseSystem {
             Default::default(),
         );
         let mut x = Mat::from_fn(n, 1, |i, _| rhs[i]);
-        let mut smem = MemBuffer::try_new(sym.solve_in_place_scratch::<f64>(1, par)).map_err(|e| format!("{e:?}"))?;
+        let mut smem = MemBuffer::try_new(sym.solve_in_place_scratch::<f64>(1, par))
+            .map_err(|e| format!("{e:?}"))?;
         lblt.solve_in_place_with_conj(Conj::No, x.as_mut(), par, MemStack::new(&mut smem));
         let out: Vec<f64> = (0..n).map(|i| x[(i, 0)]).collect();
         // Pivoting only within supernodes can lose accuracy: accept the answer only if its
         // relative residual is small.
         let kx = matvec(k, &out);
-        let err: f64 = kx.iter().zip(rhs).map(|(a, b)| (a - b) * (a - b)).sum::<f64>().sqrt();
+        let err: f64 = kx
+            .iter()
+            .zip(rhs)
+            .map(|(a, b)| (a - b) * (a - b))
+            .sum::<f64>()
+            .sqrt();
         let scale: f64 = rhs.iter().map(|b| b * b).sum::<f64>().sqrt();
-        Ok((out.iter().all(|v| v.is_finite()) && err <= 1e-8 * scale.max(f64::MIN_POSITIVE)).then_some(out))
+        Ok(
+            (out.iter().all(|v| v.is_finite()) && err <= 1e-8 * scale.max(f64::MIN_POSITIVE))
+                .then_some(out),
+        )
     }
 }

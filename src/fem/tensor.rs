@@ -81,11 +81,15 @@ pub fn push_forward(f: &Matrix3<f64>, c: &Matrix6<f64>) -> Matrix6<f64> {
 
 /// Deviatoric Cauchy stress and tangent from a fictitious (spatial, unprojected) stress `s̄` and
 /// tangent `c̄`: the standard isochoric projection written in the module header.
-pub fn isochoric_projection(s_bar: &Matrix3<f64>, c_bar: &Matrix6<f64>) -> (Matrix3<f64>, Matrix6<f64>) {
+pub fn isochoric_projection(
+    s_bar: &Matrix3<f64>,
+    c_bar: &Matrix6<f64>,
+) -> (Matrix3<f64>, Matrix6<f64>) {
     let i = Matrix3::identity();
     let proj = identity4() - identity_outer() / 3.0;
     let sd = dev(s_bar);
-    let c = double_contract(&double_contract(&proj, c_bar), &proj) + proj * (2.0 / 3.0 * s_bar.trace())
+    let c = double_contract(&double_contract(&proj, c_bar), &proj)
+        + proj * (2.0 / 3.0 * s_bar.trace())
         - (outer(&sd, &i) + outer(&i, &sd)) * (2.0 / 3.0);
     (sd, c)
 }
@@ -125,7 +129,9 @@ mod tests {
     fn identity4_contracts_to_identity_map() {
         let a = Matrix3::new(1.0, 2.0, 3.0, 2.0, 5.0, 6.0, 3.0, 6.0, 9.0);
         assert!((contract(&identity4(), &a) - a).norm() < 1e-14);
-        assert!((contract(&odot(&Matrix3::identity(), &Matrix3::identity()), &a) - a).norm() < 1e-14);
+        assert!(
+            (contract(&odot(&Matrix3::identity(), &Matrix3::identity()), &a) - a).norm() < 1e-14
+        );
     }
 
     #[test]

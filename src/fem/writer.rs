@@ -26,8 +26,12 @@ fn param_tag(tag: &str, p: &Param) -> String {
 
 fn has_fibre(m: &Material) -> bool {
     match m {
-        Material::Uncoupled { parts, .. } => parts.iter().any(|p| !matches!(p, DevMaterial::MooneyRivlin { .. })),
-        Material::Coupled { parts } => parts.iter().any(|p| matches!(p, CoupledMaterial::FiberExpPow { .. })),
+        Material::Uncoupled { parts, .. } => parts
+            .iter()
+            .any(|p| !matches!(p, DevMaterial::MooneyRivlin { .. })),
+        Material::Coupled { parts } => parts
+            .iter()
+            .any(|p| matches!(p, CoupledMaterial::FiberExpPow { .. })),
     }
 }
 
@@ -51,7 +55,12 @@ fn dev_part(s: &mut String, p: &DevMaterial, fibre: &str, indent: &str) -> &'sta
             "muscle material"
         }
         DevMaterial::MooneyRivlin { c1, c2 } => {
-            let _ = writeln!(s, "{indent}<c1>{}</c1>\n{indent}<c2>{}</c2>", num(*c1), num(*c2));
+            let _ = writeln!(
+                s,
+                "{indent}<c1>{}</c1>\n{indent}<c2>{}</c2>",
+                num(*c1),
+                num(*c2)
+            );
             "Mooney-Rivlin"
         }
         DevMaterial::FiberExpPow(f) => {
@@ -118,15 +127,26 @@ fn material_xml(id: usize, name: &str, m: &Material, fibre: &str) -> String {
             }
         }
     };
-    format!("\t\t<material id=\"{}\" name=\"{}\" type=\"{ty}\">\n{body}\t\t</material>\n", id + 1, xml_escape(name))
+    format!(
+        "\t\t<material id=\"{}\" name=\"{}\" type=\"{ty}\">\n{body}\t\t</material>\n",
+        id + 1,
+        xml_escape(name)
+    )
 }
 
 fn xml_escape(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
 }
 
 fn id_list(items: &[usize]) -> String {
-    items.iter().map(|i| (i + 1).to_string()).collect::<Vec<_>>().join(",")
+    items
+        .iter()
+        .map(|i| (i + 1).to_string())
+        .collect::<Vec<_>>()
+        .join(",")
 }
 
 /// The model (and optional logfile requests) as FEBio 4.0 input.
@@ -151,19 +171,36 @@ pub fn write_feb(model: &Model, logs: &[LogRequest]) -> String {
     );
     s.push_str("\t<Material>\n");
     for (k, m) in model.materials.iter().enumerate() {
-        let name = model.material_names.get(k).cloned().unwrap_or_else(|| format!("material{}", k + 1));
+        let name = model
+            .material_names
+            .get(k)
+            .cloned()
+            .unwrap_or_else(|| format!("material{}", k + 1));
         let fibre = format!("<fiber type=\"map\">fibre_m{}</fiber>", k + 1);
         s.push_str(&material_xml(k, &name, m, &fibre));
     }
     s.push_str("\t</Material>\n\t<Mesh>\n\t\t<Nodes name=\"nodes\">\n");
     for (i, x) in model.nodes.iter().enumerate() {
-        let _ = writeln!(s, "\t\t\t<node id=\"{}\">{},{},{}</node>", i + 1, num(x.x), num(x.y), num(x.z));
+        let _ = writeln!(
+            s,
+            "\t\t\t<node id=\"{}\">{},{},{}</node>",
+            i + 1,
+            num(x.x),
+            num(x.y),
+            num(x.z)
+        );
     }
     s.push_str("\t\t</Nodes>\n");
     let mut eid = 0;
-    let mut mat_elems: Vec<Vec<(usize, nalgebra::Vector3<f64>)>> = vec![Vec::new(); model.materials.len()];
+    let mut mat_elems: Vec<Vec<(usize, nalgebra::Vector3<f64>)>> =
+        vec![Vec::new(); model.materials.len()];
     for b in &model.blocks {
-        let _ = writeln!(s, "\t\t<Elements type=\"{}\" name=\"{}\">", b.kind.febio_name(), xml_escape(&b.name));
+        let _ = writeln!(
+            s,
+            "\t\t<Elements type=\"{}\" name=\"{}\">",
+            b.kind.febio_name(),
+            xml_escape(&b.name)
+        );
         for (conn, f) in b.connectivity.iter().zip(&b.fibres) {
             let _ = writeln!(s, "\t\t\t<elem id=\"{}\">{}</elem>", eid + 1, id_list(conn));
             if let Some(v) = mat_elems.get_mut(b.material) {
@@ -174,37 +211,87 @@ pub fn write_feb(model: &Model, logs: &[LogRequest]) -> String {
         s.push_str("\t\t</Elements>\n");
     }
     for (name, set) in &model.node_sets {
-        let _ = writeln!(s, "\t\t<NodeSet name=\"{}\">{}</NodeSet>", xml_escape(name), id_list(set));
+        let _ = writeln!(
+            s,
+            "\t\t<NodeSet name=\"{}\">{}</NodeSet>",
+            xml_escape(name),
+            id_list(set)
+        );
     }
     for (k, bc) in model.fixed.iter().enumerate() {
-        let _ = writeln!(s, "\t\t<NodeSet name=\"@fixed{}\">{}</NodeSet>", k + 1, id_list(&bc.nodes));
+        let _ = writeln!(
+            s,
+            "\t\t<NodeSet name=\"@fixed{}\">{}</NodeSet>",
+            k + 1,
+            id_list(&bc.nodes)
+        );
     }
     for (k, bc) in model.prescribed.iter().enumerate() {
-        let _ = writeln!(s, "\t\t<NodeSet name=\"@prescribed{}\">{}</NodeSet>", k + 1, id_list(&bc.nodes));
+        let _ = writeln!(
+            s,
+            "\t\t<NodeSet name=\"@prescribed{}\">{}</NodeSet>",
+            k + 1,
+            id_list(&bc.nodes)
+        );
     }
     for (k, l) in model.loads.iter().enumerate() {
-        let _ = writeln!(s, "\t\t<NodeSet name=\"@load{}\">{}</NodeSet>", k + 1, id_list(&l.nodes));
+        let _ = writeln!(
+            s,
+            "\t\t<NodeSet name=\"@load{}\">{}</NodeSet>",
+            k + 1,
+            id_list(&l.nodes)
+        );
     }
     for (name, set) in &model.element_sets {
-        let _ = writeln!(s, "\t\t<ElementSet name=\"{}\">{}</ElementSet>", xml_escape(name), id_list(set));
+        let _ = writeln!(
+            s,
+            "\t\t<ElementSet name=\"{}\">{}</ElementSet>",
+            xml_escape(name),
+            id_list(set)
+        );
     }
     for (k, elems) in mat_elems.iter().enumerate() {
         if has_fibre(&model.materials[k]) && !elems.is_empty() {
             let ids: Vec<usize> = elems.iter().map(|e| e.0).collect();
-            let _ = writeln!(s, "\t\t<ElementSet name=\"@fibres_m{}\">{}</ElementSet>", k + 1, id_list(&ids));
+            let _ = writeln!(
+                s,
+                "\t\t<ElementSet name=\"@fibres_m{}\">{}</ElementSet>",
+                k + 1,
+                id_list(&ids)
+            );
         }
     }
     s.push_str("\t</Mesh>\n\t<MeshDomains>\n");
     for b in &model.blocks {
-        let mat = model.material_names.get(b.material).cloned().unwrap_or_else(|| format!("material{}", b.material + 1));
-        let _ = writeln!(s, "\t\t<SolidDomain name=\"{}\" mat=\"{}\"/>", xml_escape(&b.name), xml_escape(&mat));
+        let mat = model
+            .material_names
+            .get(b.material)
+            .cloned()
+            .unwrap_or_else(|| format!("material{}", b.material + 1));
+        let _ = writeln!(
+            s,
+            "\t\t<SolidDomain name=\"{}\" mat=\"{}\"/>",
+            xml_escape(&b.name),
+            xml_escape(&mat)
+        );
     }
     s.push_str("\t</MeshDomains>\n\t<MeshData>\n");
     for (k, elems) in mat_elems.iter().enumerate() {
         if has_fibre(&model.materials[k]) && !elems.is_empty() {
-            let _ = writeln!(s, "\t\t<ElementData type=\"vec3\" name=\"fibre_m{0}\" elem_set=\"@fibres_m{0}\">", k + 1);
+            let _ = writeln!(
+                s,
+                "\t\t<ElementData type=\"vec3\" name=\"fibre_m{0}\" elem_set=\"@fibres_m{0}\">",
+                k + 1
+            );
             for (lid, (_, f)) in elems.iter().enumerate() {
-                let _ = writeln!(s, "\t\t\t<e lid=\"{}\">{},{},{}</e>", lid + 1, num(f.x), num(f.y), num(f.z));
+                let _ = writeln!(
+                    s,
+                    "\t\t\t<e lid=\"{}\">{},{},{}</e>",
+                    lid + 1,
+                    num(f.x),
+                    num(f.y),
+                    num(f.z)
+                );
             }
             s.push_str("\t\t</ElementData>\n");
         }
@@ -232,7 +319,10 @@ pub fn write_feb(model: &Model, logs: &[LogRequest]) -> String {
     }
     s.push_str("\t</Boundary>\n\t<Loads>\n");
     for (k, l) in model.loads.iter().enumerate() {
-        let lc = l.curve.map(|c| format!(" lc=\"{}\"", c + 1)).unwrap_or_default();
+        let lc = l
+            .curve
+            .map(|c| format!(" lc=\"{}\"", c + 1))
+            .unwrap_or_default();
         let _ = write!(
             s,
             "\t\t<nodal_load name=\"load{0}\" node_set=\"@load{0}\" type=\"nodal_force\">\n\t\t\t<value{1}>{2},{3},{4}</value>\n\t\t</nodal_load>\n",
@@ -265,7 +355,11 @@ pub fn write_feb(model: &Model, logs: &[LogRequest]) -> String {
             LogTarget::Node => ("node_data", "node_set"),
             LogTarget::Element => ("element_data", "elem_set"),
         };
-        let set = l.set.as_ref().map(|n| format!(" {set_attr}=\"{}\"", xml_escape(n))).unwrap_or_default();
+        let set = l
+            .set
+            .as_ref()
+            .map(|n| format!(" {set_attr}=\"{}\"", xml_escape(n)))
+            .unwrap_or_default();
         let _ = writeln!(
             s,
             "\t\t\t<{tag} data=\"{}\" delim=\"{}\"{set} file=\"{}\"/>",
@@ -296,7 +390,14 @@ pub fn write_vtu(model: &Model, step: &StepResult) -> String {
     let mut off = 0;
     for b in &model.blocks {
         for c in &b.connectivity {
-            let _ = writeln!(s, "{}", c.iter().map(|n| n.to_string()).collect::<Vec<_>>().join(" "));
+            let _ = writeln!(
+                s,
+                "{}",
+                c.iter()
+                    .map(|n| n.to_string())
+                    .collect::<Vec<_>>()
+                    .join(" ")
+            );
             off += c.len();
             offsets.push(off);
             types.push(match b.kind {

@@ -22,7 +22,10 @@ pub struct XmlNode {
 impl XmlNode {
     /// An attribute's value.
     pub fn attr(&self, name: &str) -> Option<&str> {
-        self.attrs.iter().find(|(k, _)| k == name).map(|(_, v)| v.as_str())
+        self.attrs
+            .iter()
+            .find(|(k, _)| k == name)
+            .map(|(_, v)| v.as_str())
     }
 }
 
@@ -57,13 +60,19 @@ impl<'a> Cursor<'a> {
         Some(c)
     }
     fn err<T>(&self, message: impl Into<String>) -> Result<T, XmlError> {
-        Err(XmlError { line: self.line, message: message.into() })
+        Err(XmlError {
+            line: self.line,
+            message: message.into(),
+        })
     }
     fn skip_until(&mut self, end: &str) -> Result<(), XmlError> {
         let start = self.line;
         while !self.starts_with(end) {
             if self.bump().is_none() {
-                return Err(XmlError { line: start, message: format!("unterminated construct, expected '{end}'") });
+                return Err(XmlError {
+                    line: start,
+                    message: format!("unterminated construct, expected '{end}'"),
+                });
             }
         }
         for _ in 0..end.len() {
@@ -101,14 +110,22 @@ fn decode(raw: &str, line: usize) -> Result<String, XmlError> {
     while let Some(i) = rest.find('&') {
         out.push_str(&rest[..i]);
         let tail = &rest[i..];
-        let end = tail.find(';').ok_or(XmlError { line, message: "unterminated entity".into() })?;
+        let end = tail.find(';').ok_or(XmlError {
+            line,
+            message: "unterminated entity".into(),
+        })?;
         out.push(match &tail[..=end] {
             "&lt;" => '<',
             "&gt;" => '>',
             "&amp;" => '&',
             "&quot;" => '"',
             "&apos;" => '\'',
-            other => return Err(XmlError { line, message: format!("unknown entity {other}") }),
+            other => {
+                return Err(XmlError {
+                    line,
+                    message: format!("unknown entity {other}"),
+                })
+            }
         });
         rest = &tail[end + 1..];
     }
@@ -118,7 +135,11 @@ fn decode(raw: &str, line: usize) -> Result<String, XmlError> {
 
 /// Parses a document and returns its root element.
 pub fn parse(src: &str) -> Result<XmlNode, XmlError> {
-    let mut c = Cursor { s: src.as_bytes(), pos: 0, line: 1 };
+    let mut c = Cursor {
+        s: src.as_bytes(),
+        pos: 0,
+        line: 1,
+    };
     let mut stack: Vec<XmlNode> = Vec::new();
     let mut root: Option<XmlNode> = None;
     loop {
@@ -141,7 +162,12 @@ pub fn parse(src: &str) -> Result<XmlNode, XmlError> {
             }
             let node = match stack.pop() {
                 Some(n) if n.tag == name => n,
-                Some(n) => return c.err(format!("</{name}> closes <{}> opened on line {}", n.tag, n.line)),
+                Some(n) => {
+                    return c.err(format!(
+                        "</{name}> closes <{}> opened on line {}",
+                        n.tag, n.line
+                    ))
+                }
                 None => return c.err(format!("</{name}> without an opening tag")),
             };
             match stack.last_mut() {
@@ -161,7 +187,13 @@ pub fn parse(src: &str) -> Result<XmlNode, XmlError> {
                         if c.bump() != Some(b'>') {
                             return c.err(format!("expected '/>' in <{tag}>"));
                         }
-                        let node = XmlNode { tag, attrs, text: String::new(), children: Vec::new(), line };
+                        let node = XmlNode {
+                            tag,
+                            attrs,
+                            text: String::new(),
+                            children: Vec::new(),
+                            line,
+                        };
                         match stack.last_mut() {
                             Some(parent) => parent.children.push(node),
                             None => root = Some(node),
@@ -170,7 +202,13 @@ pub fn parse(src: &str) -> Result<XmlNode, XmlError> {
                     }
                     Some(b'>') => {
                         c.bump();
-                        stack.push(XmlNode { tag, attrs, text: String::new(), children: Vec::new(), line });
+                        stack.push(XmlNode {
+                            tag,
+                            attrs,
+                            text: String::new(),
+                            children: Vec::new(),
+                            line,
+                        });
                         break;
                     }
                     Some(_) => {
@@ -182,7 +220,11 @@ pub fn parse(src: &str) -> Result<XmlNode, XmlError> {
                         c.skip_ws();
                         let q = match c.bump() {
                             Some(q @ (b'"' | b'\'')) => q,
-                            _ => return c.err(format!("expected a quoted value for attribute {key} in <{tag}>")),
+                            _ => {
+                                return c.err(format!(
+                                    "expected a quoted value for attribute {key} in <{tag}>"
+                                ))
+                            }
                         };
                         let start = c.pos;
                         while c.peek().is_some_and(|x| x != q) {
@@ -208,14 +250,25 @@ pub fn parse(src: &str) -> Result<XmlNode, XmlError> {
             match stack.last_mut() {
                 Some(n) => n.text.push_str(&decode(&raw, line)?),
                 None if raw.trim().is_empty() => {}
-                None => return Err(XmlError { line, message: "text outside the root element".into() }),
+                None => {
+                    return Err(XmlError {
+                        line,
+                        message: "text outside the root element".into(),
+                    })
+                }
             }
         }
     }
     if let Some(n) = stack.pop() {
-        return Err(XmlError { line: n.line, message: format!("<{}> is never closed", n.tag) });
+        return Err(XmlError {
+            line: n.line,
+            message: format!("<{}> is never closed", n.tag),
+        });
     }
-    root.ok_or(XmlError { line: 1, message: "no root element".into() })
+    root.ok_or(XmlError {
+        line: 1,
+        message: "no root element".into(),
+    })
 }
 
 #[cfg(test)]
@@ -224,7 +277,8 @@ mod tests {
 
     #[test]
     fn parses_nested_elements_with_lines() {
-        let doc = "<?xml version=\"1.0\"?>\n<!-- c -->\n<a x='1'>\n  <b>t &amp; u</b>\n  <c/>\n</a>\n";
+        let doc =
+            "<?xml version=\"1.0\"?>\n<!-- c -->\n<a x='1'>\n  <b>t &amp; u</b>\n  <c/>\n</a>\n";
         let r = parse(doc).unwrap();
         assert_eq!(r.tag, "a");
         assert_eq!(r.attr("x"), Some("1"));
