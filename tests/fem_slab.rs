@@ -54,3 +54,28 @@ fn slab_reaches_full_activation_and_the_must_points() {
         assert!(mean > 0.0, "{kind:?}: mean deviatoric fibre stress {mean}");
     }
 }
+
+#[test]
+fn same_bytes_for_any_thread_count() {
+    let model = pennate_slab(&SlabParams {
+        cells: [2, 4, 6],
+        ..SlabParams::default()
+    });
+    let run_in = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let mut last = None;
+            solve(&model, &mut |s| last = Some(s.clone())).unwrap();
+            last.unwrap()
+        })
+    };
+    let (a, b) = (run_in(1), run_in(3));
+    assert_eq!(a.time, b.time);
+    for (u, v) in a.displacements.iter().zip(&b.displacements) {
+        assert_eq!(u.map(f64::to_bits), v.map(f64::to_bits));
+    }
+    assert_eq!(a.element_stress, b.element_stress);
+}

@@ -6,13 +6,15 @@
 //! (`SparseColMat::new_from_argsort`). The symbolic Cholesky factorisation (AMD ordering,
 //! supernodal) is computed once and reused; when `K_ff` is not positive definite (near an
 //! instability) the same symbolic structure serves a symmetric indefinite `LBLᵀ` factorisation
-//! (Bunch–Kaufman pivoting within supernodes), and sparse LU is the last resort.
+//! (Bunch–Kaufman pivoting within supernodes), and sparse LU is the last resort. Cholesky and
+//! `LBLᵀ` run sequentially so that results are the same bytes for any thread count (on two cores
+//! one thread was as fast as two); the LU fallback uses faer's global parallelism.
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::solvers::SolveCore;
 use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, SymbolicCholesky};
-use faer::sparse::linalg::solvers::{Llt, Lu, SymbolicLlt, SymbolicLu};
+use faer::sparse::linalg::solvers::{Lu, SymbolicLu};
 use faer::sparse::{Argsort, Pair, SparseColMat, SymbolicSparseColMat};
-use faer::{Conj, Mat, Side};
+use faer::{Conj, Mat, Par, Side};
 
 /// Which factorisation solved the last system.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -30,8 +32,7 @@ pub struct SparseSystem {
     n: usize,
     symbolic: SymbolicSparseColMat<usize>,
     argsort: Argsort<usize>,
-    llt: Option<SymbolicLlt<usize>>,
-    lblt: Option<SymbolicCholesky<usize>>,
+    cholesky: Option<SymbolicCholesky<usize>>,
     lu: Option<SymbolicLu<usize>>,
 }
 
@@ -72,8 +73,7 @@ impl SparseSystem {
             n,
             symbolic,
             argsort,
-            llt: None,
-            lblt: None,
+            cholesky: None,
             lu: None,
         })
     }
@@ -102,15 +102,8 @@ impl SparseSystem {
     ) -> Result<(Vec<f64>, Factorisation), String> {
         let k = self.matrix(values)?;
         let mut x = Mat::from_fn(self.n, 1, |i, _| rhs[i]);
-        if self.llt.is_none() {
-            self.llt = Some(
-                SymbolicLlt::try_new(k.symbolic(), Side::Lower).map_err(|e| format!("{e:?}"))?,
-            );
-        }
-        let sym = self.llt.clone().expect("symbolic Cholesky present");
-        if let Ok(llt) = Llt::try_new_with_symbolic(sym, k.as_ref(), Side::Lower) {
-            llt.solve_in_place_with_conj(Conj::No, x.as_mut());
-            return Ok(((0..self.n).map(|i| x[(i, 0)]).collect(), Factorisation::Llt));
+        if let Some(out) = self.solve_llt(&k, rhs)? {
+            return Ok((out, Factorisation::Llt));
         }
         if let Some(x) = self.solve_lblt(&k, rhs)? {
             return Ok((x, Factorisation::Lblt));
@@ -129,14 +122,13 @@ impl SparseSystem {
         Ok((out, Factorisation::Lu))
     }
 
-    /// Symmetric indefinite solve; `None` if the factors give a non-finite answer.
-    fn solve_lblt(
+    /// The symbolic Cholesky structure (AMD ordering), computed on first use.
+    fn symbolic_cholesky(
         &mut self,
         k: &SparseColMat<usize, f64>,
-        rhs: &[f64],
-    ) -> Result<Option<Vec<f64>>, String> {
-        if self.lblt.is_none() {
-            self.lblt = Some(
+    ) -> Result<&SymbolicCholesky<usize>, String> {
+        if self.cholesky.is_none() {
+            self.cholesky = Some(
                 factorize_symbolic_cholesky(
                     k.symbolic(),
                     Side::Lower,
@@ -146,9 +138,50 @@ impl SparseSystem {
                 .map_err(|e| format!("{e:?}"))?,
             );
         }
-        let sym = self.lblt.as_ref().expect("symbolic LBLT present");
+        Ok(self.cholesky.as_ref().expect("symbolic Cholesky present"))
+    }
+
+    /// Cholesky solve, sequential (the same bytes for any thread count); `None` if `K` is not
+    /// positive definite.
+    fn solve_llt(
+        &mut self,
+        k: &SparseColMat<usize, f64>,
+        rhs: &[f64],
+    ) -> Result<Option<Vec<f64>>, String> {
         let n = self.n;
-        let par = faer::get_global_parallelism();
+        let sym = self.symbolic_cholesky(k)?;
+        let par = Par::Seq;
+        let mut l_values = vec![0.0; sym.len_val()];
+        let mut mem =
+            MemBuffer::try_new(sym.factorize_numeric_llt_scratch::<f64>(par, Default::default()))
+                .map_err(|e| format!("{e:?}"))?;
+        let Ok(llt) = sym.factorize_numeric_llt(
+            &mut l_values,
+            k.as_ref(),
+            Side::Lower,
+            Default::default(),
+            par,
+            MemStack::new(&mut mem),
+            Default::default(),
+        ) else {
+            return Ok(None);
+        };
+        let mut x = Mat::from_fn(n, 1, |i, _| rhs[i]);
+        let mut smem = MemBuffer::try_new(sym.solve_in_place_scratch::<f64>(1, par))
+            .map_err(|e| format!("{e:?}"))?;
+        llt.solve_in_place_with_conj(Conj::No, x.as_mut(), par, MemStack::new(&mut smem));
+        Ok(Some((0..n).map(|i| x[(i, 0)]).collect()))
+    }
+
+    /// Symmetric indefinite solve; `None` if the factors give a non-finite answer.
+    fn solve_lblt(
+        &mut self,
+        k: &SparseColMat<usize, f64>,
+        rhs: &[f64],
+    ) -> Result<Option<Vec<f64>>, String> {
+        let n = self.n;
+        let sym = self.symbolic_cholesky(k)?;
+        let par = Par::Seq;
         let mut l_values = vec![0.0; sym.len_val()];
         let mut subdiag = vec![0.0; n];
         let mut perm_fwd = vec![0usize; n];
