@@ -287,18 +287,31 @@ fn tet4_locks_at_k_over_g_2e4_and_three_field_hex8_does_not() {
     eprintln!("tip displacement, HEX8 three-field: {hex:?}");
     eprintln!("tip displacement, TET4: {tet:?}");
     let finest = hex[2];
+    // Timoshenko beam, incompressible (E = 3G, G = 1): δ = FL³/(3EI) + FL/(κGA), κ = 5/6.
+    let (l, i, a) = (4.0f64, 1.0 / 12.0, 1.0);
+    let beam = force * l.powi(3) / (3.0 * 3.0 * i) + force * l / (5.0 / 6.0 * a);
+    assert!(
+        (finest - beam).abs() < 0.15 * beam,
+        "HEX8 {finest} vs beam theory {beam}"
+    );
     // Three-field HEX8: within 10 % of its finest answer already at 2 cells across.
     assert!(
         (hex[1] - finest).abs() < 0.1 * finest,
         "HEX8 not converged: {hex:?}"
     );
-    // TET4 displacement-only: far too stiff even at the finest mesh.
-    for (t, n) in tet.iter().zip([1, 2, 4]) {
+    // TET4 displacement-only: far too stiff at every mesh, and refinement barely helps.
+    let ratios: Vec<f64> = tet.iter().map(|t| t / finest).collect();
+    eprintln!("TET4 / HEX8 tip displacement: {ratios:?} (beam theory {beam})");
+    for (r, n) in ratios.iter().zip([1, 2, 4]) {
         assert!(
-            *t < 0.5 * finest,
-            "TET4 with {n} cells across is not locking: {t} vs {finest}"
+            *r < 0.2,
+            "TET4 with {n} cells across is not locking: ratio {r}"
         );
     }
+    assert!(
+        ratios[2] < 2.0 * ratios[0],
+        "TET4 improves with refinement: {ratios:?}"
+    );
 }
 
 #[test]

@@ -244,6 +244,19 @@ fn uniaxial_stretch_matches_closed_forms() {
     let expect = Matrix3::identity() * p(333.0)
         + dev(&(a0 * a0.transpose() * (2.0 / j * 50.0 * (i4 - 1.0).powf(1.5) * i4)));
     assert!((fm.response(&f, &a0, 0.0).stress - expect).norm() < 1e-10 * expect.norm());
+
+    // Coupled fiber-exp-pow (α = 0, λ0 = 1): σ = (2/J) ξ (λ² − 1)^{β−1} N⊗N, N = F a0 = λ e_x.
+    let cf = Material::Coupled {
+        parts: vec![CoupledMaterial::FiberExpPow {
+            fiber: fep,
+            lam0: 1.0,
+        }],
+    };
+    let expect = a0 * a0.transpose() * (2.0 / j * 50.0 * (l * l - 1.0).powf(1.5) * l * l);
+    assert!((cf.response(&f, &a0, 0.0).stress - expect).norm() < 1e-10 * expect.norm());
+    // In compression along the fibre it carries nothing.
+    let fc = Matrix3::from_diagonal(&Vector3::new(0.9, 1.05, 1.05));
+    assert_eq!(cf.response(&fc, &a0, 0.0).stress, Matrix3::zeros());
 }
 
 #[test]
