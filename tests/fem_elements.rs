@@ -361,3 +361,49 @@ fn element_stiffness_is_the_derivative_of_the_internal_force() {
         }
     }
 }
+
+#[test]
+fn points_are_carried_with_the_mesh_and_f_is_reported() {
+    use fascicle::fem::locate::PointLocator;
+    let a = Matrix3::new(0.08, 0.03, -0.02, 0.01, -0.05, 0.04, 0.02, 0.015, 0.06);
+    for kind in [ElementKind::Tet4, ElementKind::Hex8] {
+        let mut mesh = block_mesh([3, 2, 2], Vector3::new(1.5, 1.0, 0.8), kind);
+        let n = mesh.node(1, 1, 1);
+        mesh.nodes[n] += Vector3::new(0.08, -0.06, 0.05);
+        let mat = Material::Uncoupled {
+            k: 100.0,
+            parts: vec![DevMaterial::MooneyRivlin { c1: 1.0, c2: 0.3 }],
+        };
+        let mut model = model_of(&mesh, kind, mat);
+        let bnd = boundary(&mesh);
+        prescribe(&mut model, &bnd, |x| a * x);
+        let mut last = None;
+        solve(&model, &mut |s| last = Some(s.clone())).unwrap();
+        let last = last.unwrap();
+        for f in &last.element_deformation {
+            assert!(
+                (f - (Matrix3::identity() + a)).norm() < 1e-9,
+                "{kind:?}: F = {f}"
+            );
+        }
+        let locator = PointLocator::new(&model);
+        for k in 0..50 {
+            let t = k as f64 / 50.0;
+            let x = Vector3::new(
+                1.5 * (0.03 + 0.94 * t),
+                0.5 + 0.45 * (7.0 * t).sin(),
+                0.4 + 0.35 * (5.0 * t).cos(),
+            );
+            let y = locator
+                .deformed_position(&model, &last, &x)
+                .unwrap_or_else(|| panic!("{kind:?}: {x} not found"));
+            assert!(
+                (y - (x + a * x)).norm() < 1e-9,
+                "{kind:?}: point {x} carried to {y}"
+            );
+        }
+        assert!(locator
+            .locate(&model, &Vector3::new(2.0, 0.5, 0.5))
+            .is_none());
+    }
+}

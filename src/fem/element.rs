@@ -32,6 +32,8 @@ pub struct ElementResult {
     pub stress: Matrix3<f64>,
     /// `J` averaged over the integration points.
     pub j: f64,
+    /// Deformation gradient averaged over the integration points (exact for TET4).
+    pub f: Matrix3<f64>,
 }
 
 /// An element turned inside out (`J ≤ 0` at an integration point).
@@ -196,6 +198,7 @@ pub fn evaluate(
     };
     let mut stress_sum = Matrix3::zeros();
     let mut j_sum = 0.0;
+    let mut f_sum = Matrix3::zeros();
 
     // Mean dilatation quantities.
     let (p_bar, upp_bar, vol0) = if three_field {
@@ -221,6 +224,7 @@ pub fn evaluate(
         };
         stress_sum += sigma;
         j_sum += p.j;
+        f_sum += p.f;
         for a in 0..n {
             let fa = sigma * p.grad_x[a] * p.dv;
             for i in 0..3 {
@@ -268,5 +272,6 @@ pub fn evaluate(
         stiffness,
         stress: stress_sum / np,
         j: j_sum / np,
+        f: f_sum / np,
     })
 }

@@ -13,6 +13,7 @@ pub mod block;
 pub mod element;
 pub mod feb;
 pub mod invariants;
+pub mod locate;
 pub mod logfile;
 pub mod material;
 pub mod model;

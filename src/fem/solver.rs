@@ -64,6 +64,8 @@ pub struct StepResult {
     pub element_stress: Vec<Matrix3<f64>>,
     /// Element mean `J`.
     pub element_j: Vec<f64>,
+    /// Element mean deformation gradient `F` (the deformed fibre is `F a0`, its stretch `|F a0|`).
+    pub element_deformation: Vec<Matrix3<f64>>,
     /// Nodal reactions as FEBio reports them: internal force on prescribed dofs, 0 elsewhere, N.
     pub reactions: Vec<Vector3<f64>>,
     /// Newton iterations used.
@@ -104,6 +106,7 @@ struct Assembled {
     f_int: Vec<f64>,
     predictor: Vec<f64>,
     stress: Vec<Matrix3<f64>>,
+    deformation: Vec<Matrix3<f64>>,
     j: Vec<f64>,
 }
 
@@ -303,6 +306,7 @@ impl<'m> Problem<'m> {
             f_int: vec![0.0; nd],
             predictor: vec![0.0; self.n_eq],
             stress: Vec::with_capacity(self.elems.len()),
+            deformation: Vec::with_capacity(self.elems.len()),
             j: Vec::with_capacity(self.elems.len()),
         };
         const CHUNK: usize = 2048;
@@ -357,6 +361,7 @@ impl<'m> Problem<'m> {
                     }
                 }
                 out.stress.push(r.stress);
+                out.deformation.push(r.f);
                 out.j.push(r.j);
             }
         }
@@ -610,6 +615,7 @@ impl<'m> Problem<'m> {
             displacements,
             element_stress: a.stress.clone(),
             element_j: a.j.clone(),
+            element_deformation: a.deformation.clone(),
             reactions,
             iterations: history.len().saturating_sub(1),
             history,
@@ -677,6 +683,7 @@ pub fn solve(model: &Model, on_step: &mut impl FnMut(&StepResult)) -> Result<Sol
         displacements: vec![Vector3::zeros(); nn],
         element_stress: vec![Matrix3::zeros(); ne],
         element_j: vec![1.0; ne],
+        element_deformation: vec![Matrix3::identity(); ne],
         reactions: vec![Vector3::zeros(); nn],
         iterations: 0,
         history: Vec::new(),
