@@ -2,12 +2,31 @@
 //!
 //! Equilibrium `R(u) = f_ext(t) − f_int(u) = 0` is solved by Newton–Raphson with the consistent
 //! tangent, load stepping along load curves with automatic cut-back, and FEBio's convergence
-//! norms. Materials (`material`, `muscle`) follow FEBio 4's equations exactly; TET4 is FEBio's
-//! one-point displacement element and HEX8 its three-field (mean dilatation) element for
-//! uncoupled materials (`element`). `feb` reads FEBio 4.0 input, `logfile` writes FEBio-format
-//! logfiles, `writer` writes `.feb` and VTK `.vtu`.
+//! norms (`solver`). Materials (`material`, `muscle`, `invariants`, `tensor`) follow FEBio 4's
+//! equations exactly; TET4 is FEBio's one-point displacement element and HEX8 its three-field
+//! (mean dilatation) element for uncoupled materials, plain 2×2×2 Gauss for coupled ones
+//! (`element`). The stiffness lives on a fixed sparse pattern with reused symbolic
+//! factorisations, Cholesky first, symmetric indefinite `LBLᵀ` and LU as fallbacks (`sparse`).
+//! `feb` reads FEBio 4.0 input, `logfile` writes FEBio-format logfiles and runs `.feb` files,
+//! `writer` writes `.feb` and VTK `.vtu`, `locate` carries points with the mesh, `block` and
+//! `slab` build verification meshes and the pennate slab.
 //!
-//! Entry points: build a [`Model`] and call [`solve`], or [`run_feb_file`] for an FEBio file.
+//! Use from code (chapter 4):
+//!
+//! ```no_run
+//! use fascicle::fem::slab::{pennate_slab, SlabParams};
+//! use fascicle::fem::solve;
+//! let model = pennate_slab(&SlabParams::default()); // or build a `Model` field by field
+//! let mut half = None;
+//! let solution = solve(&model, &mut |step| {
+//!     if (step.time - 0.5).abs() < 1e-12 {
+//!         half = Some(step.clone()); // displacements, element stress, J and F at 50 % activation
+//!     }
+//! });
+//! ```
+//!
+//! From an FEBio file: [`run_feb_file`]`(path, out_dir)` writes the requested logfiles and returns
+//! the solution norm that `febio4 -task=test` prints.
 
 pub mod block;
 pub mod element;
