@@ -273,3 +273,35 @@ fn muscle_curves_are_continuous_at_their_breakpoints() {
         assert!((a.0 - b.0).abs() < 1e-7, "active at {x}");
     }
 }
+
+#[test]
+fn muscle_tangent_is_consistent_below_the_cross_fibre_cutoff() {
+    // Uniaxial stretch along the fibre plus a tiny shear: w − 1 ≈ 1e-12 < 1e-4, where FEBio's
+    // stress uses β = 1. A small K makes the cross-fibre (G2) terms dominate the tangent.
+    let m = Material::Uncoupled {
+        k: 0.01,
+        parts: vec![DevMaterial::Muscle(MuscleParams {
+            g1: 0.0,
+            g2: 0.05,
+            smax: 0.0,
+            ..muscle(0.0)
+        })],
+    };
+    let a0 = Vector3::x();
+    let mut f = Matrix3::from_diagonal(&Vector3::new(1.1, 0.96, 0.95));
+    f[(1, 2)] = 1e-6;
+    let r = m.response(&f, &a0, 0.0);
+    let j = f.determinant();
+    let t0 = r.stress * j;
+    for &(k, l) in &VOIGT_PAIRS {
+        let mut d = Matrix3::zeros();
+        d[(k, l)] = 0.5;
+        d[(l, k)] += 0.5;
+        let h = 1e-7;
+        let tp = tau(&m, &((Matrix3::identity() + d * h) * f), &a0);
+        let tm = tau(&m, &((Matrix3::identity() - d * h) * f), &a0);
+        let lie = (tp - tm) / (2.0 * h) - d * t0 - t0 * d;
+        let err = (lie - contract(&r.tangent, &d) * j).norm() / r.tangent.norm();
+        assert!(err < 1e-6, "direction ({k},{l}): tangent error {err:.3e}");
+    }
+}

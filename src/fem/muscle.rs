@@ -17,7 +17,8 @@
 //! - activation `α = scale·lc(t)`, not clamped.
 //!
 //! `∂B2²/∂w = 2β`, `β = acosh(w)/√(w²−1)`, `∂²B2²/∂w² = 2ξ`, `ξ = (1 − wβ)/(w²−1)`; as FEBio, for
-//! `w ≤ 1.0001` the limits `β = 1`, `ξ = −1/3` are used.
+//! `w ≤ 1.0001` FEBio's limit `β = 1` is used in the stress, and `ξ = 0`, its exact derivative,
+//! in the tangent (FEBio uses `ξ = −1/3` there, which only changes its convergence rate).
 use super::invariants::{InvariantDerivatives, Invariants};
 use super::model::Param;
 
@@ -107,7 +108,10 @@ impl MuscleParams {
             let beta = ww.acosh() / (ww * ww - 1.0).sqrt();
             (beta, (1.0 - ww * beta) / (ww * ww - 1.0))
         } else {
-            (1.0, -1.0 / 3.0)
+            // FEBio's stress uses β = 1 here; its exact derivative has ξ = dβ/dw = 0 (FEBio's
+            // tangent uses the limit −1/3, which is not the derivative of the stress it computes
+            // and spoils Newton's convergence where fibres are nearly uniaxially stretched).
+            (1.0, 0.0)
         };
         let dw = [
             0.5 * lam,
