@@ -8,7 +8,8 @@
 //! (z = length) of the superficial aponeurosis and the muscle is fixed; the distal end (z = 0) of
 //! the deep aponeurosis and the muscle is displaced by `distal_displacement` (21.1 mm proximal,
 //! 4.1 mm anterior) while the activation ramps 0 → 1 with it over t ∈ [0, 1]. A must-point curve
-//! makes the steps land on t = 0.5 and t = 1 (the states chapter 4 reads).
+//! makes the steps land on t = 0.5 and t = 1 (the states chapter 4 reads), and a residual
+//! tolerance (`rtol = 1e-12`) is added to FEBio's norms.
 use super::block::block_mesh;
 use super::material::{CoupledMaterial, FiberExpPow, Material};
 use super::model::{ElementBlock, ElementKind, FixedBc, LoadCurve, Model, Param, PrescribedBc};
@@ -163,5 +164,9 @@ pub fn pennate_slab(p: &SlabParams) -> Model {
     model.control.dtmax_curve = Some(1);
     model.control.dtmin = 1e-4;
     model.control.max_retries = 8;
+    // FEBio's energy norm is relative to the predictor's energy, which the prescribed motion of a
+    // stiff aponeurosis makes huge: without a residual criterion, steps were accepted with
+    // |R| ~ 10³ N. |R|² ≤ 1e-12 |R0|² forces true equilibrium.
+    model.control.rtol = 1e-12;
     model
 }
