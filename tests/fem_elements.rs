@@ -287,18 +287,31 @@ fn tet4_locks_at_k_over_g_2e4_and_three_field_hex8_does_not() {
     eprintln!("tip displacement, HEX8 three-field: {hex:?}");
     eprintln!("tip displacement, TET4: {tet:?}");
     let finest = hex[2];
+    // Timoshenko beam, incompressible (E = 3G, G = 1): δ = FL³/(3EI) + FL/(κGA), κ = 5/6.
+    let (l, i, a) = (4.0f64, 1.0 / 12.0, 1.0);
+    let beam = force * l.powi(3) / (3.0 * 3.0 * i) + force * l / (5.0 / 6.0 * a);
+    assert!(
+        (finest - beam).abs() < 0.15 * beam,
+        "HEX8 {finest} vs beam theory {beam}"
+    );
     // Three-field HEX8: within 10 % of its finest answer already at 2 cells across.
     assert!(
         (hex[1] - finest).abs() < 0.1 * finest,
         "HEX8 not converged: {hex:?}"
     );
-    // TET4 displacement-only: far too stiff even at the finest mesh.
-    for (t, n) in tet.iter().zip([1, 2, 4]) {
+    // TET4 displacement-only: far too stiff at every mesh, and refinement barely helps.
+    let ratios: Vec<f64> = tet.iter().map(|t| t / finest).collect();
+    eprintln!("TET4 / HEX8 tip displacement: {ratios:?} (beam theory {beam})");
+    for (r, n) in ratios.iter().zip([1, 2, 4]) {
         assert!(
-            *t < 0.5 * finest,
-            "TET4 with {n} cells across is not locking: {t} vs {finest}"
+            *r < 0.2,
+            "TET4 with {n} cells across is not locking: ratio {r}"
         );
     }
+    assert!(
+        ratios[2] < 2.0 * ratios[0],
+        "TET4 improves with refinement: {ratios:?}"
+    );
 }
 
 #[test]
@@ -346,5 +359,51 @@ fn element_stiffness_is_the_derivative_of_the_internal_force() {
                 "{name} {kind:?}: stiffness vs finite differences {worst:.2e}"
             );
         }
+    }
+}
+
+#[test]
+fn points_are_carried_with_the_mesh_and_f_is_reported() {
+    use fascicle::fem::locate::PointLocator;
+    let a = Matrix3::new(0.08, 0.03, -0.02, 0.01, -0.05, 0.04, 0.02, 0.015, 0.06);
+    for kind in [ElementKind::Tet4, ElementKind::Hex8] {
+        let mut mesh = block_mesh([3, 2, 2], Vector3::new(1.5, 1.0, 0.8), kind);
+        let n = mesh.node(1, 1, 1);
+        mesh.nodes[n] += Vector3::new(0.08, -0.06, 0.05);
+        let mat = Material::Uncoupled {
+            k: 100.0,
+            parts: vec![DevMaterial::MooneyRivlin { c1: 1.0, c2: 0.3 }],
+        };
+        let mut model = model_of(&mesh, kind, mat);
+        let bnd = boundary(&mesh);
+        prescribe(&mut model, &bnd, |x| a * x);
+        let mut last = None;
+        solve(&model, &mut |s| last = Some(s.clone())).unwrap();
+        let last = last.unwrap();
+        for f in &last.element_deformation {
+            assert!(
+                (f - (Matrix3::identity() + a)).norm() < 1e-9,
+                "{kind:?}: F = {f}"
+            );
+        }
+        let locator = PointLocator::new(&model);
+        for k in 0..50 {
+            let t = k as f64 / 50.0;
+            let x = Vector3::new(
+                1.5 * (0.03 + 0.94 * t),
+                0.5 + 0.45 * (7.0 * t).sin(),
+                0.4 + 0.35 * (5.0 * t).cos(),
+            );
+            let y = locator
+                .deformed_position(&model, &last, &x)
+                .unwrap_or_else(|| panic!("{kind:?}: {x} not found"));
+            assert!(
+                (y - (x + a * x)).norm() < 1e-9,
+                "{kind:?}: point {x} carried to {y}"
+            );
+        }
+        assert!(locator
+            .locate(&model, &Vector3::new(2.0, 0.5, 0.5))
+            .is_none());
     }
 }

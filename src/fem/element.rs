@@ -19,7 +19,7 @@
 //! An element with `J ≤ 0` at a point is reported as inverted (the solver then cuts the step).
 use super::material::{pressure_tangent, volumetric, Material};
 use super::model::ElementKind;
-use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
 /// What one element contributes at the current configuration.
 #[derive(Debug, Clone)]
@@ -32,6 +32,8 @@ pub struct ElementResult {
     pub stress: Matrix3<f64>,
     /// `J` averaged over the integration points.
     pub j: f64,
+    /// Deformation gradient averaged over the integration points (exact for TET4).
+    pub f: Matrix3<f64>,
 }
 
 /// An element turned inside out (`J ≤ 0` at an integration point).
@@ -137,7 +139,7 @@ fn kinematics(
         let j0_inv = j0.try_inverse().ok_or(Inverted { j: 0.0 })?;
         let f = jc * j0_inv;
         let j = f.determinant();
-        if !(j > 0.0) || det0 <= 0.0 {
+        if j.is_nan() || j <= 0.0 || det0 <= 0.0 {
             return Err(Inverted { j });
         }
         let jc_inv_t = jc.try_inverse().ok_or(Inverted { j })?.transpose();
@@ -153,11 +155,15 @@ fn kinematics(
     Ok(out)
 }
 
-/// `Bᵀ c B` block for the node pair (a, b): `K_ab[i][k] = Σ_jl ∇_j N_a c_ijkl ∇_l N_b`.
-fn material_block(ga: &Vector3<f64>, c: &Matrix6<f64>, gb: &Vector3<f64>) -> Matrix3<f64> {
-    let ba = b_matrix(ga);
-    let bb = b_matrix(gb);
-    ba.transpose() * c * bb
+/// `Bᵀ (c B_b)` for the node pair (a, b), `K_ab[i][k] = Σ_jl ∇_j N_a c_ijkl ∇_l N_b`, with
+/// `cb = c B_b` precomputed per node; `B_aᵀ` has three nonzeros per row.
+fn material_block(ga: &Vector3<f64>, cb: &nalgebra::Matrix6x3<f64>) -> Matrix3<f64> {
+    let (x, y, z) = (ga.x, ga.y, ga.z);
+    Matrix3::from_fn(|i, k| match i {
+        0 => x * cb[(0, k)] + y * cb[(3, k)] + z * cb[(5, k)],
+        1 => y * cb[(1, k)] + x * cb[(3, k)] + z * cb[(4, k)],
+        _ => z * cb[(2, k)] + y * cb[(4, k)] + x * cb[(5, k)],
+    })
 }
 
 fn b_matrix(g: &Vector3<f64>) -> nalgebra::Matrix6x3<f64> {
@@ -192,6 +198,7 @@ pub fn evaluate(
     };
     let mut stress_sum = Matrix3::zeros();
     let mut j_sum = 0.0;
+    let mut f_sum = Matrix3::zeros();
 
     // Mean dilatation quantities.
     let (p_bar, upp_bar, vol0) = if three_field {
@@ -217,6 +224,7 @@ pub fn evaluate(
         };
         stress_sum += sigma;
         j_sum += p.j;
+        f_sum += p.f;
         for a in 0..n {
             let fa = sigma * p.grad_x[a] * p.dv;
             for i in 0..3 {
@@ -224,12 +232,13 @@ pub fn evaluate(
             }
         }
         if with_stiffness {
+            let cb: Vec<nalgebra::Matrix6x3<f64>> =
+                p.grad_x.iter().map(|g| c * b_matrix(g)).collect();
             for a in 0..n {
                 let sga = sigma * p.grad_x[a];
                 for b in 0..n {
                     let geo = p.grad_x[b].dot(&sga);
-                    let kab =
-                        material_block(&p.grad_x[a], &c, &p.grad_x[b]) + Matrix3::identity() * geo;
+                    let kab = material_block(&p.grad_x[a], &cb[b]) + Matrix3::identity() * geo;
                     for i in 0..3 {
                         for k in 0..3 {
                             stiffness[(3 * a + i, 3 * b + k)] += kab[(i, k)] * p.dv;
@@ -242,8 +251,8 @@ pub fn evaluate(
     if three_field && with_stiffness {
         let mut g = vec![Vector3::zeros(); n];
         for p in &pts {
-            for a in 0..n {
-                g[a] += p.grad_x[a] * p.dv;
+            for (ga, gx) in g.iter_mut().zip(&p.grad_x) {
+                *ga += gx * p.dv;
             }
         }
         let scale = upp_bar / vol0;
@@ -263,5 +272,6 @@ pub fn evaluate(
         stiffness,
         stress: stress_sum / np,
         j: j_sum / np,
+        f: f_sum / np,
     })
 }

@@ -169,6 +169,9 @@ pub fn read_feb(path: &Path) -> Result<FebFile, FemError> {
     parse_feb(&text, &path.display().to_string())
 }
 
+/// An ElementData fibre map: its line and (global element, direction) pairs.
+type FibreMap = (usize, Vec<(usize, Vector3<f64>)>);
+
 /// Material as read, before the domains assign it.
 struct MaterialDef {
     name: String,
@@ -207,7 +210,7 @@ pub fn parse_feb(text: &str, file: &str) -> Result<FebFile, FemError> {
     let mut model = Model::default();
     let mut mats: Vec<MaterialDef> = Vec::new();
     let mut curve_ids: BTreeMap<usize, usize> = BTreeMap::new();
-    let mut fibre_maps: BTreeMap<String, (usize, Vec<(usize, Vector3<f64>)>)> = BTreeMap::new();
+    let mut fibre_maps: BTreeMap<String, FibreMap> = BTreeMap::new();
     let mut logs = Vec::new();
     // Load curves first: other sections refer to them by id.
     for sec in root.children.iter().filter(|s| s.tag == "LoadData") {
@@ -246,7 +249,7 @@ pub fn parse_feb(text: &str, file: &str) -> Result<FebFile, FemError> {
                         }
                     }
                     "extend" => {
-                        if ch.text.trim().to_ascii_uppercase() != "CONSTANT" {
+                        if !ch.text.trim().eq_ignore_ascii_case("CONSTANT") {
                             return cx.err(ch, "unsupported extend mode, expected CONSTANT");
                         }
                     }

@@ -15,6 +15,7 @@
 //! - residual `|R1|² ≤ rtol |R0|²`,
 //! - displacement `s²|Δu|² ≤ dtol² |U|²` (`U` the total free displacement),
 //! - energy `s|Δu·R1| ≤ etol |Δu0·R0|`,
+//!
 //! each active when its tolerance is positive, or `|R1|² < min_residual`. `polish_iter` extra
 //! iterations then tighten the answer (full Newton converges quadratically, so this costs little).
 //!
@@ -46,7 +47,7 @@ pub struct IterationRecord {
     /// Line-search factor s.
     pub line_search: f64,
     /// Whether the stiffness that gave this iteration's direction was not positive definite
-    /// (solved by LU instead of Cholesky): a sign of instability near this state.
+    /// (solved by LBLᵀ or LU instead of Cholesky): a sign of instability near this state.
     pub indefinite: bool,
 }
 
@@ -63,6 +64,8 @@ pub struct StepResult {
     pub element_stress: Vec<Matrix3<f64>>,
     /// Element mean `J`.
     pub element_j: Vec<f64>,
+    /// Element mean deformation gradient `F` (the deformed fibre is `F a0`, its stretch `|F a0|`).
+    pub element_deformation: Vec<Matrix3<f64>>,
     /// Nodal reactions as FEBio reports them: internal force on prescribed dofs, 0 elsewhere, N.
     pub reactions: Vec<Vector3<f64>>,
     /// Newton iterations used.
@@ -103,6 +106,7 @@ struct Assembled {
     f_int: Vec<f64>,
     predictor: Vec<f64>,
     stress: Vec<Matrix3<f64>>,
+    deformation: Vec<Matrix3<f64>>,
     j: Vec<f64>,
 }
 
@@ -302,6 +306,7 @@ impl<'m> Problem<'m> {
             f_int: vec![0.0; nd],
             predictor: vec![0.0; self.n_eq],
             stress: Vec::with_capacity(self.elems.len()),
+            deformation: Vec::with_capacity(self.elems.len()),
             j: Vec::with_capacity(self.elems.len()),
         };
         const CHUNK: usize = 2048;
@@ -338,10 +343,10 @@ impl<'m> Problem<'m> {
                         out.f_int[3 * n + d] += r.force[3 * a + d];
                     }
                 }
-                for i in 0..nl {
-                    if let Some(row) = eqs[i] {
-                        for j in 0..nl {
-                            if eqs[j].is_some() {
+                for (i, eq) in eqs.iter().enumerate() {
+                    if let Some(row) = *eq {
+                        for (j, col) in eqs.iter().enumerate() {
+                            if col.is_some() {
                                 out.values.push(r.stiffness[(i, j)]);
                             }
                         }
@@ -356,6 +361,7 @@ impl<'m> Problem<'m> {
                     }
                 }
                 out.stress.push(r.stress);
+                out.deformation.push(r.f);
                 out.j.push(r.j);
             }
         }
@@ -470,7 +476,7 @@ impl<'m> Problem<'m> {
         }
         let norm_ri = dot(&r0, &r0);
         let mut du = self.linear_solve(&a0.values, &r0)?;
-        if self.last_factorisation == Factorisation::Lu {
+        if self.last_factorisation != Factorisation::Llt {
             if let Some(ex) = extrapolation {
                 for (g, d) in self.dofs.iter().enumerate() {
                     if let Dof::Free(q) = d {
@@ -486,7 +492,7 @@ impl<'m> Problem<'m> {
             increment_norm2: dot(&du, &du),
             energy: norm_ei,
             line_search: 0.0,
-            indefinite: self.last_factorisation == Factorisation::Lu,
+            indefinite: self.last_factorisation != Factorisation::Llt,
         });
         let mut r_ref = r0;
         let mut polish = 0;
@@ -505,7 +511,7 @@ impl<'m> Problem<'m> {
                 increment_norm2: norm_u,
                 energy: norm_e1,
                 line_search: s,
-                indefinite: self.last_factorisation == Factorisation::Lu,
+                indefinite: self.last_factorisation != Factorisation::Llt,
             });
             if !norm_r1.is_finite() {
                 return Err(Failure::Diverged("residual is not finite".into()));
@@ -609,6 +615,7 @@ impl<'m> Problem<'m> {
             displacements,
             element_stress: a.stress.clone(),
             element_j: a.j.clone(),
+            element_deformation: a.deformation.clone(),
             reactions,
             iterations: history.len().saturating_sub(1),
             history,
@@ -618,6 +625,43 @@ impl<'m> Problem<'m> {
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// The linearised system at one state, for benchmarks and diagnostics: the stiffness `K_ff` on
+/// its fixed pattern and the residual `R_f = f_ext − f_int` over the free dofs.
+pub struct Linearization {
+    /// Pattern and reusable factorisations.
+    pub system: SparseSystem,
+    /// Stiffness values in pattern order.
+    pub values: Vec<f64>,
+    /// Residual over the free dofs.
+    pub residual: Vec<f64>,
+}
+
+/// Assembles `K_ff` and `R_f` at nodal displacements `u` and time `t` (one assembly, no solve).
+pub fn linearize(model: &Model, u: &[Vector3<f64>], t: f64) -> Result<Linearization, FemError> {
+    let p = Problem::new(model)?;
+    let flat: Vec<f64> = u.iter().flat_map(|v| [v.x, v.y, v.z]).collect();
+    if flat.len() != 3 * model.nodes.len() {
+        return Err(FemError::Model(format!(
+            "{} displacements for {} nodes",
+            u.len(),
+            model.nodes.len()
+        )));
+    }
+    let a = p.assemble(&flat, None, t).map_err(|f| match f {
+        Failure::Inverted(j) => FemError::Model(format!("inverted element (J = {j:.3e})")),
+        Failure::Diverged(m) => FemError::Model(m),
+    })?;
+    let residual = p.residual(&p.external(t), &a);
+    let system = p
+        .system
+        .ok_or_else(|| FemError::Model("the model has no free dofs".into()))?;
+    Ok(Linearization {
+        system,
+        values: a.values,
+        residual,
+    })
 }
 
 /// Solves the quasi-static problem, calling `on_step` with the initial state (step 0, zero
@@ -639,6 +683,7 @@ pub fn solve(model: &Model, on_step: &mut impl FnMut(&StepResult)) -> Result<Sol
         displacements: vec![Vector3::zeros(); nn],
         element_stress: vec![Matrix3::zeros(); ne],
         element_j: vec![1.0; ne],
+        element_deformation: vec![Matrix3::identity(); ne],
         reactions: vec![Vector3::zeros(); nn],
         iterations: 0,
         history: Vec::new(),
