@@ -1,10 +1,26 @@
-//! `fascicle fem FILE.feb`: solves an FEBio input with the FE core and prints `norm: <value>`.
+//! `fascicle fem FILE.feb`: solves an FEBio 4.0 input with the FE core (src/fem), writes the
+//! logfiles it requests into the output folder, and prints `norm: <value>` on its last line (the
+//! L2 norm of the solution over the free degrees of freedom, what `febio4 -task=test` reports).
 
 use std::path::Path;
 
-/// Runs the FE core on `file`, writing its logfiles into `out`; returns the exit code.
+/// Runs the FE core on `file`, writing its logfiles into `out`; returns the exit code (2 for a bad
+/// input file, 1 for a solve that did not converge).
 pub fn run(file: &Path, out: &Path) -> i32 {
-    let _ = (file, out);
-    eprintln!("error: the FE core is not merged into this build yet");
-    1
+    match crate::fem::run_feb_file(file, out) {
+        Ok(run) => {
+            for f in &run.files {
+                eprintln!("wrote {}", f.display());
+            }
+            println!("norm: {}", run.norm);
+            0
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            match e {
+                crate::fem::FemError::Input { .. } | crate::fem::FemError::Io { .. } => 2,
+                _ => 1,
+            }
+        }
+    }
 }
