@@ -58,7 +58,7 @@ fn fem_command_rejects_a_malformed_file() {
     assert_eq!(out.status.code(), Some(2));
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(
-        stderr.contains("warp_drive") && stderr.contains("line"),
+        stderr.contains("warp_drive") && stderr.contains("bad.feb:9:"),
         "{stderr}"
     );
     assert!(
