@@ -204,7 +204,7 @@ impl PolyCurve {
     pub fn curvature_at(&self, t: f64) -> Option<f64> {
         let [_, d1, d2] = self.derivatives(t);
         let speed = d1.norm();
-        if !(speed > 1e-9 * self.chord_length_mm) {
+        if speed.is_nan() || speed <= 1e-9 * self.chord_length_mm {
             return None;
         }
         Some(d1.cross(&d2).norm() / speed.powi(3))
