@@ -106,6 +106,30 @@ pub struct Scene {
     pub fascicles: Vec<Vec<Vector2<f64>>>,
 }
 
+impl Scene {
+    /// The scene of one simulated probe image (§4.3.5 steps 2–3): the fitted aponeurosis lines
+    /// and the "2D but curved" fascicles, under a window whose face lies `subcutaneous_mm` above
+    /// the superficial line's shallowest point, `depth_mm` deep.
+    pub fn from_probe_image(
+        probe: &crate::ultrasound::Probe,
+        lines: &crate::ultrasound::AponeurosisPair,
+        curved: &[crate::ultrasound::Curved2d],
+        subcutaneous_mm: f64,
+        depth_mm: f64,
+    ) -> Scene {
+        let superficial = line_polyline(&lines.superficial, probe.length_mm);
+        Scene {
+            window: ImageWindow::above(probe, &superficial, subcutaneous_mm, depth_mm),
+            deep: line_polyline(&lines.deep, probe.length_mm),
+            superficial,
+            fascicles: curved
+                .iter()
+                .flat_map(|c| c.pieces.iter().cloned())
+                .collect(),
+        }
+    }
+}
+
 /// The two-point polyline of a straight aponeurosis line across the window (extended 1 mm beyond
 /// each edge).
 pub fn line_polyline(

@@ -153,32 +153,37 @@ fn attenuation_follows_exp_minus_alpha_depth_and_tgc_cancels_it() {
         attenuation_per_mm: alpha,
         ..BmodeOptions::default()
     };
-    let map = render_amplitude(&s, &att).unwrap();
-    let (upper, _) = band_stats(&map, 8.0, 12.0);
-    let (lower, _) = band_stats(&map, 18.0, 22.0);
-    let expected = (-alpha * 10.0).exp();
+    let tgc = BmodeOptions { tgc: true, ..att };
+    let attenuated = render_amplitude(&s, &att).unwrap();
+    let compensated = render_amplitude(&s, &tgc).unwrap();
+    // Same seed, same speckle: pixel by pixel the ratio is exp(−α z), z the depth below the face.
+    let g = attenuated.grid;
+    for row in 0..g.height {
+        let z = g.centre(0, row).y - s.window.top_mm;
+        for col in 0..g.width {
+            let i = row * g.width + col;
+            let ratio = attenuated.amplitude[i] / compensated.amplitude[i];
+            assert!(
+                (ratio / (-alpha * z).exp() - 1.0).abs() < 1e-12,
+                "row {row} col {col}"
+            );
+        }
+    }
+    // With TGC the muscle is as bright deep as shallow (band means within speckle noise).
+    let (upper, _) = band_stats(&compensated, 8.0, 12.0);
+    let (lower, _) = band_stats(&compensated, 18.0, 22.0);
     assert!(
-        (lower / upper / expected - 1.0).abs() < 0.04,
-        "ratio {} vs exp(-α Δd) = {expected}",
+        (lower / upper - 1.0).abs() < 0.05,
+        "TGC ratio {}",
         lower / upper
     );
-    // Displayed grey decays too.
+    // Without TGC the displayed muscle darkens with depth.
     let img = render(&s, &att).unwrap();
     let grey_upper = mean_along(&img, p(-29.0, 9.0), p(29.0, 9.0));
     let grey_lower = mean_along(&img, p(-29.0, 21.0), p(29.0, 21.0));
     assert!(
-        grey_lower < 0.95 * grey_upper,
+        grey_lower < 0.9 * grey_upper,
         "{grey_lower} vs {grey_upper}"
-    );
-    // With TGC on the muscle is as bright deep as shallow.
-    let tgc = BmodeOptions { tgc: true, ..att };
-    let map = render_amplitude(&s, &tgc).unwrap();
-    let (upper, _) = band_stats(&map, 8.0, 12.0);
-    let (lower, _) = band_stats(&map, 18.0, 22.0);
-    assert!(
-        (lower / upper - 1.0).abs() < 0.04,
-        "TGC ratio {}",
-        lower / upper
     );
 }
 
@@ -225,4 +230,48 @@ fn bad_input_is_an_error() {
         render(&one_point, &BmodeOptions::default()),
         Err(BmodeError::BadPolyline { .. })
     ));
+}
+
+#[test]
+fn renders_a_simulated_probe_image_end_to_end() {
+    use fascicle::ultrasound::*;
+    use nalgebra::Vector3;
+    // Aponeurosis planes y = +10 (superficial) and y = −10 (deep) around the reference point at
+    // the origin, i.e. image depths d = −10 and d = +10; one straight fascicle at 25° between them.
+    let probe = Probe::clark_franz([0.0, 0.0]);
+    let frame = ProbeFrame::new(&probe, Vector3::zeros()).unwrap();
+    let theta = 25f64.to_radians();
+    let half = 10.0 / theta.tan();
+    let fascicle: Vec<_> = (0..=20)
+        .map(|i| {
+            let s = i as f64 / 20.0;
+            Vector3::new(0.0, -10.0 + 20.0 * s, -half + 2.0 * half * s)
+        })
+        .collect();
+    let curved = project_to_image(&frame, &clip_to_fov(&frame, 0, &fascicle).unwrap());
+    let line = |side, d| AponeurosisLine {
+        side,
+        slope: 0.0,
+        intercept: d,
+        r_squared: 1.0,
+        n_points: 2,
+        regression_r_squared: 1.0,
+        rule: LineRule::Regression,
+    };
+    let lines = AponeurosisPair {
+        superficial: line(Side::Superficial, -10.0),
+        deep: line(Side::Deep, 10.0),
+    };
+    let scene = Scene::from_probe_image(&probe, &lines, std::slice::from_ref(&curved), 4.0, 30.0);
+    assert!((scene.window.top_mm - (-14.0)).abs() < 1e-12);
+    let img = render(&scene, &no_attenuation()).unwrap();
+    assert_eq!((img.grid.width, img.grid.height), (300, 150));
+    let (a, b) = curved.endpoints().unwrap();
+    let on = mean_along(&img, a, b);
+    let muscle = mean_along(&img, p(-29.0, 0.0), p(-15.0, 0.0));
+    let apo = mean_along(&img, p(-29.0, -10.0), p(29.0, -10.0));
+    assert!(
+        on > 1.5 * muscle && apo > 2.0 * muscle,
+        "fascicle {on}, aponeurosis {apo}, muscle {muscle}"
+    );
 }
