@@ -31,9 +31,11 @@
 //!
 //! **Degree.** The text does not state the polynomial degree. [`DEFAULT_DEGREE`] = 3 (a cubic, the
 //! usual choice in the DTI tractography work the text follows; it is an assumption here). A cubic
-//! captures the smooth, mildly curved fascicles of a muscle; a strongly bent analytic curve needs a
-//! higher degree for an exact κ (see `tests/verify_curvature.rs`: degree 12 reproduces the
-//! curvature of circular arcs up to 180° to 1e-6).
+//! captures the smooth, mildly curved fascicles of a muscle (a 50 mm fascicle bent by 20°: κ within
+//! 0.3 %); a strongly bent analytic curve needs a higher degree for an exact κ. Measured on circular
+//! arcs of 0.1–180° (`tests/verify_curvature.rs`), the worst relative error of κ is 0.18 at degree 3,
+//! 1e-2 at 5, 6e-4 at 8, 6e-7 at 10 and 7e-8 at 12; rounding in `p̈` grows with the degree (a
+//! straight line gives κ ≈ 1e-14 1/m at degree 2, 6e-13 at 5, 4e-10 at 12).
 
 use nalgebra::{DMatrix, Vector3};
 
