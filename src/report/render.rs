@@ -305,32 +305,44 @@ fn manifest_json(chapters: &[ChapterReport], files: &BTreeMap<String, Vec<u8>>) 
 pub fn markdown_to_html(md: &str) -> String {
     let mut html = String::new();
     let mut paragraph: Vec<String> = Vec::new();
+    let mut item: Option<Vec<String>> = None;
     let mut in_list = false;
-    let flush = |paragraph: &mut Vec<String>, html: &mut String| {
+    let flush_paragraph = |paragraph: &mut Vec<String>, html: &mut String| {
         if !paragraph.is_empty() {
             html.push_str(&format!("<p>{}</p>\n", inline(&paragraph.join(" "))));
             paragraph.clear();
         }
     };
+    let flush_item = |item: &mut Option<Vec<String>>, html: &mut String| {
+        if let Some(lines) = item.take() {
+            html.push_str(&format!("<li>{}</li>\n", inline(&lines.join(" "))));
+        }
+    };
     for line in md.lines() {
         let t = line.trim_end();
-        if let Some(item) = t.strip_prefix("- ") {
-            flush(&mut paragraph, &mut html);
+        if let Some(text) = t.strip_prefix("- ") {
+            flush_paragraph(&mut paragraph, &mut html);
+            flush_item(&mut item, &mut html);
             if !in_list {
                 html.push_str("<ul>\n");
                 in_list = true;
             }
-            html.push_str(&format!("<li>{}</li>\n", inline(item)));
+            item = Some(vec![text.trim().to_string()]);
             continue;
         }
-        if in_list && !t.starts_with("  ") {
+        if let (Some(lines), true) = (item.as_mut(), t.starts_with("  ") && !t.trim().is_empty()) {
+            lines.push(t.trim().to_string());
+            continue;
+        }
+        if in_list {
+            flush_item(&mut item, &mut html);
             html.push_str("</ul>\n");
             in_list = false;
         }
         if t.is_empty() {
-            flush(&mut paragraph, &mut html);
+            flush_paragraph(&mut paragraph, &mut html);
         } else if let Some(level) = heading_level(t) {
-            flush(&mut paragraph, &mut html);
+            flush_paragraph(&mut paragraph, &mut html);
             let text = t[level..].trim();
             let l = (level + 2).min(6);
             html.push_str(&format!("<h{l}>{}</h{l}>\n", inline(text)));
@@ -338,7 +350,8 @@ pub fn markdown_to_html(md: &str) -> String {
             paragraph.push(t.trim().to_string());
         }
     }
-    flush(&mut paragraph, &mut html);
+    flush_paragraph(&mut paragraph, &mut html);
+    flush_item(&mut item, &mut html);
     if in_list {
         html.push_str("</ul>\n");
     }
@@ -399,4 +412,19 @@ pub fn escape_html(text: &str) -> String {
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::markdown_to_html;
+
+    #[test]
+    fn list_items_keep_their_continuation_lines() {
+        let html =
+            markdown_to_html("Intro **bold**.\n\n- first line\n  continued\n- second\n\nAfter.\n");
+        assert_eq!(
+            html,
+            "<p>Intro <strong>bold</strong>.</p>\n<ul>\n<li>first line continued</li>\n<li>second</li>\n</ul>\n<p>After.</p>\n"
+        );
+    }
 }
