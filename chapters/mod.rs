@@ -3,8 +3,9 @@
 use crate::chapter::ChapterEntry;
 
 pub mod ch3_ex_vivo;
+pub mod ch4_fe_ultrasound;
 
-static ALL: [ChapterEntry; 1] = [ch3_ex_vivo::ENTRY];
+static ALL: [ChapterEntry; 2] = [ch3_ex_vivo::ENTRY, ch4_fe_ultrasound::ENTRY];
 
 /// Every chapter, in the dissertation's order.
 pub fn all() -> &'static [ChapterEntry] {

@@ -1,0 +1,1037 @@
+//! Chapter 4: the MRI-style 3D model of the medial gastrocnemius, its contraction and simulated
+//! ultrasound (§4.3-4.4, Tables 4.1-4.3), computed in the text's order:
+//!
+//! 1. the reconstructed solid (MR images unavailable) and Table 4.2 A measured from it, with the
+//!    ~13 mm thickness variant of §4.3.2 (item 9 of DISSERTATION-INCONSISTENCIES.md);
+//! 2. the mesh: muscle and both aponeuroses sharing interface nodes (§4.3.2), at the main and a
+//!    fine resolution;
+//! 3. the fibre field (Laplace, §4.3.2) and the tracts seeded on the origin aponeurosis, their 3D
+//!    length and three pennation definitions, the ≤ 75 mm filter (§4.3.4, §4.3.6, §4.4.1): as
+//!    described, and with one labelled alternative boundary condition (origin/insertion zones);
+//! 4. not yet reproduced here: the FE contraction (§4.3.3), the simulated ultrasound (§4.3.5,
+//!    Table 4.3) and the stiffness sweep (§4.3.7); their printed numbers grade as missing.
+
+mod figures;
+pub mod geometry;
+pub mod inputs;
+pub mod model;
+
+use crate::chapter::{read_chapter_file, ChapterEntry, ChapterError, ChapterReport, Context};
+use crate::geometry::mg::{MgParams, MgSolid, PartDimensions};
+use crate::report::{Cell, Published, Registry, Table, Tolerance};
+use inputs::Inputs;
+use model::{Architecture, Boundary, RunResult, RunSpec};
+
+pub const ENTRY: ChapterEntry = ChapterEntry {
+    id: "ch4",
+    folder: "ch4_fe_ultrasound",
+    title: "Chapter 4: an MRI-based FE model of the medial gastrocnemius and simulated ultrasound",
+    run,
+    contents,
+};
+
+const COMMAND: &str = "cargo run --release -- build --chapter ch4";
+const INPUTS: &str = "chapters/ch4_fe_ultrasound/inputs.toml";
+
+fn contents() -> Vec<(&'static str, &'static str)> {
+    vec![
+        (
+            "table ch4.table4_2a",
+            "Table 4.2 A: published against reproduced dimensions, and the 13 mm variant",
+        ),
+        (
+            "table ch4.mesh",
+            "the meshes (main, fine) against the text's",
+        ),
+        (
+            "table ch4.tracts",
+            "tract counts and relaxed 3D architecture, both boundary conditions",
+        ),
+        (
+            "figure ch4_fig4_2d_tracts",
+            "tracts in the sagittal and frontal views, both boundary conditions",
+        ),
+        (
+            "figure ch4_fig4_6_distributions",
+            "relaxed fascicle length and pennation distributions",
+        ),
+    ]
+}
+
+/// Everything the chapter computed.
+pub struct Results {
+    pub inputs: Inputs,
+    pub main: geometry::Measured,
+    pub thin: geometry::Measured,
+    /// As described: whole interfaces held.
+    pub described: RunResult,
+    /// Beyond the text: origin/insertion zones.
+    pub zones: RunResult,
+    /// The as-described run on the fine mesh.
+    pub described_fine: RunResult,
+    /// The as-described run on the 13 mm variant.
+    pub thin_run: RunResult,
+    /// The zones run on the 13 mm variant.
+    pub thin_zones: RunResult,
+}
+
+fn run_spec(
+    inputs: &Inputs,
+    geometry: &MgParams,
+    fine: bool,
+    boundary: Boundary,
+    keep: bool,
+) -> RunSpec {
+    let m = &inputs.mesh;
+    let f = &inputs.fibres;
+    let t = &inputs.tracts;
+    RunSpec {
+        geometry: geometry.clone(),
+        cell_mm: if fine { m.fine_cell_mm } else { m.cell_mm },
+        thickness_cells: if fine {
+            m.fine_thickness_cells
+        } else {
+            m.thickness_cells
+        },
+        aponeurosis_cells: m.aponeurosis_cells,
+        boundary,
+        origin_potential: f.origin_potential,
+        insertion_potential: f.insertion_potential,
+        laplace_tolerance: f.laplace_tolerance,
+        seed_spacing_mm: t.seed_spacing_mm,
+        initial_step_mm: t.initial_step_mm,
+        min_step_mm: t.min_step_mm,
+        max_step_mm: t.max_step_mm,
+        tolerance_mm: t.tolerance_mm,
+        max_length_mm: t.max_length_mm,
+        keep_polylines: keep,
+    }
+}
+
+fn cached_run(ctx: &Context, step: &str, spec: &RunSpec) -> Result<RunResult, ChapterError> {
+    ctx.cache
+        .get_or_compute(step, spec, || model::run(spec))
+        .map_err(|e| match e {
+            model::RunError::Solid(s) => ChapterError::Input(crate::inputs::InputError::new(
+                &ctx.chapter_dir(ENTRY.folder).join("inputs.toml"),
+                "geometry",
+                format!("a buildable solid ({step}): {s}"),
+            )),
+            other => ChapterError::compute(step, other),
+        })
+}
+
+fn solid(ctx: &Context, params: &MgParams) -> Result<MgSolid, ChapterError> {
+    MgSolid::new(params).map_err(|e| {
+        ChapterError::Input(crate::inputs::InputError::new(
+            &ctx.chapter_dir(ENTRY.folder).join("inputs.toml"),
+            "geometry",
+            format!("a buildable solid: {e}"),
+        ))
+    })
+}
+
+/// Runs the chapter's computations.
+pub fn compute(ctx: &Context, inputs: Inputs) -> Result<Results, ChapterError> {
+    let us = &inputs.ultrasound;
+    ctx.say("  the reconstructed solid and its 13 mm variant (Table 4.2 A)");
+    let thin_params = inputs
+        .geometry
+        .with_mid_thickness(inputs.thin_variant.mid_thickness_mm);
+    let main = geometry::measure(
+        &solid(ctx, &inputs.geometry)?,
+        us.probe_length_mm,
+        us.probe_width_mm,
+    );
+    let thin = geometry::measure(
+        &solid(ctx, &thin_params)?,
+        us.probe_length_mm,
+        us.probe_width_mm,
+    );
+    ctx.say("  mesh, fibre field and tracts, as described");
+    let described = cached_run(
+        ctx,
+        "ch4/tracts_described",
+        &run_spec(
+            &inputs,
+            &inputs.geometry,
+            false,
+            Boundary::AsDescribed,
+            true,
+        ),
+    )?;
+    ctx.say("  mesh, fibre field and tracts, origin/insertion zones (beyond the text)");
+    let zones_bc = Boundary::Zones {
+        origin_fraction: inputs.fibres.origin_fraction,
+        insertion_fraction: inputs.fibres.insertion_fraction,
+    };
+    let zones = cached_run(
+        ctx,
+        "ch4/tracts_zones",
+        &run_spec(&inputs, &inputs.geometry, false, zones_bc, true),
+    )?;
+    ctx.say("  the fine mesh and the 13 mm variant");
+    let described_fine = cached_run(
+        ctx,
+        "ch4/tracts_fine",
+        &run_spec(
+            &inputs,
+            &inputs.geometry,
+            true,
+            Boundary::AsDescribed,
+            false,
+        ),
+    )?;
+    let thin_run = cached_run(
+        ctx,
+        "ch4/tracts_thin",
+        &run_spec(&inputs, &thin_params, false, Boundary::AsDescribed, false),
+    )?;
+    let thin_zones = cached_run(
+        ctx,
+        "ch4/tracts_thin_zones",
+        &run_spec(&inputs, &thin_params, false, zones_bc, false),
+    )?;
+    Ok(Results {
+        inputs,
+        main,
+        thin,
+        described,
+        zones,
+        described_fine,
+        thin_run,
+        thin_zones,
+    })
+}
+
+/// The architecture of all complete tracts and of the physiological (≤ max FL, ≤ max PA) subset.
+pub fn split(run: &RunResult, inputs: &Inputs) -> (Architecture, Architecture) {
+    let f = &inputs.filters;
+    let all = model::architecture(run.complete.iter());
+    let phys = model::architecture(run.complete.iter().filter(|t| {
+        t.length_mm <= f.max_fl_mm && t.pa_mean_deg().is_none_or(|a| a <= f.max_pa_deg)
+    }));
+    (all, phys)
+}
+
+fn add_geometry(q: &mut Registry, prefix: &str, m: &geometry::Measured) {
+    let ex = Tolerance {
+        rtol: 1e-9,
+        atol: 1e-9,
+    };
+    let d = &m.dimensions;
+    for (part, p) in [
+        ("muscle", &d.muscle),
+        ("superficial", &d.superficial),
+        ("deep", &d.deep),
+    ] {
+        let p: &PartDimensions = p;
+        q.add(
+            &format!("{prefix}.{part}_length_mm"),
+            "mm",
+            p.length_mm,
+            "proximodistal extent",
+            ex,
+        );
+        q.add(
+            &format!("{prefix}.{part}_max_width_mm"),
+            "mm",
+            p.max_width_mm,
+            "largest mediolateral extent",
+            ex,
+        );
+        q.add(
+            &format!("{prefix}.{part}_thickness_mm"),
+            "mm",
+            p.thickness_mm,
+            "thickness (muscle: at mid-length; aponeurosis: nominal normal thickness)",
+            ex,
+        );
+        q.add(
+            &format!("{prefix}.{part}_volume_cm3"),
+            "cm^3",
+            p.volume_mm3 / 1000.0,
+            "volume by Gauss quadrature of the map's Jacobian",
+            ex,
+        );
+        q.add(
+            &format!("{prefix}.{part}_volume_surface_cm3"),
+            "cm^3",
+            p.volume_surface_mm3 / 1000.0,
+            "volume by the divergence theorem on the triangulated boundary",
+            ex,
+        );
+    }
+    q.add(
+        &format!("{prefix}.deep_apo_angle_deg"),
+        "deg",
+        m.deep_angle_deg,
+        "deep aponeurosis inclination under the probe at the centroid",
+        ex,
+    );
+    q.add(
+        &format!("{prefix}.superficial_apo_angle_deg"),
+        "deg",
+        m.superficial_angle_deg,
+        "superficial aponeurosis inclination under the probe at the centroid",
+        ex,
+    );
+}
+
+fn add_run(q: &mut Registry, prefix: &str, run: &RunResult, inputs: &Inputs) {
+    let ex = Tolerance::EXACT;
+    let sv = Tolerance {
+        rtol: 1e-6,
+        atol: 1e-6,
+    };
+    let (all, phys) = split(run, inputs);
+    q.add(
+        &format!("{prefix}.seeds"),
+        "seeds",
+        run.seeds as f64,
+        "seeds on the origin surface",
+        ex,
+    );
+    q.add(
+        &format!("{prefix}.count"),
+        "tracts",
+        all.count as f64,
+        "complete tracts (origin to insertion)",
+        ex,
+    );
+    q.add(
+        &format!("{prefix}.physiological_count"),
+        "tracts",
+        phys.count as f64,
+        "complete tracts ≤ 75 mm (and ≤ 90°)",
+        ex,
+    );
+    let pct = 100.0 * phys.count as f64 / (all.count.max(1)) as f64;
+    q.add(
+        &format!("{prefix}.physiological_pct"),
+        "%",
+        pct,
+        "share of complete tracts kept",
+        ex,
+    );
+    q.add(
+        &format!("{prefix}.excluded_pct"),
+        "%",
+        100.0 - pct,
+        "share of complete tracts excluded (100 % − kept)",
+        ex,
+    );
+    for (set, a) in [("all", &all), ("physiological", &phys)] {
+        if a.count == 0 {
+            continue;
+        }
+        let p = format!("{prefix}.{set}");
+        q.add(
+            &format!("{p}.fl_mean_mm"),
+            "mm",
+            a.fl_mean_mm,
+            "mean 3D tract length",
+            sv,
+        );
+        q.add(
+            &format!("{p}.fl_sd_mm"),
+            "mm",
+            a.fl_sd_mm,
+            "SD of the 3D tract length",
+            sv,
+        );
+        q.add(
+            &format!("{p}.fl_min_mm"),
+            "mm",
+            a.fl_min_mm,
+            "shortest tract",
+            sv,
+        );
+        q.add(
+            &format!("{p}.fl_max_mm"),
+            "mm",
+            a.fl_max_mm,
+            "longest tract",
+            sv,
+        );
+        q.add(
+            &format!("{p}.pa_deep_mean_deg"),
+            "deg",
+            a.pa_deep_mean_deg,
+            "pennation i: angle at the insertion to the deep aponeurosis, mean",
+            sv,
+        );
+        q.add(
+            &format!("{p}.pa_deep_sd_deg"),
+            "deg",
+            a.pa_deep_sd_deg,
+            "pennation i, SD",
+            sv,
+        );
+        q.add(
+            &format!("{p}.pa_superficial_mean_deg"),
+            "deg",
+            a.pa_superficial_mean_deg,
+            "pennation ii: angle at the origin to the superficial aponeurosis, mean",
+            sv,
+        );
+        q.add(
+            &format!("{p}.pa_superficial_sd_deg"),
+            "deg",
+            a.pa_superficial_sd_deg,
+            "pennation ii, SD",
+            sv,
+        );
+        q.add(
+            &format!("{p}.pa_mean_deg"),
+            "deg",
+            a.pa_mean_deg,
+            "pennation iii: mean of i and ii, mean",
+            sv,
+        );
+        q.add(
+            &format!("{p}.pa_sd_deg"),
+            "deg",
+            a.pa_sd_deg,
+            "pennation iii, SD",
+            sv,
+        );
+    }
+    q.add(
+        &format!("{prefix}.mesh.nodes"),
+        "nodes",
+        run.full_mesh.nodes as f64,
+        "nodes of the full mesh (muscle + aponeuroses)",
+        ex,
+    );
+    q.add(
+        &format!("{prefix}.mesh.tets"),
+        "tets",
+        run.full_mesh.tets as f64,
+        "tetrahedra of the full mesh",
+        ex,
+    );
+    q.add(
+        &format!("{prefix}.mesh.muscle_tets"),
+        "tets",
+        run.muscle_mesh.tets as f64,
+        "tetrahedra of the muscle mesh (fibre field)",
+        ex,
+    );
+    q.add(
+        &format!("{prefix}.laplace_iterations"),
+        "iterations",
+        run.laplace_iterations as f64,
+        "CG iterations of the Laplace solve",
+        ex,
+    );
+}
+
+/// The chapter's named quantities.
+pub fn quantities(r: &Results) -> Registry {
+    let mut q = Registry::new();
+    let i = &r.inputs;
+    let ex = Tolerance::EXACT;
+    let fe = &i.fe;
+    let d = &i.us_data;
+    let sweep = &i.stiffness_sweep.youngs_moduli_mpa;
+    let mut inputs: Vec<(String, &str, f64, &str)> = vec![
+        (
+            "ch4.input.thin_variant.mid_thickness_mm".into(),
+            "mm",
+            i.thin_variant.mid_thickness_mm,
+            "mid-length thickness of the ~13 mm variant (§4.3.2)",
+        ),
+        (
+            "ch4.input.geometry.aponeurosis_thickness_mm".into(),
+            "mm",
+            i.geometry.superficial_aponeurosis.thickness_mm,
+            "aponeurosis thickness (§4.3.2)",
+        ),
+        (
+            "ch4.input.mesh.nodes_per_element".into(),
+            "nodes",
+            4.0,
+            "nodes per tetrahedron",
+        ),
+        (
+            "ch4.input.fibres.origin_potential".into(),
+            "1",
+            i.fibres.origin_potential,
+            "potential on the origin surface",
+        ),
+        (
+            "ch4.input.fibres.insertion_potential".into(),
+            "1",
+            i.fibres.insertion_potential,
+            "potential on the insertion surface",
+        ),
+        (
+            "ch4.input.fibres.origin_fraction".into(),
+            "1",
+            i.fibres.origin_fraction,
+            "origin zone: proximal share of the superficial interface (alternative BC)",
+        ),
+        (
+            "ch4.input.fibres.insertion_fraction".into(),
+            "1",
+            i.fibres.insertion_fraction,
+            "insertion zone: distal share of the deep interface (alternative BC)",
+        ),
+        (
+            "ch4.input.fe.muscle.bulk_modulus_mpa".into(),
+            "MPa",
+            fe.muscle.bulk_modulus_mpa,
+            "Table 4.2 B",
+        ),
+        (
+            "ch4.input.fe.muscle.g1_mpa".into(),
+            "MPa",
+            fe.muscle.g1_mpa,
+            "Table 4.2 B",
+        ),
+        (
+            "ch4.input.fe.muscle.g2_mpa".into(),
+            "MPa",
+            fe.muscle.g2_mpa,
+            "Table 4.2 B",
+        ),
+        (
+            "ch4.input.fe.muscle.p1".into(),
+            "1",
+            fe.muscle.p1,
+            "Table 4.2 B",
+        ),
+        (
+            "ch4.input.fe.muscle.p2".into(),
+            "1",
+            fe.muscle.p2,
+            "Table 4.2 B",
+        ),
+        (
+            "ch4.input.fe.muscle.lambda_ofl".into(),
+            "1",
+            fe.muscle.lambda_ofl,
+            "Table 4.2 B",
+        ),
+        (
+            "ch4.input.fe.muscle.lambda_star".into(),
+            "1",
+            fe.muscle.lambda_star,
+            "Table 4.2 B",
+        ),
+        (
+            "ch4.input.fe.muscle.sigma_max_mpa".into(),
+            "MPa",
+            fe.muscle.sigma_max_mpa,
+            "Table 4.2 B",
+        ),
+        (
+            "ch4.input.fe.aponeurosis.youngs_modulus_mpa".into(),
+            "MPa",
+            fe.aponeurosis.youngs_modulus_mpa,
+            "Table 4.2 B",
+        ),
+        (
+            "ch4.input.fe.aponeurosis.poisson_ratio".into(),
+            "1",
+            fe.aponeurosis.poisson_ratio,
+            "Table 4.2 B",
+        ),
+        (
+            "ch4.input.fe.aponeurosis.mooney_rivlin_c1_mpa".into(),
+            "MPa",
+            fe.aponeurosis.mooney_rivlin_c1_mpa(),
+            "uncoupled equivalent c1 = E/(4(1+ν))",
+        ),
+        (
+            "ch4.input.fe.aponeurosis.alpha".into(),
+            "1",
+            fe.aponeurosis.alpha,
+            "Table 4.2 B",
+        ),
+        (
+            "ch4.input.fe.aponeurosis.beta".into(),
+            "1",
+            fe.aponeurosis.beta,
+            "Table 4.2 B",
+        ),
+        (
+            "ch4.input.fe.aponeurosis.ksi_mpa".into(),
+            "MPa",
+            fe.aponeurosis.ksi_mpa,
+            "Table 4.2 B",
+        ),
+        (
+            "ch4.input.fe.fixed_dofs".into(),
+            "DOF",
+            fe.fixed_dofs as f64,
+            "§4.3.3",
+        ),
+        (
+            "ch4.input.fe.proximal_displacement_mm".into(),
+            "mm",
+            fe.proximal_displacement_mm,
+            "§4.3.3",
+        ),
+        (
+            "ch4.input.fe.anterior_displacement_mm".into(),
+            "mm",
+            fe.anterior_displacement_mm,
+            "§4.3.3",
+        ),
+        (
+            "ch4.input.fe.activation_start".into(),
+            "1",
+            fe.activation_start,
+            "§4.3.3",
+        ),
+        (
+            "ch4.input.fe.activation_end".into(),
+            "1",
+            fe.activation_end,
+            "§4.3.3",
+        ),
+        (
+            "ch4.input.fe.evaluation_activation_pct".into(),
+            "%",
+            fe.evaluation_activation_pct,
+            "§4.4.1",
+        ),
+        (
+            "ch4.input.stiffness_sweep.count".into(),
+            "levels",
+            (sweep.len() + 1) as f64,
+            "moduli tested, the original included (§4.3.7)",
+        ),
+        (
+            "ch4.input.us.probe_length_mm".into(),
+            "mm",
+            i.ultrasound.probe_length_mm,
+            "§4.3.5",
+        ),
+        (
+            "ch4.input.us.probe_width_mm".into(),
+            "mm",
+            i.ultrasound.probe_width_mm,
+            "§4.3.5",
+        ),
+        (
+            "ch4.input.us.probe_position_pct".into(),
+            "%",
+            i.ultrasound.probe_position_pct,
+            "§4.3.1",
+        ),
+        (
+            "ch4.input.us.min_r_squared".into(),
+            "1",
+            i.ultrasound.min_r_squared,
+            "§4.3.5",
+        ),
+        (
+            "ch4.input.us.centroid_x_mm".into(),
+            "mm",
+            i.ultrasound.centroid[0],
+            "§4.4.3",
+        ),
+        (
+            "ch4.input.us.centroid_z_mm".into(),
+            "mm",
+            i.ultrasound.centroid[1],
+            "§4.4.3",
+        ),
+        (
+            "ch4.input.us.optimal_x_mm".into(),
+            "mm",
+            i.ultrasound.optimal[0],
+            "§4.4.3",
+        ),
+        (
+            "ch4.input.us.optimal_z_mm".into(),
+            "mm",
+            i.ultrasound.optimal[1],
+            "§4.4.3",
+        ),
+        (
+            "ch4.input.filters.max_fl_mm".into(),
+            "mm",
+            i.filters.max_fl_mm,
+            "§4.3.6",
+        ),
+        (
+            "ch4.input.filters.max_pa_deg".into(),
+            "deg",
+            i.filters.max_pa_deg,
+            "§4.3.6",
+        ),
+        (
+            "ch4.input.filters.sd_criterion".into(),
+            "SD",
+            i.filters.sd_criterion,
+            "§4.3.6",
+        ),
+        (
+            "ch4.input.filters.presence_pct".into(),
+            "%",
+            i.filters.presence_pct,
+            "Table 4.3 footnote",
+        ),
+        (
+            "ch4.input.us_data.fl_relaxed_mm".into(),
+            "mm",
+            d.fl_relaxed_mm[0],
+            "Table 4.1",
+        ),
+        (
+            "ch4.input.us_data.fl_contracted_mm".into(),
+            "mm",
+            d.fl_contracted_mm[0],
+            "Table 4.1",
+        ),
+        (
+            "ch4.input.us_data.fl_change_mm".into(),
+            "mm",
+            d.fl_change_mm[0],
+            "Table 4.1",
+        ),
+        (
+            "ch4.input.us_data.pa_relaxed_deg".into(),
+            "deg",
+            d.pa_relaxed_deg[0],
+            "Table 4.1",
+        ),
+        (
+            "ch4.input.us_data.pa_contracted_deg".into(),
+            "deg",
+            d.pa_contracted_deg[0],
+            "Table 4.1",
+        ),
+        (
+            "ch4.input.us_data.pa_change_deg".into(),
+            "deg",
+            d.pa_change_deg[0],
+            "Table 4.1",
+        ),
+    ];
+    for (k, e) in sweep.iter().enumerate() {
+        inputs.push((
+            format!("ch4.input.stiffness_sweep.e{}_mpa", k + 1),
+            "MPa",
+            *e,
+            "§4.3.7",
+        ));
+    }
+    for (name, unit, v, what) in &inputs {
+        q.add(name, unit, *v, what, ex);
+    }
+    add_geometry(&mut q, "ch4.geometry", &r.main);
+    add_geometry(&mut q, "ch4.thin.geometry", &r.thin);
+    add_run(&mut q, "ch4.tracts", &r.described, i);
+    add_run(&mut q, "ch4.zones", &r.zones, i);
+    add_run(&mut q, "ch4.fine", &r.described_fine, i);
+    add_run(&mut q, "ch4.thin", &r.thin_run, i);
+    add_run(&mut q, "ch4.thin_zones", &r.thin_zones, i);
+    let m = &r.described.full_mesh;
+    q.add(
+        "ch4.mesh.nodes",
+        "nodes",
+        m.nodes as f64,
+        "nodes of the main mesh (muscle + aponeuroses)",
+        ex,
+    );
+    q.add(
+        "ch4.mesh.tets",
+        "tets",
+        m.tets as f64,
+        "tetrahedra of the main mesh",
+        ex,
+    );
+    q.add(
+        "ch4.mesh.hexes",
+        "hexes",
+        m.hexes as f64,
+        "hexahedra of the main mesh (before the split)",
+        ex,
+    );
+    q.add(
+        "ch4.mesh.parts",
+        "parts",
+        m.parts as f64,
+        "regions of the main mesh (muscle, two aponeuroses)",
+        ex,
+    );
+    q.add(
+        "ch4.mesh.min_quality",
+        "1",
+        m.min_quality,
+        "smallest tetrahedron quality of the main mesh",
+        Tolerance {
+            rtol: 1e-9,
+            atol: 1e-12,
+        },
+    );
+    let f = &r.described_fine.full_mesh;
+    q.add(
+        "ch4.mesh.fine.nodes",
+        "nodes",
+        f.nodes as f64,
+        "nodes of the fine mesh",
+        ex,
+    );
+    q.add(
+        "ch4.mesh.fine.tets",
+        "tets",
+        f.tets as f64,
+        "tetrahedra of the fine mesh",
+        ex,
+    );
+    // The relaxed architecture as the text reports it (§4.4.1-4.4.2), from the as-described run.
+    let (all, phys) = split(&r.described, i);
+    let sv = Tolerance {
+        rtol: 1e-6,
+        atol: 1e-6,
+    };
+    q.add(
+        "ch4.relaxed.fl_mean_mm",
+        "mm",
+        all.fl_mean_mm,
+        "relaxed mean 3D fascicle length, all complete tracts (as described)",
+        sv,
+    );
+    q.add("ch4.relaxed.fl_sd_mm", "mm", all.fl_sd_mm, "its SD", sv);
+    q.add(
+        "ch4.relaxed.pa_mean_deg",
+        "deg",
+        all.pa_mean_deg,
+        "relaxed mean 3D pennation (definition iii), all complete tracts (as described)",
+        sv,
+    );
+    q.add("ch4.relaxed.pa_sd_deg", "deg", all.pa_sd_deg, "its SD", sv);
+    q.add(
+        "ch4.relaxed.physiological.fl_mean_mm",
+        "mm",
+        phys.fl_mean_mm,
+        "relaxed mean 3D length of the ≤ 75 mm tracts (as described)",
+        sv,
+    );
+    q.add(
+        "ch4.relaxed.physiological.fl_sd_mm",
+        "mm",
+        phys.fl_sd_mm,
+        "its SD",
+        sv,
+    );
+    q.add(
+        "ch4.relaxed.physiological.pa_mean_deg",
+        "deg",
+        phys.pa_mean_deg,
+        "relaxed mean pennation (iii) of the ≤ 75 mm tracts (as described)",
+        sv,
+    );
+    q.add(
+        "ch4.relaxed.physiological.pa_sd_deg",
+        "deg",
+        phys.pa_sd_deg,
+        "its SD",
+        sv,
+    );
+    q
+}
+
+fn tables() -> Vec<Table> {
+    let mut geo = Table::new(
+        "ch4.table4_2a",
+        "Table 4.2 A: model dimensions, published against reproduced",
+        "Graded cells: the reconstructed solid against the printed value. Last column: the ~13 mm variant of §4.3.2 (item 9).",
+        &["quantity", "reproduced (27.1 mm)", "13 mm variant"],
+    );
+    for (part, label) in [
+        ("muscle", "muscle"),
+        ("superficial", "superficial_apo"),
+        ("deep", "deep_apo"),
+    ] {
+        for (row, key, csv) in [
+            ("length (mm)", "length_mm", "length_mm"),
+            ("max. width (mm)", "max_width_mm", "max_width_mm"),
+            ("thickness (mm)", "thickness_mm", "thickness_mm"),
+            ("volume (cm³)", "volume_cm3", "volume_cm3"),
+        ] {
+            geo.row(
+                &format!("{part}: {row}"),
+                vec![
+                    Cell::graded(format!("ch4.table4_2a.{label}.{csv}")),
+                    Cell::value(format!("ch4.thin.geometry.{part}_{key}"), 2),
+                ],
+            );
+        }
+    }
+    geo.row(
+        "deep aponeurosis inclination at the centroid (°)",
+        vec![
+            Cell::graded("ch4.s4_5.p10.deep_apo_angle_centroid_deg"),
+            Cell::value("ch4.thin.geometry.deep_apo_angle_deg", 2),
+        ],
+    );
+    geo.row(
+        "superficial aponeurosis inclination at the centroid (°)",
+        vec![
+            Cell::graded("ch4.s4_5.p10.superficial_apo_angle_centroid_deg"),
+            Cell::value("ch4.thin.geometry.superficial_apo_angle_deg", 2),
+        ],
+    );
+    geo.command = COMMAND.into();
+    geo.inputs = vec![INPUTS.into()];
+
+    let mut mesh = Table::new("ch4.mesh", "The meshes", "Structured mapped hexahedra split into six tetrahedra; muscle and aponeuroses share the interface nodes.", &["mesh", "nodes", "tetrahedra"]);
+    mesh.row(
+        "main (graded against the text's)",
+        vec![
+            Cell::graded("ch4.s4_3_2.mesh.n_nodes"),
+            Cell::graded("ch4.s4_3_2.mesh.n_elements"),
+        ],
+    )
+    .row(
+        "fine",
+        vec![
+            Cell::value("ch4.mesh.fine.nodes", 0),
+            Cell::value("ch4.mesh.fine.tets", 0),
+        ],
+    );
+    mesh.command = COMMAND.into();
+    mesh.inputs = vec![INPUTS.into()];
+
+    let mut tr = Table::new(
+        "ch4.tracts",
+        "Tracts and relaxed 3D architecture (§4.4.1-4.4.2)",
+        "As described: φ held on the whole superficial (origin) and deep (insertion) interfaces. Zones (beyond the text): φ held on the proximal part of the superficial and the distal part of the deep interface only. Pennation: i at the insertion to the deep aponeurosis, ii at the origin to the superficial one, iii their mean.",
+        &["quantity", "as described (graded)", "zones (beyond the text)", "as described, fine mesh", "as described, 13 mm", "zones, 13 mm"],
+    );
+    let cols = ["ch4.zones", "ch4.fine", "ch4.thin", "ch4.thin_zones"];
+    let row = |t: &mut Table, label: &str, graded: Cell, key: &str, dec: usize| {
+        let mut cells = vec![graded];
+        cells.extend(cols.iter().map(|c| Cell::value(format!("{c}.{key}"), dec)));
+        t.row(label, cells);
+    };
+    row(
+        &mut tr,
+        "seeds",
+        Cell::value("ch4.tracts.seeds", 0),
+        "seeds",
+        0,
+    );
+    row(
+        &mut tr,
+        "complete tracts",
+        Cell::graded("ch4.s4_4_1.n_complete_tracts"),
+        "count",
+        0,
+    );
+    row(
+        &mut tr,
+        "tracts ≤ 75 mm",
+        Cell::graded("ch4.s4_4_1.n_physiological"),
+        "physiological_count",
+        0,
+    );
+    row(
+        &mut tr,
+        "kept (%)",
+        Cell::graded("ch4.s4_4_1.pct_physiological"),
+        "physiological_pct",
+        1,
+    );
+    row(
+        &mut tr,
+        "excluded (%)",
+        Cell::graded("ch4.s4_4_1.pct_excluded"),
+        "excluded_pct",
+        1,
+    );
+    row(
+        &mut tr,
+        "FL, all (mm)",
+        Cell::graded("ch4.s4_4_1.fl.relaxed_mm"),
+        "all.fl_mean_mm",
+        2,
+    );
+    row(
+        &mut tr,
+        "FL SD, all (mm)",
+        Cell::value("ch4.tracts.all.fl_sd_mm", 2),
+        "all.fl_sd_mm",
+        2,
+    );
+    row(
+        &mut tr,
+        "PA iii, all (°)",
+        Cell::graded("ch4.s4_4_1.pa.relaxed_deg"),
+        "all.pa_mean_deg",
+        2,
+    );
+    row(
+        &mut tr,
+        "PA i (deep), all (°)",
+        Cell::value("ch4.tracts.all.pa_deep_mean_deg", 2),
+        "all.pa_deep_mean_deg",
+        2,
+    );
+    row(
+        &mut tr,
+        "PA ii (superficial), all (°)",
+        Cell::value("ch4.tracts.all.pa_superficial_mean_deg", 2),
+        "all.pa_superficial_mean_deg",
+        2,
+    );
+    row(
+        &mut tr,
+        "FL, ≤ 75 mm (mm)",
+        Cell::graded("ch4.s4_4_2.fl.relaxed_physiological_mm"),
+        "physiological.fl_mean_mm",
+        2,
+    );
+    row(
+        &mut tr,
+        "PA iii, ≤ 75 mm (°)",
+        Cell::graded("ch4.s4_4_2.pa.relaxed_physiological_deg"),
+        "physiological.pa_mean_deg",
+        2,
+    );
+    tr.command = COMMAND.into();
+    tr.inputs = vec![INPUTS.into()];
+    vec![geo, mesh, tr]
+}
+
+fn run(ctx: &Context) -> Result<ChapterReport, ChapterError> {
+    let dir = ctx.chapter_dir(ENTRY.folder);
+    let (inputs_path, inputs_text, inputs_hash) = read_chapter_file(&dir, "inputs.toml")?;
+    let inputs: Inputs = crate::inputs::parse(&inputs_path, &inputs_text)?;
+    let (published_path, published_text, published_hash) =
+        read_chapter_file(&dir, "published.toml")?;
+    let published = Published::parse(&published_path, &published_text)?;
+    let (_, narrative, narrative_hash) = read_chapter_file(&dir, "chapter.md.tera")?;
+    let mut settings = serde_json::json!({
+        "mesh": inputs.mesh,
+        "fibres": inputs.fibres,
+        "tracts": inputs.tracts,
+        "laplace": {"method": "Jacobi-preconditioned conjugate gradients"},
+    });
+    let results = compute(ctx, inputs)?;
+    settings["laplace"]["iterations_described"] =
+        serde_json::json!(results.described.laplace_iterations);
+    settings["laplace"]["iterations_zones"] = serde_json::json!(results.zones.laplace_iterations);
+    settings["incomplete_tracts_described"] = serde_json::json!(results.described.incomplete);
+    settings["incomplete_tracts_zones"] = serde_json::json!(results.zones.incomplete);
+    let registry = quantities(&results);
+    let figures = figures::all(&results)?;
+    Ok(ChapterReport {
+        id: ENTRY.id.into(),
+        title: ENTRY.title.into(),
+        tables: tables(),
+        registry,
+        published,
+        figures,
+        narrative_template: narrative,
+        inputs: vec![inputs_hash, published_hash, narrative_hash],
+        settings,
+    })
+}
