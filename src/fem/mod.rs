@@ -13,10 +13,12 @@ pub mod block;
 pub mod element;
 pub mod feb;
 pub mod invariants;
+pub mod locate;
 pub mod logfile;
 pub mod material;
 pub mod model;
 pub mod muscle;
+pub mod slab;
 pub mod solver;
 pub mod sparse;
 pub mod tensor;
@@ -27,10 +29,11 @@ pub use feb::{parse_feb, read_feb, FebFile, LogRequest, LogTarget};
 pub use logfile::{run_feb_file, FebRun, StepSummary};
 pub use material::{CoupledMaterial, DevMaterial, FiberExpPow, Material};
 pub use model::{
-    Control, ElementBlock, ElementKind, FixedBc, Interpolation, LoadCurve, Model, NodalLoad, Param, PrescribedBc,
+    Control, ElementBlock, ElementKind, FixedBc, Interpolation, LoadCurve, Model, NodalLoad, Param,
+    PrescribedBc,
 };
 pub use muscle::MuscleParams;
-pub use solver::{solve, IterationRecord, Solution, StepResult};
+pub use solver::{linearize, solve, IterationRecord, Linearization, Solution, StepResult};
 pub use writer::{write_feb, write_vtu};
 
 /// Errors of the finite-element core.
@@ -52,7 +55,10 @@ pub enum FemError {
     #[error("invalid model: {0}")]
     Model(String),
     /// The load stepping found no equilibrium path.
-    #[error("no convergence at step {step}, time {time} (dt {dt}): {reason}\n{}", format_history(history))]
+    #[error(
+        "no convergence at step {step}, time {time} (dt {dt}): {reason}\n{}",
+        format_history(history)
+    )]
     NoConvergence {
         /// The step that failed (1-based).
         step: usize,

@@ -15,6 +15,7 @@
 //! - residual `|R1|² ≤ rtol |R0|²`,
 //! - displacement `s²|Δu|² ≤ dtol² |U|²` (`U` the total free displacement),
 //! - energy `s|Δu·R1| ≤ etol |Δu0·R0|`,
+//!
 //! each active when its tolerance is positive, or `|R1|² < min_residual`. `polish_iter` extra
 //! iterations then tighten the answer (full Newton converges quadratically, so this costs little).
 //!
@@ -46,7 +47,7 @@ pub struct IterationRecord {
     /// Line-search factor s.
     pub line_search: f64,
     /// Whether the stiffness that gave this iteration's direction was not positive definite
-    /// (solved by LU instead of Cholesky): a sign of instability near this state.
+    /// (solved by LBLᵀ or LU instead of Cholesky): a sign of instability near this state.
     pub indefinite: bool,
 }
 
@@ -63,6 +64,8 @@ pub struct StepResult {
     pub element_stress: Vec<Matrix3<f64>>,
     /// Element mean `J`.
     pub element_j: Vec<f64>,
+    /// Element mean deformation gradient `F` (the deformed fibre is `F a0`, its stretch `|F a0|`).
+    pub element_deformation: Vec<Matrix3<f64>>,
     /// Nodal reactions as FEBio reports them: internal force on prescribed dofs, 0 elsewhere, N.
     pub reactions: Vec<Vector3<f64>>,
     /// Newton iterations used.
@@ -103,6 +106,7 @@ struct Assembled {
     f_int: Vec<f64>,
     predictor: Vec<f64>,
     stress: Vec<Matrix3<f64>>,
+    deformation: Vec<Matrix3<f64>>,
     j: Vec<f64>,
 }
 
@@ -135,7 +139,11 @@ fn activation_of(material: &Material, curve_values: &[f64]) -> f64 {
 impl<'m> Problem<'m> {
     fn new(model: &'m Model) -> Result<Self, FemError> {
         let nn = model.nodes.len();
-        let bad = |what: &str, i: usize| FemError::Model(format!("{what} refers to node {i}, but the model has {nn} nodes"));
+        let bad = |what: &str, i: usize| {
+            FemError::Model(format!(
+                "{what} refers to node {i}, but the model has {nn} nodes"
+            ))
+        };
         let mut dofs = vec![None; 3 * nn];
         for bc in &model.fixed {
             for &n in &bc.nodes {
@@ -151,7 +159,10 @@ impl<'m> Problem<'m> {
         }
         for (k, bc) in model.prescribed.iter().enumerate() {
             if bc.dof > 2 {
-                return Err(FemError::Model(format!("prescribed displacement {k} has dof {}, expected 0..2", bc.dof)));
+                return Err(FemError::Model(format!(
+                    "prescribed displacement {k} has dof {}, expected 0..2",
+                    bc.dof
+                )));
             }
             for &n in &bc.nodes {
                 if n >= nn {
@@ -203,24 +214,51 @@ impl<'m> Problem<'m> {
         let mut elems = Vec::new();
         for b in &model.blocks {
             if b.material >= model.materials.len() {
-                return Err(FemError::Model(format!("block {} uses material {} of {}", b.name, b.material, model.materials.len())));
+                return Err(FemError::Model(format!(
+                    "block {} uses material {} of {}",
+                    b.name,
+                    b.material,
+                    model.materials.len()
+                )));
             }
             if b.fibres.len() != b.connectivity.len() {
-                return Err(FemError::Model(format!("block {}: {} fibres for {} elements", b.name, b.fibres.len(), b.connectivity.len())));
+                return Err(FemError::Model(format!(
+                    "block {}: {} fibres for {} elements",
+                    b.name,
+                    b.fibres.len(),
+                    b.connectivity.len()
+                )));
             }
             for (c, f) in b.connectivity.iter().zip(&b.fibres) {
                 if c.len() != b.kind.nodes() {
-                    return Err(FemError::Model(format!("block {}: element with {} nodes, expected {}", b.name, c.len(), b.kind.nodes())));
+                    return Err(FemError::Model(format!(
+                        "block {}: element with {} nodes, expected {}",
+                        b.name,
+                        c.len(),
+                        b.kind.nodes()
+                    )));
                 }
                 if let Some(&n) = c.iter().find(|&&n| n >= nn) {
                     return Err(bad("an element", n));
                 }
                 let norm = f.norm();
                 let fibre = if norm > 0.0 { f / norm } else { Vector3::x() };
-                elems.push(Elem { kind: b.kind, material: b.material, nodes: c.clone(), fibre });
+                elems.push(Elem {
+                    kind: b.kind,
+                    material: b.material,
+                    nodes: c.clone(),
+                    fibre,
+                });
             }
         }
-        let mut p = Problem { model, dofs, n_eq, elems, system: None, last_factorisation: Factorisation::Llt };
+        let mut p = Problem {
+            model,
+            dofs,
+            n_eq,
+            elems,
+            system: None,
+            last_factorisation: Factorisation::Llt,
+        };
         if n_eq > 0 {
             let mut entries = Vec::new();
             for e in &p.elems {
@@ -257,13 +295,18 @@ impl<'m> Problem<'m> {
     fn assemble(&self, u: &[f64], du_p: Option<&[f64]>, t: f64) -> Result<Assembled, Failure> {
         let model = self.model;
         let cv = model.curve_values(t);
-        let acts: Vec<f64> = model.materials.iter().map(|m| activation_of(m, &cv)).collect();
+        let acts: Vec<f64> = model
+            .materials
+            .iter()
+            .map(|m| activation_of(m, &cv))
+            .collect();
         let nd = 3 * model.nodes.len();
         let mut out = Assembled {
             values: Vec::new(),
             f_int: vec![0.0; nd],
             predictor: vec![0.0; self.n_eq],
             stress: Vec::with_capacity(self.elems.len()),
+            deformation: Vec::with_capacity(self.elems.len()),
             j: Vec::with_capacity(self.elems.len()),
         };
         const CHUNK: usize = 2048;
@@ -275,10 +318,20 @@ impl<'m> Problem<'m> {
                     let xcur: Vec<Vector3<f64>> = e
                         .nodes
                         .iter()
-                        .map(|&n| model.nodes[n] + Vector3::new(u[3 * n], u[3 * n + 1], u[3 * n + 2]))
+                        .map(|&n| {
+                            model.nodes[n] + Vector3::new(u[3 * n], u[3 * n + 1], u[3 * n + 2])
+                        })
                         .collect();
-                    evaluate(e.kind, &model.materials[e.material], &xref, &xcur, &e.fibre, acts[e.material], true)
-                        .map_err(|inv| Failure::Inverted(inv.j))
+                    evaluate(
+                        e.kind,
+                        &model.materials[e.material],
+                        &xref,
+                        &xcur,
+                        &e.fibre,
+                        acts[e.material],
+                        true,
+                    )
+                    .map_err(|inv| Failure::Inverted(inv.j))
                 })
                 .collect();
             for (e, r) in chunk.iter().zip(results) {
@@ -290,10 +343,10 @@ impl<'m> Problem<'m> {
                         out.f_int[3 * n + d] += r.force[3 * a + d];
                     }
                 }
-                for i in 0..nl {
-                    if let Some(row) = eqs[i] {
-                        for j in 0..nl {
-                            if eqs[j].is_some() {
+                for (i, eq) in eqs.iter().enumerate() {
+                    if let Some(row) = *eq {
+                        for (j, col) in eqs.iter().enumerate() {
+                            if col.is_some() {
                                 out.values.push(r.stiffness[(i, j)]);
                             }
                         }
@@ -308,6 +361,7 @@ impl<'m> Problem<'m> {
                     }
                 }
                 out.stress.push(r.stress);
+                out.deformation.push(r.f);
                 out.j.push(r.j);
             }
         }
@@ -396,11 +450,22 @@ impl<'m> Problem<'m> {
             .dofs
             .iter()
             .enumerate()
-            .map(|(g, d)| if matches!(d, Dof::Prescribed(_)) { up_new[g] - u[g] } else { 0.0 })
+            .map(|(g, d)| {
+                if matches!(d, Dof::Prescribed(_)) {
+                    up_new[g] - u[g]
+                } else {
+                    0.0
+                }
+            })
             .collect();
         // Predictor at the old configuration.
         let a0 = self.assemble(u, Some(&du_p), t)?;
-        let r0: Vec<f64> = self.residual(&f_ext, &a0).iter().zip(&a0.predictor).map(|(r, p)| r - p).collect();
+        let r0: Vec<f64> = self
+            .residual(&f_ext, &a0)
+            .iter()
+            .zip(&a0.predictor)
+            .map(|(r, p)| r - p)
+            .collect();
         for (g, d) in self.dofs.iter().enumerate() {
             if matches!(d, Dof::Prescribed(_)) {
                 u[g] = up_new[g];
@@ -411,7 +476,7 @@ impl<'m> Problem<'m> {
         }
         let norm_ri = dot(&r0, &r0);
         let mut du = self.linear_solve(&a0.values, &r0)?;
-        if self.last_factorisation == Factorisation::Lu {
+        if self.last_factorisation != Factorisation::Llt {
             if let Some(ex) = extrapolation {
                 for (g, d) in self.dofs.iter().enumerate() {
                     if let Dof::Free(q) = d {
@@ -427,7 +492,7 @@ impl<'m> Problem<'m> {
             increment_norm2: dot(&du, &du),
             energy: norm_ei,
             line_search: 0.0,
-            indefinite: self.last_factorisation == Factorisation::Lu,
+            indefinite: self.last_factorisation != Factorisation::Llt,
         });
         let mut r_ref = r0;
         let mut polish = 0;
@@ -446,7 +511,7 @@ impl<'m> Problem<'m> {
                 increment_norm2: norm_u,
                 energy: norm_e1,
                 line_search: s,
-                indefinite: self.last_factorisation == Factorisation::Lu,
+                indefinite: self.last_factorisation != Factorisation::Llt,
             });
             if !norm_r1.is_finite() {
                 return Err(Failure::Diverged("residual is not finite".into()));
@@ -464,7 +529,10 @@ impl<'m> Problem<'m> {
             du = self.linear_solve(&a1.values, &r1)?;
             r_ref = r1;
         }
-        Err(Failure::Diverged(format!("no convergence in {} iterations", c.max_iter)))
+        Err(Failure::Diverged(format!(
+            "no convergence in {} iterations",
+            c.max_iter
+        )))
     }
 
     fn line_search(
@@ -503,7 +571,11 @@ impl<'m> Problem<'m> {
                     }
                     // One secant step of the line search, s ∈ [0.01, 1].
                     let a_sec = r0 - r1;
-                    let s_new = if a_sec != 0.0 { (s * r0 / a_sec).clamp(0.01, 1.0) } else { s };
+                    let s_new = if a_sec != 0.0 {
+                        (s * r0 / a_sec).clamp(0.01, 1.0)
+                    } else {
+                        s
+                    };
                     best = Some((s, a, r));
                     if (s_new - s).abs() < 1e-3 {
                         let (s, a, r) = best.take().expect("stored");
@@ -517,9 +589,18 @@ impl<'m> Problem<'m> {
         Err(Failure::Inverted(0.0))
     }
 
-    fn step_result(&self, step: usize, time: f64, u: &[f64], a: &Assembled, history: Vec<IterationRecord>) -> StepResult {
+    fn step_result(
+        &self,
+        step: usize,
+        time: f64,
+        u: &[f64],
+        a: &Assembled,
+        history: Vec<IterationRecord>,
+    ) -> StepResult {
         let nn = self.model.nodes.len();
-        let displacements = (0..nn).map(|n| Vector3::new(u[3 * n], u[3 * n + 1], u[3 * n + 2])).collect();
+        let displacements = (0..nn)
+            .map(|n| Vector3::new(u[3 * n], u[3 * n + 1], u[3 * n + 2]))
+            .collect();
         let reactions = (0..nn)
             .map(|n| {
                 Vector3::from_fn(|d, _| match self.dofs[3 * n + d] {
@@ -534,6 +615,7 @@ impl<'m> Problem<'m> {
             displacements,
             element_stress: a.stress.clone(),
             element_j: a.j.clone(),
+            element_deformation: a.deformation.clone(),
             reactions,
             iterations: history.len().saturating_sub(1),
             history,
@@ -545,13 +627,52 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
+/// The linearised system at one state, for benchmarks and diagnostics: the stiffness `K_ff` on
+/// its fixed pattern and the residual `R_f = f_ext − f_int` over the free dofs.
+pub struct Linearization {
+    /// Pattern and reusable factorisations.
+    pub system: SparseSystem,
+    /// Stiffness values in pattern order.
+    pub values: Vec<f64>,
+    /// Residual over the free dofs.
+    pub residual: Vec<f64>,
+}
+
+/// Assembles `K_ff` and `R_f` at nodal displacements `u` and time `t` (one assembly, no solve).
+pub fn linearize(model: &Model, u: &[Vector3<f64>], t: f64) -> Result<Linearization, FemError> {
+    let p = Problem::new(model)?;
+    let flat: Vec<f64> = u.iter().flat_map(|v| [v.x, v.y, v.z]).collect();
+    if flat.len() != 3 * model.nodes.len() {
+        return Err(FemError::Model(format!(
+            "{} displacements for {} nodes",
+            u.len(),
+            model.nodes.len()
+        )));
+    }
+    let a = p.assemble(&flat, None, t).map_err(|f| match f {
+        Failure::Inverted(j) => FemError::Model(format!("inverted element (J = {j:.3e})")),
+        Failure::Diverged(m) => FemError::Model(m),
+    })?;
+    let residual = p.residual(&p.external(t), &a);
+    let system = p
+        .system
+        .ok_or_else(|| FemError::Model("the model has no free dofs".into()))?;
+    Ok(Linearization {
+        system,
+        values: a.values,
+        residual,
+    })
+}
+
 /// Solves the quasi-static problem, calling `on_step` with the initial state (step 0, zero
 /// stress and `J = 1`, as FEBio logs it) and every converged step.
 pub fn solve(model: &Model, on_step: &mut impl FnMut(&StepResult)) -> Result<Solution, FemError> {
     let mut p = Problem::new(model)?;
     let c = &model.control;
     if c.step_size <= 0.0 || c.time_steps == 0 {
-        return Err(FemError::Model("control needs time_steps > 0 and step_size > 0".into()));
+        return Err(FemError::Model(
+            "control needs time_steps > 0 and step_size > 0".into(),
+        ));
     }
     let nn = model.nodes.len();
     let ne = model.element_count();
@@ -562,14 +683,19 @@ pub fn solve(model: &Model, on_step: &mut impl FnMut(&StepResult)) -> Result<Sol
         displacements: vec![Vector3::zeros(); nn],
         element_stress: vec![Matrix3::zeros(); ne],
         element_j: vec![1.0; ne],
+        element_deformation: vec![Matrix3::identity(); ne],
         reactions: vec![Vector3::zeros(); nn],
         iterations: 0,
         history: Vec::new(),
     });
     let t_end = model.end_time();
     let eps = 1e-10 * t_end.max(1.0);
-    let must_points: Vec<f64> = c.dtmax_curve.map(|k| model.curves[k].points.iter().map(|q| q.0).collect()).unwrap_or_default();
-    let (mut t, mut dt, mut step, mut retries, mut cutbacks) = (0.0, c.step_size, 0usize, 0usize, 0usize);
+    let must_points: Vec<f64> = c
+        .dtmax_curve
+        .map(|k| model.curves[k].points.iter().map(|q| q.0).collect())
+        .unwrap_or_default();
+    let (mut t, mut dt, mut step, mut retries, mut cutbacks) =
+        (0.0, c.step_size, 0usize, 0usize, 0usize);
     let mut last_increment: Option<(Vec<f64>, f64)> = None;
     while t < t_end - eps {
         let dtmax = match c.dtmax_curve {
@@ -587,11 +713,18 @@ pub fn solve(model: &Model, on_step: &mut impl FnMut(&StepResult)) -> Result<Sol
         }
         let saved = u.clone();
         let mut history = Vec::new();
-        let extrapolation: Option<Vec<f64>> =
-            last_increment.as_ref().map(|(d, h_prev)| d.iter().map(|x| x * h / h_prev).collect());
+        let extrapolation: Option<Vec<f64>> = last_increment
+            .as_ref()
+            .map(|(d, h_prev)| d.iter().map(|x| x * h / h_prev).collect());
         match p.newton(&mut u, t + h, extrapolation.as_deref(), &mut history) {
             Ok(a) => {
-                last_increment = Some((u.iter().zip(&saved).map(|(a, b)| a - b).collect::<Vec<f64>>(), h));
+                last_increment = Some((
+                    u.iter()
+                        .zip(&saved)
+                        .map(|(a, b)| a - b)
+                        .collect::<Vec<f64>>(),
+                    h,
+                ));
                 t += h;
                 step += 1;
                 retries = 0;
@@ -602,7 +735,9 @@ pub fn solve(model: &Model, on_step: &mut impl FnMut(&StepResult)) -> Result<Sol
                 let dtmax = if dtmax > 0.0 { dtmax } else { f64::INFINITY };
                 let scale = (c.opt_iter as f64 / niter as f64).sqrt();
                 if scale >= 1.0 {
-                    dt = (dt + (dtmax.min(5.0 * c.step_size) - dt).max(0.0) * (scale - 1.0).min(0.2)).min(dtmax);
+                    dt = (dt
+                        + (dtmax.min(5.0 * c.step_size) - dt).max(0.0) * (scale - 1.0).min(0.2))
+                    .min(dtmax);
                 } else {
                     dt = (dt - (dt - c.dtmin) * (1.0 - scale)).max(c.dtmin);
                 }
@@ -616,7 +751,13 @@ pub fn solve(model: &Model, on_step: &mut impl FnMut(&StepResult)) -> Result<Sol
                 retries += 1;
                 cutbacks += 1;
                 if retries > c.max_retries || h * c.cutback < c.dtmin * (1.0 - 1e-9) {
-                    return Err(FemError::NoConvergence { step: step + 1, time: t + h, dt: h, reason, history });
+                    return Err(FemError::NoConvergence {
+                        step: step + 1,
+                        time: t + h,
+                        dt: h,
+                        reason,
+                        history,
+                    });
                 }
                 dt = h * c.cutback;
             }
@@ -625,7 +766,9 @@ pub fn solve(model: &Model, on_step: &mut impl FnMut(&StepResult)) -> Result<Sol
     let norm = p.free_norm2(&u).sqrt();
     Ok(Solution {
         steps: step,
-        displacements: (0..nn).map(|n| Vector3::new(u[3 * n], u[3 * n + 1], u[3 * n + 2])).collect(),
+        displacements: (0..nn)
+            .map(|n| Vector3::new(u[3 * n], u[3 * n + 1], u[3 * n + 2]))
+            .collect(),
         norm,
         cutbacks,
     })
