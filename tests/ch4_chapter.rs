@@ -241,6 +241,19 @@ fn the_relaxed_model_keeps_its_invariants() {
     let (thick, _) = ch4::split(&r.described, &r.inputs);
     let (thin, _) = ch4::split(&r.thin_run, &r.inputs);
     assert!(thin.fl_mean_mm < thick.fl_mean_mm);
+    // The FE ran on the full mesh and stopped inside the ramp or completed it.
+    assert_eq!(r.fe.elements, r.described.full_mesh.hexes);
+    assert!((0.0..=1.0).contains(&r.fe.reached_time));
+    assert!(r.fe.failure.is_some() || r.fe.reached_time == 1.0);
+    // The ultrasound: present fascicles are a subset of those in the FOV, each ≥ 75 % inside.
+    assert_eq!(r.us.len(), 2);
+    for p in &r.us {
+        let rel = &p.table.linearized.relaxed;
+        assert!(p.table.three_d.relaxed.n_present <= rel.n_in_fov);
+        if let Some(f) = p.table.three_d.relaxed.mean_fraction_in_fov {
+            assert!((0.75..=1.0 + 1e-12).contains(&f), "{f}");
+        }
+    }
     let q = ch4::quantities(&r);
     for name in [
         "ch4.tracts.count",
@@ -255,7 +268,13 @@ fn the_relaxed_model_keeps_its_invariants() {
         if let Some(name) = &n.quantity {
             let computed_here =
                 !(name.starts_with("ch4.us.") || name.starts_with("ch4.contracted."));
-            if computed_here {
+            // The relaxed ultrasound rows are computed whatever the FE did (their SDs and the
+            // 3D pennation only where fascicles are present).
+            let relaxed_us = name.starts_with("ch4.us.")
+                && name.contains(".relaxed.")
+                && !name.contains("pa3d")
+                && !name.contains("_sd_");
+            if computed_here || relaxed_us {
                 assert!(q.get(name).is_some(), "{} → {name} is not emitted", n.id);
             }
         }

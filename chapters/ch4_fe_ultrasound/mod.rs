@@ -11,10 +11,12 @@
 //! 4. not yet reproduced here: the FE contraction (§4.3.3), the simulated ultrasound (§4.3.5,
 //!    Table 4.3) and the stiffness sweep (§4.3.7); their printed numbers grade as missing.
 
+pub mod fe;
 mod figures;
 pub mod geometry;
 pub mod inputs;
 pub mod model;
+pub mod us;
 
 use crate::chapter::{read_chapter_file, ChapterEntry, ChapterError, ChapterReport, Context};
 use crate::geometry::mg::{MgParams, MgSolid, PartDimensions};
@@ -73,6 +75,10 @@ pub struct Results {
     pub thin_run: RunResult,
     /// The zones run on the 13 mm variant.
     pub thin_zones: RunResult,
+    /// The FE contraction of the as-described model.
+    pub fe: fe::FeResult,
+    /// The simulated ultrasound at the centroid and the optimal location.
+    pub us: Vec<us::Placement>,
 }
 
 fn run_spec(
@@ -192,6 +198,28 @@ pub fn compute(ctx: &Context, inputs: Inputs) -> Result<Results, ChapterError> {
         "ch4/tracts_thin_zones",
         &run_spec(&inputs, &thin_params, false, zones_bc, false),
     )?;
+    ctx.say("  FE contraction (§4.3.3), as described");
+    let fe_spec = fe::FeSpec {
+        run: run_spec(
+            &inputs,
+            &inputs.geometry,
+            false,
+            Boundary::AsDescribed,
+            true,
+        ),
+        fe: inputs.fe.clone(),
+        aponeurosis_e_mpa: inputs.fe.aponeurosis.youngs_modulus_mpa,
+        dtmax: 1.0 / inputs.fe.time_steps as f64,
+    };
+    let fe = ctx
+        .cache
+        .get_or_compute("ch4/fe_described", &fe_spec, || {
+            fe::run(&fe_spec, &described)
+        })
+        .map_err(|e| ChapterError::compute("ch4/fe_described", e))?;
+    ctx.say("  simulated ultrasound at the centroid and the optimal location (§4.3.5)");
+    let us = ultrasound(ctx, &inputs, &described, &fe)?;
+
     Ok(Results {
         inputs,
         main,
@@ -201,7 +229,65 @@ pub fn compute(ctx: &Context, inputs: Inputs) -> Result<Results, ChapterError> {
         described_fine,
         thin_run,
         thin_zones,
+        fe,
+        us,
     })
+}
+
+fn ultrasound(
+    ctx: &Context,
+    inputs: &Inputs,
+    described: &RunResult,
+    fe: &fe::FeResult,
+) -> Result<Vec<us::Placement>, ChapterError> {
+    use crate::geometry::mg::{Region, SurfaceLabel};
+    use nalgebra::Vector3;
+    let solid = solid(ctx, &inputs.geometry)?;
+    let spec = run_spec(
+        inputs,
+        &inputs.geometry,
+        false,
+        Boundary::AsDescribed,
+        false,
+    );
+    let mesh = solid.mesh(
+        model::resolution(&spec),
+        &[Region::Muscle, Region::SuperficialApo, Region::DeepApo],
+    );
+    let superficial = solid.labelled_points(&mesh.grid, SurfaceLabel::SuperficialInterface);
+    let deep = solid.labelled_points(&mesh.grid, SurfaceLabel::DeepInterface);
+    let v = |p: &[[f64; 3]]| -> Vec<Vector3<f64>> {
+        p.iter().map(|q| Vector3::new(q[0], q[1], q[2])).collect()
+    };
+    let reached = !fe.half.is_empty() && fe.half_superficial.len() == superficial.len();
+    let contracted = reached.then(|| us::Contracted {
+        fascicles: fe.half.iter().map(|t| v(t)).collect(),
+        superficial: v(&fe.half_superficial),
+        deep: v(&fe.half_deep),
+    });
+    let states = us::States {
+        relaxed: described,
+        mesh_nodes: &mesh.hex.nodes,
+        superficial: &superficial,
+        deep: &deep,
+        contracted,
+    };
+    let u = &inputs.ultrasound;
+    let f = &inputs.filters;
+    let filters = crate::ultrasound::Filters {
+        max_length_3d_mm: f.max_fl_mm,
+        max_pennation_3d_rad: f.max_pa_deg.to_radians(),
+        min_fraction_in_fov: f.presence_pct / 100.0,
+    };
+    us::measure(
+        &states,
+        &[u.centroid, u.optimal],
+        u.probe_length_mm,
+        u.probe_width_mm,
+        u.min_r_squared,
+        filters,
+    )
+    .map_err(|e| ChapterError::compute("ch4/ultrasound", e))
 }
 
 /// The architecture of all complete tracts and of the physiological (≤ max FL, ≤ max PA) subset.
@@ -835,10 +921,237 @@ pub fn quantities(r: &Results) -> Registry {
         "its SD",
         sv,
     );
+    let fe = &r.fe;
+    q.add(
+        "ch4.fe.nodes",
+        "nodes",
+        fe.nodes as f64,
+        "nodes of the FE mesh",
+        ex,
+    );
+    q.add(
+        "ch4.fe.elements",
+        "elements",
+        fe.elements as f64,
+        "HEX8 elements of the FE mesh",
+        ex,
+    );
+    q.add(
+        "ch4.fe.reached_time",
+        "1",
+        fe.reached_time,
+        "last converged time of the 0 → 1 ramp (1 = complete)",
+        sv,
+    );
+    q.add(
+        "ch4.fe.steps",
+        "steps",
+        fe.steps as f64,
+        "converged steps (0 when the solve stopped)",
+        ex,
+    );
+    q.add(
+        "ch4.fe.fibre_fallbacks",
+        "elements",
+        fe.fibre_fallbacks as f64,
+        "muscle elements without a located fibre direction",
+        ex,
+    );
+    add_contracted(&mut q, r);
+    add_us(&mut q, "ch4.us", &r.us);
+
     q
 }
 
-fn tables() -> Vec<Table> {
+fn add_contracted(q: &mut Registry, r: &Results) {
+    let sv = Tolerance {
+        rtol: 1e-6,
+        atol: 1e-6,
+    };
+    for (name, tracts) in [("contracted", &r.fe.half), ("contracted_full", &r.fe.full)] {
+        if tracts.is_empty() {
+            continue;
+        }
+        let lengths: Vec<f64> = tracts
+            .iter()
+            .map(|t| {
+                t.windows(2)
+                    .map(|w| {
+                        ((w[1][0] - w[0][0]).powi(2)
+                            + (w[1][1] - w[0][1]).powi(2)
+                            + (w[1][2] - w[0][2]).powi(2))
+                        .sqrt()
+                    })
+                    .sum()
+            })
+            .collect();
+        let (m, sd) = model::mean_sd(&lengths);
+        q.add(
+            &format!("ch4.{name}.fl_mean_mm"),
+            "mm",
+            m,
+            "mean 3D length of the deformed complete tracts",
+            sv,
+        );
+        q.add(&format!("ch4.{name}.fl_sd_mm"), "mm", sd, "its SD", sv);
+    }
+}
+
+fn add_us(q: &mut Registry, prefix: &str, placements: &[us::Placement]) {
+    let sv = Tolerance {
+        rtol: 1e-6,
+        atol: 1e-6,
+    };
+    let ex = Tolerance::EXACT;
+    for (loc, p) in ["centroid", "optimal"].iter().zip(placements) {
+        let states: Vec<(
+            &str,
+            &crate::ultrasound::StateRow,
+            &crate::ultrasound::StateRow,
+        )> = if p.contracted {
+            vec![
+                (
+                    "relaxed",
+                    &p.table.three_d.relaxed,
+                    &p.table.linearized.relaxed,
+                ),
+                (
+                    "contracted",
+                    &p.table.three_d.contracted,
+                    &p.table.linearized.contracted,
+                ),
+            ]
+        } else {
+            vec![(
+                "relaxed",
+                &p.table.three_d.relaxed,
+                &p.table.linearized.relaxed,
+            )]
+        };
+        for (st, d3, lin) in states {
+            let pre = format!("{prefix}.{loc}.{st}");
+            q.add(
+                &format!("{pre}.n75"),
+                "fascicles",
+                d3.n_present as f64,
+                "fascicles ≥ 75 % in the FOV",
+                ex,
+            );
+            q.add(
+                &format!("{pre}.n_in_fov"),
+                "fascicles",
+                lin.n_in_fov as f64,
+                "fascicles in the FOV",
+                ex,
+            );
+            if let Some(f) = d3.mean_fraction_in_fov {
+                q.add(
+                    &format!("{pre}.frac_fl_in_fov"),
+                    "1",
+                    f,
+                    "mean fraction of the 3D length in the FOV (≥ 75 % fascicles)",
+                    sv,
+                );
+            }
+            let deg = |x: f64| x.to_degrees();
+            let mut put =
+                |key: &str, s: &Option<crate::stats::Summary>, angle: bool, what: &str| {
+                    if let Some(s) = s {
+                        let f = |x: f64| if angle { deg(x) } else { x };
+                        let unit = if angle { "deg" } else { "mm" };
+                        q.add(
+                            &format!("{pre}.{key}_mean_{unit}"),
+                            unit,
+                            f(s.mean),
+                            what,
+                            sv,
+                        );
+                        if let Some(sd) = s.sd {
+                            q.add(&format!("{pre}.{key}_sd_{unit}"), unit, f(sd), "its SD", sv);
+                        }
+                    }
+                };
+            put(
+                "fl3d",
+                &d3.length_mm,
+                false,
+                "mean 3D length of the ≥ 75 % fascicles",
+            );
+            if st == "relaxed" {
+                put(
+                    "pa3d",
+                    &d3.pennation_rad,
+                    true,
+                    "mean 3D pennation (iii) of the ≥ 75 % fascicles",
+                );
+            }
+            put(
+                "fllin",
+                &lin.length_mm,
+                false,
+                "mean linearized length of the ≥ 75 % fascicles",
+            );
+            put(
+                "palin",
+                &lin.pennation_rad,
+                true,
+                "mean linearized pennation of the ≥ 75 % fascicles",
+            );
+            put(
+                "fllin_all",
+                &lin.all_length_mm,
+                false,
+                "mean linearized length of all fascicles in the FOV",
+            );
+            put(
+                "palin_all",
+                &lin.all_pennation_rad,
+                true,
+                "mean linearized pennation of all fascicles in the FOV",
+            );
+        }
+        if p.contracted {
+            let pre = format!("{prefix}.{loc}");
+            if let Some(n) = p.table.three_d.contracted.n_present_both {
+                q.add(
+                    &format!("{pre}.n75_both"),
+                    "fascicles",
+                    n as f64,
+                    "fascicles ≥ 75 % in the FOV in both states",
+                    ex,
+                );
+            }
+            let l = &p.table.linearized;
+            for (key, c) in [("", &l.window_change), ("_all", &l.all_window_change)] {
+                if let Some(d) = c.length_mm {
+                    q.add(
+                        &format!("{pre}.dfllin{key}_mm"),
+                        "mm",
+                        d,
+                        "change in mean linearized FL (contracted − relaxed)",
+                        sv,
+                    );
+                }
+                if let Some(d) = c.pennation_rad {
+                    q.add(
+                        &format!("{pre}.dpalin{key}_deg"),
+                        "deg",
+                        d.to_degrees(),
+                        "change in mean linearized PA",
+                        sv,
+                    );
+                }
+            }
+        }
+    }
+}
+
+/// What the tables need to know: the published ids (a cell is graded only where one is printed).
+struct TableContext {
+    published_ids: std::collections::BTreeSet<String>,
+}
+
+fn tables(r: &TableContext) -> Vec<Table> {
     let mut geo = Table::new(
         "ch4.table4_2a",
         "Table 4.2 A: model dimensions, published against reproduced",
@@ -998,7 +1311,82 @@ fn tables() -> Vec<Table> {
     );
     tr.command = COMMAND.into();
     tr.inputs = vec![INPUTS.into()];
-    vec![geo, mesh, tr]
+    let mut t43 = Table::new(
+        "ch4.table4_3",
+        "Table 4.3: simulated ultrasound at the centroid [0,0] and the optimal location [15,5]",
+        "Graded cells against Table 4.3 (as-described model). Contracted cells stay missing while the FE contraction does not reach the evaluation state (table ch4.fe).",
+        &["row", "[0,0] relaxed", "[0,0] contracted", "[15,5] relaxed", "[15,5] contracted"],
+    );
+    for (label, key, q, dec) in [
+        ("# fascicles ≥ 75 % in FOV", "3d.{st}.n75", "n75", 0),
+        (
+            "mean fraction of 3D FL in FOV",
+            "3d.{st}.frac_fl_in_fov",
+            "frac_fl_in_fov",
+            2,
+        ),
+        ("mean FL (3D, mm)", "3d.{st}.fl_mean_mm", "fl3d_mean_mm", 2),
+        ("mean PA (3D, °)", "3d.{st}.pa_mean_deg", "pa3d_mean_deg", 2),
+        (
+            "linearized mean FL (mm)",
+            "linearized.{st}.fl_mean_mm",
+            "fllin_mean_mm",
+            2,
+        ),
+        (
+            "linearized mean PA (°)",
+            "linearized.{st}.pa_mean_deg",
+            "palin_mean_deg",
+            2,
+        ),
+        (
+            "mean FL, all in FOV (mm)",
+            "linearized.{st}.fl_all_mean_mm",
+            "fllin_all_mean_mm",
+            2,
+        ),
+        (
+            "mean PA, all in FOV (°)",
+            "linearized.{st}.pa_all_mean_deg",
+            "palin_all_mean_deg",
+            2,
+        ),
+    ] {
+        let mut cells = Vec::new();
+        for loc in ["centroid", "optimal"] {
+            for st in ["relaxed", "contracted"] {
+                let id = format!("ch4.table4_3.{loc}.{}", key.replace("{st}", st));
+                cells.push(if r.published_ids.contains(&id) {
+                    Cell::graded(id)
+                } else {
+                    Cell::value(format!("ch4.us.{loc}.{st}.{q}"), dec)
+                });
+            }
+        }
+        t43.row(label, cells);
+    }
+    t43.command = COMMAND.into();
+    t43.inputs = vec![INPUTS.into()];
+
+    let mut fe = Table::new("ch4.fe", "FE contraction (§4.3.3)", "HEX8 three-field elements on the main mesh, Table 4.2 B materials, activation and MTJ displacement ramped together over t ∈ [0, 1].", &["quantity", "value"]);
+    fe.row("nodes", vec![Cell::value("ch4.fe.nodes", 0)])
+        .row("elements", vec![Cell::value("ch4.fe.elements", 0)])
+        .row(
+            "last converged time (1 = complete)",
+            vec![Cell::value("ch4.fe.reached_time", 4)],
+        )
+        .row("converged steps", vec![Cell::value("ch4.fe.steps", 0)])
+        .row(
+            "contracted FL at 50 % (mm)",
+            vec![Cell::graded("ch4.s4_4_1.fl.contracted_mm")],
+        )
+        .row(
+            "contracted PA at 50 % (°)",
+            vec![Cell::graded("ch4.s4_4_1.pa.contracted_deg")],
+        );
+    fe.command = COMMAND.into();
+    fe.inputs = vec![INPUTS.into()];
+    vec![geo, mesh, tr, t43, fe]
 }
 
 fn run(ctx: &Context) -> Result<ChapterReport, ChapterError> {
@@ -1026,7 +1414,9 @@ fn run(ctx: &Context) -> Result<ChapterReport, ChapterError> {
     Ok(ChapterReport {
         id: ENTRY.id.into(),
         title: ENTRY.title.into(),
-        tables: tables(),
+        tables: tables(&TableContext {
+            published_ids: published.number.iter().map(|n| n.id.clone()).collect(),
+        }),
         registry,
         published,
         figures,

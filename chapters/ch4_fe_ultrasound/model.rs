@@ -238,19 +238,21 @@ fn end_angle(field: &FibreField, tract: &Tract, end: FascicleEnd, label: u32) ->
     angle_to_plane(&t, &normal).ok().map(f64::to_degrees)
 }
 
-/// Builds the meshes, solves the fibre field and traces the tracts.
-pub fn run(spec: &RunSpec) -> Result<RunResult, RunError> {
+/// The muscle mesh (faces relabelled for the boundary condition), its potential and fibre field.
+pub struct Field {
+    pub solid: MgSolid,
+    pub tets: TetMesh,
+    pub hexes: usize,
+    pub iterations: usize,
+    pub residual: f64,
+    pub field: FibreField,
+}
+
+/// Builds the muscle mesh of `spec` and solves its fibre field.
+pub fn fibre_field(spec: &RunSpec) -> Result<Field, RunError> {
     let solid = MgSolid::new(&spec.geometry)?;
-    let res = resolution(spec);
-    let full = solid.mesh(
-        res,
-        &[Region::Muscle, Region::SuperficialApo, Region::DeepApo],
-    );
-    let full_tets = full.labelled_tets(&solid);
-    let full_mesh = counts(&full_tets, full.hex.hexes.len());
-    let muscle = solid.mesh(res, &[Region::Muscle]);
+    let muscle = solid.mesh(resolution(spec), &[Region::Muscle]);
     let mut tets = muscle.labelled_tets(&solid);
-    let muscle_mesh = counts(&tets, muscle.hex.hexes.len());
     if let Boundary::Zones {
         origin_fraction,
         insertion_fraction,
@@ -258,17 +260,47 @@ pub fn run(spec: &RunSpec) -> Result<RunResult, RunError> {
     {
         relabel_zones(&mut tets, origin_fraction, insertion_fraction);
     }
-    let origin = SurfaceLabel::SuperficialInterface.id();
-    let insertion = SurfaceLabel::DeepInterface.id();
     let potential = solve_laplace(
         &tets,
         &[
-            (origin, spec.origin_potential),
-            (insertion, spec.insertion_potential),
+            (
+                SurfaceLabel::SuperficialInterface.id(),
+                spec.origin_potential,
+            ),
+            (SurfaceLabel::DeepInterface.id(), spec.insertion_potential),
         ],
         spec.laplace_tolerance,
     )?;
     let field = FibreField::new(&tets, &potential.phi);
+    Ok(Field {
+        solid,
+        hexes: muscle.hex.hexes.len(),
+        tets,
+        iterations: potential.iterations,
+        residual: potential.relative_residual,
+        field,
+    })
+}
+
+/// Builds the meshes, solves the fibre field and traces the tracts.
+pub fn run(spec: &RunSpec) -> Result<RunResult, RunError> {
+    let Field {
+        solid,
+        tets,
+        hexes,
+        iterations,
+        residual,
+        field,
+    } = fibre_field(spec)?;
+    let full = solid.mesh(
+        resolution(spec),
+        &[Region::Muscle, Region::SuperficialApo, Region::DeepApo],
+    );
+    let full_tets = full.labelled_tets(&solid);
+    let full_mesh = counts(&full_tets, full.hex.hexes.len());
+    let muscle_mesh = counts(&tets, hexes);
+    let origin = SurfaceLabel::SuperficialInterface.id();
+    let insertion = SurfaceLabel::DeepInterface.id();
     let seeds = origin_seeds(&tets, spec.seed_spacing_mm);
     if seeds.is_empty() {
         return Err(RunError::NoSeeds);
@@ -308,8 +340,8 @@ pub fn run(spec: &RunSpec) -> Result<RunResult, RunError> {
     Ok(RunResult {
         full_mesh,
         muscle_mesh,
-        laplace_iterations: potential.iterations,
-        laplace_residual: potential.relative_residual,
+        laplace_iterations: iterations,
+        laplace_residual: residual,
         seeds: seeds.len(),
         complete,
         incomplete,

@@ -1,0 +1,332 @@
+//! The FE contraction of chapter 4 (§4.3.3, Table 4.2 B) and the deformed fascicles (§4.3.4).
+//!
+//! - Mesh: the hexahedral grid of the reconstructed solid (muscle and both aponeuroses sharing
+//!   interface nodes), HEX8 three-field elements (`crate::fem`).
+//! - Muscle: uncoupled Blemker material (K, G1, G2, P1, P2, λofl, λ*, σmax of Table 4.2 B), the
+//!   fibre of each element the fibre field at its centroid (`FibreField::direction_at`).
+//! - Aponeuroses: FEBio 4's uncoupled equivalent of Table 4.2 B's neo-Hookean + fibre mixture:
+//!   Mooney-Rivlin `c1 = E/(4(1+ν))`, `c2 = 0`, plus fiber-exp-pow-uncoupled (α, β, ξ), with the
+//!   bulk modulus of the neo-Hookean `K = E/(3(1−2ν))`; fibres along the muscle's long axis,
+//!   distally directed (`−z` pitched with the muscle).
+//! - Boundary conditions: the `ProximalEnd` faces (superficial aponeurosis + muscle) fixed in x, y,
+//!   z; the `DistalEnd` faces (deep aponeurosis + muscle, the MTJ) displaced `(0, −a, p)·t` (p mm
+//!   proximal = +z, a mm anterior = −y) while the activation ramps `α = t`, t ∈ [0, 1]; a
+//!   must-point curve lands steps on t = 0.5 and t = 1.
+//! - Deformed fascicles: every tract point `X` is located in its reference element (natural
+//!   coordinates ξ) and carried to `X + Σ N_a(ξ) u_a` (`crate::fem::locate`).
+
+use super::inputs::Fe;
+use super::model::{fibre_field, resolution, RunError, RunResult, RunSpec};
+use crate::fem::locate::PointLocator;
+use crate::fem::{
+    solve, DevMaterial, ElementBlock, ElementKind, FemError, FiberExpPow, FixedBc, LoadCurve,
+    Material, Model, MuscleParams, Param, PrescribedBc,
+};
+use crate::geometry::mg::{Region, SurfaceLabel};
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeSet;
+
+/// Everything an FE run depends on (the cache key).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FeSpec {
+    /// The relaxed model whose mesh, fibre field and tracts are used.
+    pub run: RunSpec,
+    pub fe: Fe,
+    /// The aponeurosis Young's modulus of this run (the sweep of §4.3.7 changes it).
+    pub aponeurosis_e_mpa: f64,
+    /// Largest time step (t ∈ [0, 1]).
+    pub dtmax: f64,
+}
+
+/// The result of one FE run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FeResult {
+    pub nodes: usize,
+    pub elements: usize,
+    /// Last time reached (1 when the solve completed).
+    pub reached_time: f64,
+    /// The solver's error, when it stopped early.
+    pub failure: Option<String>,
+    pub steps: usize,
+    pub cutbacks: usize,
+    /// Elements whose fibre came from the axis fallback (centroid not located in the field).
+    pub fibre_fallbacks: usize,
+    /// Tract points not located in the mesh (carried with their neighbour's displacement).
+    pub unlocated_points: usize,
+    /// Deformed complete tracts at the evaluation activation and at t = 1 (empty if not reached).
+    pub half: Vec<Vec<[f64; 3]>>,
+    pub full: Vec<Vec<[f64; 3]>>,
+    /// Deformed muscle-interface vertices (superficial, deep) at the evaluation activation.
+    pub half_superficial: Vec<[f64; 3]>,
+    pub half_deep: Vec<[f64; 3]>,
+}
+
+fn v3(p: &Vector3<f64>) -> [f64; 3] {
+    [p.x, p.y, p.z]
+}
+
+/// The FE model with the reference vertices of the superficial and deep muscle interfaces.
+pub struct Built {
+    pub model: Model,
+    pub superficial: Vec<Vector3<f64>>,
+    pub deep: Vec<Vector3<f64>>,
+    /// Muscle elements whose centroid was not located in the fibre field.
+    pub fibre_fallbacks: usize,
+}
+
+/// Builds the FE model (see the module documentation).
+pub fn build(spec: &FeSpec) -> Result<Built, RunError> {
+    let field = fibre_field(&spec.run)?;
+    let solid = &field.solid;
+    let mesh = solid.mesh(
+        resolution(&spec.run),
+        &[Region::Muscle, Region::SuperficialApo, Region::DeepApo],
+    );
+    let hex = &mesh.hex;
+    let axis = (solid.to_global(-Vector3::z()) - solid.to_global(Vector3::zeros())).normalize();
+    let mut muscle = (Vec::new(), Vec::new());
+    let mut apo = (Vec::new(), Vec::new());
+    let mut fallbacks = 0;
+    for (h, nodes) in hex.hexes.iter().enumerate() {
+        let conn: Vec<usize> = nodes.to_vec();
+        if hex.region[h] == Region::Muscle.id() {
+            let c = nodes.iter().map(|&n| hex.nodes[n]).sum::<Vector3<f64>>() / 8.0;
+            let d = field.field.direction_at(c).unwrap_or_else(|| {
+                fallbacks += 1;
+                axis
+            });
+            muscle.0.push(conn);
+            muscle.1.push(d);
+        } else {
+            apo.0.push(conn);
+            apo.1.push(axis);
+        }
+    }
+    let fe = &spec.fe;
+    let m = &fe.muscle;
+    let params = MuscleParams {
+        g1: m.g1_mpa,
+        g2: m.g2_mpa,
+        g3: 0.0,
+        p1: m.p1,
+        p2: m.p2,
+        lofl: m.lambda_ofl,
+        smax: m.sigma_max_mpa,
+        lam_max: m.lambda_star,
+        activation: Param {
+            value: 1.0,
+            curve: Some(0),
+        },
+    };
+    let a = &fe.aponeurosis;
+    let (e, nu) = (spec.aponeurosis_e_mpa, a.poisson_ratio);
+    let apo_material = Material::Uncoupled {
+        k: e / (3.0 * (1.0 - 2.0 * nu)),
+        parts: vec![
+            DevMaterial::MooneyRivlin {
+                c1: e / (4.0 * (1.0 + nu)),
+                c2: 0.0,
+            },
+            DevMaterial::FiberExpPow(FiberExpPow {
+                alpha: a.alpha,
+                beta: a.beta,
+                ksi: a.ksi_mpa,
+            }),
+        ],
+    };
+    let half = fe.evaluation_activation_pct / 100.0;
+    let mut points = vec![0.0, half, 1.0];
+    points.dedup();
+    let mut model = Model {
+        nodes: hex.nodes.clone(),
+        blocks: vec![
+            ElementBlock {
+                name: "muscle".into(),
+                kind: ElementKind::Hex8,
+                material: 0,
+                connectivity: muscle.0,
+                fibres: muscle.1,
+            },
+            ElementBlock {
+                name: "aponeuroses".into(),
+                kind: ElementKind::Hex8,
+                material: 1,
+                connectivity: apo.0,
+                fibres: apo.1,
+            },
+        ],
+        materials: vec![
+            Material::Uncoupled {
+                k: m.bulk_modulus_mpa,
+                parts: vec![DevMaterial::Muscle(params)],
+            },
+            apo_material,
+        ],
+        material_names: vec!["muscle".into(), "aponeurosis".into()],
+        curves: vec![
+            LoadCurve::linear(vec![(0.0, fe.activation_start), (1.0, fe.activation_end)]),
+            LoadCurve::linear(points.iter().map(|&t| (t, spec.dtmax)).collect()),
+            LoadCurve::linear(vec![(0.0, 0.0), (1.0, 1.0)]),
+        ],
+        ..Model::default()
+    };
+    let faces = mesh.labelled_hex_faces(solid);
+    let set = |label: SurfaceLabel| -> Vec<usize> {
+        let s: BTreeSet<usize> = faces
+            .iter()
+            .filter(|f| f.label == label)
+            .flat_map(|f| f.nodes)
+            .collect();
+        s.into_iter().collect()
+    };
+    let proximal = set(SurfaceLabel::ProximalEnd);
+    let distal = set(SurfaceLabel::DistalEnd);
+    model.fixed.push(FixedBc {
+        nodes: proximal.clone(),
+        dofs: [true; 3],
+    });
+    let u = [
+        0.0,
+        -fe.anterior_displacement_mm,
+        fe.proximal_displacement_mm,
+    ];
+    for (d, value) in u.iter().enumerate() {
+        model.prescribed.push(PrescribedBc {
+            nodes: distal.clone(),
+            dof: d,
+            value: Param {
+                value: *value,
+                curve: Some(2),
+            },
+        });
+    }
+    model.node_sets.insert("proximal".into(), proximal);
+    model.node_sets.insert("distal".into(), distal);
+    model.control.time_steps = (1.0 / spec.dtmax).round().max(1.0) as usize;
+    model.control.step_size = 1.0 / model.control.time_steps as f64;
+    model.control.dtmax = spec.dtmax;
+    model.control.dtmax_curve = Some(1);
+    model.control.dtmin = 1e-4;
+    model.control.max_retries = 8;
+    let grid = &mesh.grid;
+    let sup = solid.labelled_points(grid, SurfaceLabel::SuperficialInterface);
+    let deep = solid.labelled_points(grid, SurfaceLabel::DeepInterface);
+    Ok(Built {
+        model,
+        superficial: sup,
+        deep,
+        fibre_fallbacks: fallbacks,
+    })
+}
+
+/// Solves the contraction and carries the complete tracts of `relaxed` (which must hold their
+/// polylines) to the evaluation activation and to t = 1.
+pub fn run(spec: &FeSpec, relaxed: &RunResult) -> Result<FeResult, RunError> {
+    let Built {
+        model,
+        superficial: sup,
+        deep,
+        fibre_fallbacks,
+    } = build(spec)?;
+    let locator = PointLocator::new(&model);
+    let locate_all = |pts: &[Vector3<f64>]| {
+        pts.iter()
+            .map(|p| locator.locate(&model, p))
+            .collect::<Vec<_>>()
+    };
+    let tracts: Vec<Vec<Vector3<f64>>> = relaxed
+        .complete
+        .iter()
+        .map(|t| {
+            t.points
+                .iter()
+                .map(|p| Vector3::new(p[0], p[1], p[2]))
+                .collect()
+        })
+        .collect();
+    let tract_locs: Vec<_> = tracts.iter().map(|t| locate_all(t)).collect();
+    let sup_locs = locate_all(&sup);
+    let deep_locs = locate_all(&deep);
+    let unlocated_points = tract_locs.iter().flatten().filter(|l| l.is_none()).count();
+    let half_t = spec.fe.evaluation_activation_pct / 100.0;
+    let mut out = FeResult {
+        nodes: model.nodes.len(),
+        elements: model.element_count(),
+        reached_time: 0.0,
+        failure: None,
+        steps: 0,
+        cutbacks: 0,
+        fibre_fallbacks,
+        unlocated_points,
+        half: Vec::new(),
+        full: Vec::new(),
+        half_superficial: Vec::new(),
+        half_deep: Vec::new(),
+    };
+    let carry = |pts: &[Vector3<f64>],
+                 locs: &[Option<crate::fem::locate::Location>],
+                 step: &crate::fem::StepResult| {
+        let mut last = Vector3::zeros();
+        pts.iter()
+            .zip(locs)
+            .map(|(p, l)| {
+                if let Some(l) = l {
+                    last = locator.displacement(l, step);
+                }
+                v3(&(p + last))
+            })
+            .collect::<Vec<[f64; 3]>>()
+    };
+    let mut half = Vec::new();
+    let mut full = Vec::new();
+    let mut half_sup = Vec::new();
+    let mut half_deep = Vec::new();
+    let mut reached = 0.0;
+    let result = solve(&model, &mut |step: &crate::fem::StepResult| {
+        reached = step.time;
+        let at = |t: f64| (step.time - t).abs() < 1e-9;
+        if at(half_t) {
+            half = tracts
+                .iter()
+                .zip(&tract_locs)
+                .map(|(t, l)| carry(t, l, step))
+                .collect();
+            half_sup = carry(&sup, &sup_locs, step);
+            half_deep = carry(&deep, &deep_locs, step);
+        }
+        if at(1.0) {
+            full = tracts
+                .iter()
+                .zip(&tract_locs)
+                .map(|(t, l)| carry(t, l, step))
+                .collect();
+        }
+    });
+    out.reached_time = reached;
+    match result {
+        Ok(sol) => {
+            out.steps = sol.steps;
+            out.cutbacks = sol.cutbacks;
+        }
+        Err(e) => {
+            out.failure = Some(match e {
+                FemError::NoConvergence {
+                    step,
+                    time,
+                    dt,
+                    reason,
+                    ..
+                } => {
+                    format!("no convergence at step {step}, time {time} (dt {dt}): {reason}")
+                }
+                other => other.to_string(),
+            })
+        }
+    }
+    out.half = half;
+    out.full = full;
+    out.half_superficial = half_sup;
+    out.half_deep = half_deep;
+    Ok(out)
+}
