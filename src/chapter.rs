@@ -124,3 +124,32 @@ pub fn read_chapter_file(
     let hash = sha256_hex(text.as_bytes());
     Ok((path, text, (shown, hash)))
 }
+
+/// The three files every chapter folder holds, loaded and checked: its typed inputs
+/// (`inputs.toml`), its printed numbers (`published.toml`) and its narrative template
+/// (`chapter.md.tera`), with each file's (path, SHA-256) for the manifest.
+pub struct ChapterFiles<T> {
+    pub inputs: T,
+    pub published: crate::report::Published,
+    pub narrative: String,
+    pub hashes: Vec<(String, String)>,
+}
+
+impl<T: serde::de::DeserializeOwned + crate::inputs::Validate> ChapterFiles<T> {
+    /// Loads the files of chapter folder `folder`.
+    pub fn load(ctx: &Context, folder: &str) -> Result<ChapterFiles<T>, ChapterError> {
+        let dir = ctx.chapter_dir(folder);
+        let (inputs_path, inputs_text, inputs_hash) = read_chapter_file(&dir, "inputs.toml")?;
+        let inputs: T = crate::inputs::parse(&inputs_path, &inputs_text)?;
+        let (published_path, published_text, published_hash) =
+            read_chapter_file(&dir, "published.toml")?;
+        let published = crate::report::Published::parse(&published_path, &published_text)?;
+        let (_, narrative, narrative_hash) = read_chapter_file(&dir, "chapter.md.tera")?;
+        Ok(ChapterFiles {
+            inputs,
+            published,
+            narrative,
+            hashes: vec![inputs_hash, published_hash, narrative_hash],
+        })
+    }
+}

@@ -50,16 +50,8 @@ pub struct Mesh {
     pub convergence_scales: Vec<f64>,
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Tracts {
-    pub seed_spacing_mm: f64,
-    pub initial_step_mm: f64,
-    pub min_step_mm: f64,
-    pub max_step_mm: f64,
-    pub tolerance_mm: f64,
-    pub max_length_mm: f64,
-}
+/// The `[tracts]` table (shared with every chapter that traces fascicles).
+pub use crate::tract::TractInputs as Tracts;
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -192,24 +184,6 @@ impl Validate for Mesh {
             in_range(p, &format!("convergence_scales[{i}]"), *s, 0.2, 3.0)?;
         }
         Ok(())
-    }
-}
-
-impl Validate for Tracts {
-    fn validate(&self, p: &str) -> Result<(), Check> {
-        positive(p, "seed_spacing_mm", self.seed_spacing_mm)?;
-        positive(p, "initial_step_mm", self.initial_step_mm)?;
-        positive(p, "min_step_mm", self.min_step_mm)?;
-        positive(p, "max_step_mm", self.max_step_mm)?;
-        if self.min_step_mm > self.max_step_mm {
-            return Err(Check::fail(
-                p,
-                "min_step_mm",
-                "a value no larger than max_step_mm",
-            ));
-        }
-        positive(p, "tolerance_mm", self.tolerance_mm)?;
-        positive(p, "max_length_mm", self.max_length_mm)
     }
 }
 

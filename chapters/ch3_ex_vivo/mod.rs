@@ -16,8 +16,8 @@ pub mod inputs;
 pub mod model;
 pub mod solid;
 
-use crate::chapter::{read_chapter_file, ChapterEntry, ChapterError, ChapterReport, Context};
-use crate::report::{Cell, Published, Registry, Table, Tolerance};
+use crate::chapter::{ChapterEntry, ChapterError, ChapterFiles, ChapterReport, Context};
+use crate::report::{Cell, Registry, Table, Tolerance};
 use inputs::Inputs;
 use model::{Architecture, RunResult, RunSpec, TractSpec};
 use solid::{Guides, SolidSpec};
@@ -868,13 +868,12 @@ fn tables(r: &Results) -> Vec<Table> {
 }
 
 fn run(ctx: &Context) -> Result<ChapterReport, ChapterError> {
-    let dir = ctx.chapter_dir(ENTRY.folder);
-    let (inputs_path, inputs_text, inputs_hash) = read_chapter_file(&dir, "inputs.toml")?;
-    let inputs: Inputs = crate::inputs::parse(&inputs_path, &inputs_text)?;
-    let (published_path, published_text, published_hash) =
-        read_chapter_file(&dir, "published.toml")?;
-    let published = Published::parse(&published_path, &published_text)?;
-    let (_, narrative, narrative_hash) = read_chapter_file(&dir, "chapter.md.tera")?;
+    let ChapterFiles {
+        inputs,
+        published,
+        narrative,
+        hashes,
+    } = ChapterFiles::<Inputs>::load(ctx, ENTRY.folder)?;
     let settings = serde_json::json!({
         "mesh_cells": [inputs.mesh.cells_across, inputs.mesh.cells_through],
         "laplace": {"method": "Jacobi-preconditioned conjugate gradients", "relative_tolerance": 1e-10},
@@ -894,7 +893,7 @@ fn run(ctx: &Context) -> Result<ChapterReport, ChapterError> {
         published,
         figures,
         narrative_template: narrative,
-        inputs: vec![inputs_hash, published_hash, narrative_hash],
+        inputs: hashes,
         settings,
     })
 }

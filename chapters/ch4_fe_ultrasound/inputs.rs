@@ -49,16 +49,8 @@ pub struct Fibres {
     pub insertion_fraction: f64,
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Tracts {
-    pub seed_spacing_mm: f64,
-    pub initial_step_mm: f64,
-    pub min_step_mm: f64,
-    pub max_step_mm: f64,
-    pub tolerance_mm: f64,
-    pub max_length_mm: f64,
-}
+/// The `[tracts]` table (shared with every chapter that traces fascicles).
+pub use crate::tract::TractInputs as Tracts;
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -189,24 +181,6 @@ impl Validate for Fibres {
         in_range(p, "laplace_tolerance", self.laplace_tolerance, 1e-14, 1e-3)?;
         in_range(p, "origin_fraction", self.origin_fraction, 0.05, 1.0)?;
         in_range(p, "insertion_fraction", self.insertion_fraction, 0.05, 1.0)
-    }
-}
-
-impl Validate for Tracts {
-    fn validate(&self, p: &str) -> Result<(), Check> {
-        positive(p, "seed_spacing_mm", self.seed_spacing_mm)?;
-        positive(p, "initial_step_mm", self.initial_step_mm)?;
-        positive(p, "min_step_mm", self.min_step_mm)?;
-        positive(p, "max_step_mm", self.max_step_mm)?;
-        if self.min_step_mm > self.max_step_mm {
-            return Err(Check::fail(
-                p,
-                "min_step_mm",
-                "a value no larger than max_step_mm",
-            ));
-        }
-        positive(p, "tolerance_mm", self.tolerance_mm)?;
-        positive(p, "max_length_mm", self.max_length_mm)
     }
 }
 

@@ -8,6 +8,7 @@
 //! [`integrate`] until it leaves the mesh; the two halves are joined so that the points run from
 //! the origin end to the insertion end. [`resample`] spaces a polyline evenly in arc length.
 
+pub mod inputs;
 pub mod integrate;
 pub mod resample;
 
@@ -16,6 +17,7 @@ use rayon::prelude::*;
 
 use crate::flow::FibreField;
 
+pub use inputs::TractInputs;
 pub use integrate::trace_half;
 pub use resample::resample;
 
