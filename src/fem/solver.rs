@@ -103,6 +103,8 @@ struct Elem {
 
 struct Assembled {
     values: Vec<f64>,
+    /// Diagonal of `K_ff`.
+    diag: Vec<f64>,
     f_int: Vec<f64>,
     predictor: Vec<f64>,
     stress: Vec<Matrix3<f64>>,
@@ -122,6 +124,10 @@ struct Problem<'m> {
     n_eq: usize,
     elems: Vec<Elem>,
     system: Option<SparseSystem>,
+    /// Number of element stiffness entries in the pattern (the `n_eq` diagonal ones follow).
+    element_entries: usize,
+    /// Smallest shift tried by the damped Newton direction (adapted between iterations).
+    damping: f64,
     last_factorisation: Factorisation,
 }
 
@@ -257,6 +263,8 @@ impl<'m> Problem<'m> {
             n_eq,
             elems,
             system: None,
+            element_entries: 0,
+            damping: 1e-4,
             last_factorisation: Factorisation::Llt,
         };
         if n_eq > 0 {
@@ -273,6 +281,10 @@ impl<'m> Problem<'m> {
                     }
                 }
             }
+            // Diagonal entries after the element ones: zero normally, the shift of a damped
+            // Newton direction where the stiffness is not positive definite.
+            p.element_entries = entries.len();
+            entries.extend((0..n_eq).map(|q| (q, q)));
             p.system = Some(SparseSystem::new(n_eq, &entries).map_err(FemError::LinearSolve)?);
         }
         Ok(p)
@@ -303,6 +315,7 @@ impl<'m> Problem<'m> {
         let nd = 3 * model.nodes.len();
         let mut out = Assembled {
             values: Vec::new(),
+            diag: vec![0.0; self.n_eq],
             f_int: vec![0.0; nd],
             predictor: vec![0.0; self.n_eq],
             stress: Vec::with_capacity(self.elems.len()),
@@ -346,8 +359,11 @@ impl<'m> Problem<'m> {
                 for (i, eq) in eqs.iter().enumerate() {
                     if let Some(row) = *eq {
                         for (j, col) in eqs.iter().enumerate() {
-                            if col.is_some() {
+                            if let Some(c) = *col {
                                 out.values.push(r.stiffness[(i, j)]);
+                                if c == row {
+                                    out.diag[row] += r.stiffness[(i, j)];
+                                }
                             }
                         }
                         if let Some(dp) = du_p {
@@ -365,6 +381,7 @@ impl<'m> Problem<'m> {
                 out.j.push(r.j);
             }
         }
+        out.values.resize(out.values.len() + self.n_eq, 0.0);
         Ok(out)
     }
 
@@ -495,12 +512,37 @@ impl<'m> Problem<'m> {
             indefinite: self.last_factorisation != Factorisation::Llt,
         });
         let mut r_ref = r0;
+        let mut state = a0;
         let mut polish = 0;
         let mut converged = false;
         for iter in 0..=c.max_iter {
             // Line search along du from the current u.
-            let r_start = dot(&du, &r_ref);
-            let (s, a1, r1) = self.line_search(u, &du, r_start, &f_ext, t, &c)?;
+            let base = u.to_vec();
+            let indefinite = self.last_factorisation != Factorisation::Llt;
+            let mut r_start = dot(&du, &r_ref);
+            let mut search = self.line_search(u, &du, r_start, &f_ext, t, &c);
+            // An indefinite stiffness can give a direction that is not one of descent or along
+            // which the line search stalls: then take the damped Newton direction instead.
+            let stalled = match &search {
+                Ok((s, _, r1, met)) => {
+                    r_start <= 0.0 || (!met && *s < 0.5 && dot(r1, r1) > 0.5 * dot(&r_ref, &r_ref))
+                }
+                Err(_) => true,
+            };
+            if indefinite && stalled {
+                if let Some(damped) = self.damped_direction(&state, &r_ref) {
+                    u.copy_from_slice(&base);
+                    du = damped;
+                    r_start = dot(&du, &r_ref);
+                    search = self.bracketing_line_search(u, &du, r_start, &f_ext, t, &c);
+                    // Levenberg–Marquardt rule: more damping after a short step, less after a full one.
+                    match &search {
+                        Ok((s, ..)) if *s >= 0.999 => self.damping = (self.damping * 0.1).max(1e-6),
+                        _ => self.damping = (self.damping * 10.0).min(1e3),
+                    }
+                }
+            }
+            let (s, a1, r1, _) = search?;
             let norm_r1 = dot(&r1, &r1);
             let norm_u = s * s * dot(&du, &du);
             let norm_big_u = self.free_norm2(u);
@@ -528,11 +570,107 @@ impl<'m> Problem<'m> {
             }
             du = self.linear_solve(&a1.values, &r1)?;
             r_ref = r1;
+            state = a1;
         }
         Err(Failure::Diverged(format!(
             "no convergence in {} iterations",
             c.max_iter
         )))
+    }
+
+    /// The damped Newton direction `(K + μ D) Δu = R`, `D = diag(|K_ii|)`, with the smallest
+    /// `μ = 10⁻⁶, 10⁻⁵, …, 10³` for which the shifted stiffness is positive definite (Cholesky
+    /// succeeds): a descent direction of the potential energy. `None` if no shift works.
+    fn damped_direction(&mut self, a: &Assembled, rhs: &[f64]) -> Option<Vec<f64>> {
+        let found = self.last_factorisation;
+        let big = a.diag.iter().fold(0.0f64, |m, d| m.max(d.abs()));
+        let mut values = a.values.clone();
+        let mut mu = self.damping;
+        while mu <= 1e4 * (1.0 + 1e-9) {
+            for (q, d) in a.diag.iter().enumerate() {
+                values[self.element_entries + q] = mu * d.abs().max(1e-12 * big);
+            }
+            let solved = self.linear_solve(&values, rhs);
+            if let (Ok(du), Factorisation::Llt) = (solved, self.last_factorisation) {
+                self.last_factorisation = found;
+                return Some(du);
+            }
+            mu *= 10.0;
+        }
+        self.last_factorisation = found;
+        None
+    }
+
+    /// Line search for a descent direction (`r(0) > 0`): the full step if `r(1) ≥ 0` (the energy
+    /// still falls there) or `|r(1)| ≤ lstol r(0)`; otherwise the root of `r(s)` in the bracket
+    /// `[0, 1]` by the Illinois (modified regula falsi) rule, at most 8 evaluations, stopping when
+    /// `|r(s)| ≤ lstol r(0)`. Inverted elements halve the trial step.
+    fn bracketing_line_search(
+        &self,
+        u: &mut [f64],
+        du: &[f64],
+        r0: f64,
+        f_ext: &[f64],
+        t: f64,
+        c: &super::Control,
+    ) -> Result<(f64, Assembled, Vec<f64>, bool), Failure> {
+        let base = u.to_vec();
+        let tol = if c.lstol > 0.0 { c.lstol } else { 0.9 };
+        let eval = |u: &mut [f64], s: f64| -> Result<(Assembled, Vec<f64>, f64), Failure> {
+            u.copy_from_slice(&base);
+            self.add_free(u, du, s);
+            let a = self.assemble(u, None, t)?;
+            let r = self.residual(f_ext, &a);
+            let rs = dot(du, &r);
+            Ok((a, r, rs))
+        };
+        let mut hi = 1.0;
+        let mut last = None;
+        for _ in 0..10 {
+            match eval(u, hi) {
+                Ok(v) => {
+                    last = Some(v);
+                    break;
+                }
+                Err(Failure::Inverted(_)) => hi *= 0.5,
+                Err(e) => return Err(e),
+            }
+        }
+        let Some((mut a, mut r, mut r_hi)) = last else {
+            u.copy_from_slice(&base);
+            return Err(Failure::Inverted(0.0));
+        };
+        if r_hi >= 0.0 || r_hi.abs() <= tol * r0 {
+            return Ok((hi, a, r, true));
+        }
+        let (mut lo, mut r_lo) = (0.0, r0);
+        let mut s = hi;
+        let mut side = 0i8;
+        for _ in 0..8 {
+            s = (lo * r_hi - hi * r_lo) / (r_hi - r_lo);
+            let (a_s, r_s, rs) = eval(u, s)?;
+            a = a_s;
+            r = r_s;
+            if rs.abs() <= tol * r0 {
+                return Ok((s, a, r, true));
+            }
+            if rs > 0.0 {
+                lo = s;
+                r_lo = rs;
+                if side == 1 {
+                    r_hi *= 0.5;
+                }
+                side = 1;
+            } else {
+                hi = s;
+                r_hi = rs;
+                if side == -1 {
+                    r_lo *= 0.5;
+                }
+                side = -1;
+            }
+        }
+        Ok((s, a, r, false))
     }
 
     fn line_search(
@@ -543,7 +681,7 @@ impl<'m> Problem<'m> {
         f_ext: &[f64],
         t: f64,
         c: &super::Control,
-    ) -> Result<(f64, Assembled, Vec<f64>), Failure> {
+    ) -> Result<(f64, Assembled, Vec<f64>, bool), Failure> {
         let base = u.to_vec();
         let mut s = 1.0;
         let mut halvings = 0;
@@ -565,9 +703,9 @@ impl<'m> Problem<'m> {
                 Ok(a) => {
                     let r = self.residual(f_ext, &a);
                     let r1 = dot(du, &r);
-                    let done = c.lstol <= 0.0 || r1.abs() <= c.lstol * r0.abs() || best.is_some();
-                    if done {
-                        return Ok((s, a, r));
+                    let met = c.lstol <= 0.0 || r1.abs() <= c.lstol * r0.abs();
+                    if met || best.is_some() {
+                        return Ok((s, a, r, met));
                     }
                     // One secant step of the line search, s ∈ [0.01, 1].
                     let a_sec = r0 - r1;
@@ -579,7 +717,7 @@ impl<'m> Problem<'m> {
                     best = Some((s, a, r));
                     if (s_new - s).abs() < 1e-3 {
                         let (s, a, r) = best.take().expect("stored");
-                        return Ok((s, a, r));
+                        return Ok((s, a, r, false));
                     }
                     s = s_new;
                 }
