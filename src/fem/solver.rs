@@ -10,6 +10,14 @@
 //! predictor is the previous step's increment scaled to the new step instead of the linearised
 //! one, which an almost singular stiffness would blow up.
 //!
+//! Indefinite stiffness (active stress ≫ shear modulus): when the direction from `LBLᵀ`/LU is not
+//! one of descent (`Δu·R ≤ 0`) or the line search collapses (`s < 0.5`, `|r(s)| > lstol |r(0)|`,
+//! `|R|²` not halved), the iteration takes the damped Newton (Levenberg–Marquardt) direction
+//! `(K + μ D) Δu = R`, `D = diag|K_ii|`, with the smallest `μ ≥ μ_min` that makes Cholesky
+//! succeed, so `Δu` descends the potential energy; its line search brackets the root of
+//! `r(s) = Δu·R(u + sΔu)` on `[0, 1]` (Illinois rule), and `μ_min` falls tenfold after a full
+//! step and rises tenfold otherwise. Positive definite iterations are untouched (FEBio's path).
+//!
 //! Convergence (FEBio FESolidSolver2): with `R0`, `Δu0` of the first iteration and `s, Δu, R1`
 //! of the current one,
 //! - residual `|R1|² ≤ rtol |R0|²`,
