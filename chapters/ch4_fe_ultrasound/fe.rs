@@ -207,8 +207,9 @@ pub fn build(spec: &FeSpec) -> Result<Built, RunError> {
     model.control.step_size = 1.0 / model.control.time_steps as f64;
     model.control.dtmax = spec.dtmax;
     model.control.dtmax_curve = Some(1);
-    model.control.dtmin = 1e-4;
-    model.control.max_retries = 8;
+    model.control.dtmin = spec.fe.min_time_step;
+    model.control.max_retries = spec.fe.max_retries;
+    model.control.max_iter = spec.fe.max_iterations;
     let grid = &mesh.grid;
     let sup = solid.labelled_points(grid, SurfaceLabel::SuperficialInterface);
     let deep = solid.labelled_points(grid, SurfaceLabel::DeepInterface);

@@ -71,6 +71,12 @@ pub struct Fe {
     pub activation_end: f64,
     pub evaluation_activation_pct: f64,
     pub time_steps: usize,
+    /// Smallest time step before the solve is declared failed (t ∈ [0, 1]).
+    pub min_time_step: f64,
+    /// Cut-backs of one step before the solve is declared failed.
+    pub max_retries: usize,
+    /// Newton iterations of one attempt of a step.
+    pub max_iterations: usize,
     pub muscle: MuscleMaterial,
     pub aponeurosis: AponeurosisMaterial,
 }
@@ -261,6 +267,24 @@ impl Validate for Fe {
                 p,
                 "time_steps",
                 format!("a step count in [1, 10000], got {}", self.time_steps),
+            ));
+        }
+        crate::inputs::in_range(p, "min_time_step", self.min_time_step, 1e-8, 0.5)?;
+        if self.max_retries > 50 {
+            return Err(Check::fail(
+                p,
+                "max_retries",
+                format!("at most 50 cut-backs, got {}", self.max_retries),
+            ));
+        }
+        if self.max_iterations == 0 || self.max_iterations > 200 {
+            return Err(Check::fail(
+                p,
+                "max_iterations",
+                format!(
+                    "an iteration count in [1, 200], got {}",
+                    self.max_iterations
+                ),
             ));
         }
         self.muscle.validate(&format!("{p}.muscle"))?;
