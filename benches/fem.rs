@@ -51,7 +51,7 @@ fn block(n: usize, active: bool) -> (Model, Vec<Vector3<f64>>) {
     (model, u)
 }
 
-#[divan::bench(args = [14, 25], sample_count = 5, sample_size = 1)]
+#[divan::bench(args = [14, 25, 36], sample_count = 3, sample_size = 1)]
 fn assemble(bencher: divan::Bencher, n: usize) {
     let (model, u) = block(n, true);
     bencher.bench_local(|| linearize(&model, &u, 1.0).unwrap().values.len());
@@ -77,7 +77,7 @@ fn factorise(bencher: divan::Bencher, n: usize, active: bool) {
 }
 
 /// Numeric Cholesky + solve of a positive definite stiffness (symbolic factorisation reused).
-#[divan::bench(args = [14, 25], sample_count = 3, sample_size = 1)]
+#[divan::bench(args = [14, 25, 36], sample_count = 1, sample_size = 1)]
 fn factorise_spd(bencher: divan::Bencher, n: usize) {
     factorise(bencher, n, false);
 }
