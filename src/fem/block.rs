@@ -55,16 +55,7 @@ pub fn block_mesh(cells: [usize; 3], size: Vector3<f64>, kind: ElementKind) -> B
         cells,
     };
     let mut elements = Vec::new();
-    const CORNERS: [[usize; 3]; 8] = [
-        [0, 0, 0],
-        [1, 0, 0],
-        [1, 1, 0],
-        [0, 1, 0],
-        [0, 0, 1],
-        [1, 0, 1],
-        [1, 1, 1],
-        [0, 1, 1],
-    ];
+    use crate::mesh::grid::CORNERS;
     const PERMS: [[usize; 3]; 6] = [
         [0, 1, 2],
         [0, 2, 1],

@@ -25,7 +25,7 @@ pub struct HexMesh {
 }
 
 /// Local corner offsets `(a, b, c)` of the eight hexahedron nodes in VTK order.
-const CORNERS: [[usize; 3]; 8] = [
+pub const CORNERS: [[usize; 3]; 8] = [
     [0, 0, 0],
     [1, 0, 0],
     [1, 1, 0],
