@@ -21,6 +21,18 @@ use super::material::{pressure_tangent, volumetric, Material};
 use super::model::ElementKind;
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
+/// Reference coordinates (ξ, η, ζ) of the eight HEX8 nodes, in VTK/FEBio order.
+pub const HEX8_CORNER_SIGNS: [[f64; 3]; 8] = [
+    [-1.0, -1.0, -1.0],
+    [1.0, -1.0, -1.0],
+    [1.0, 1.0, -1.0],
+    [-1.0, 1.0, -1.0],
+    [-1.0, -1.0, 1.0],
+    [1.0, -1.0, 1.0],
+    [1.0, 1.0, 1.0],
+    [-1.0, 1.0, 1.0],
+];
+
 /// What one element contributes at the current configuration.
 #[derive(Debug, Clone)]
 pub struct ElementResult {
@@ -56,16 +68,7 @@ pub fn quadrature(kind: ElementKind) -> Vec<(Vec<Vector3<f64>>, f64)> {
             vec![(g, 1.0 / 6.0)]
         }
         ElementKind::Hex8 => {
-            const S: [[f64; 3]; 8] = [
-                [-1.0, -1.0, -1.0],
-                [1.0, -1.0, -1.0],
-                [1.0, 1.0, -1.0],
-                [-1.0, 1.0, -1.0],
-                [-1.0, -1.0, 1.0],
-                [1.0, -1.0, 1.0],
-                [1.0, 1.0, 1.0],
-                [-1.0, 1.0, 1.0],
-            ];
+            const S: [[f64; 3]; 8] = HEX8_CORNER_SIGNS;
             let q = 1.0 / 3f64.sqrt();
             let mut pts = Vec::with_capacity(8);
             for gk in [-q, q] {

@@ -167,16 +167,7 @@ pub fn natural_coordinates(
 }
 
 fn hex_gradients(xi: &Vector3<f64>) -> [Vector3<f64>; 8] {
-    const S: [[f64; 3]; 8] = [
-        [-1.0, -1.0, -1.0],
-        [1.0, -1.0, -1.0],
-        [1.0, 1.0, -1.0],
-        [-1.0, 1.0, -1.0],
-        [-1.0, -1.0, 1.0],
-        [1.0, -1.0, 1.0],
-        [1.0, 1.0, 1.0],
-        [-1.0, 1.0, 1.0],
-    ];
+    const S: [[f64; 3]; 8] = super::element::HEX8_CORNER_SIGNS;
     S.map(|s| {
         let f = |d: usize| 1.0 + s[d] * xi[d];
         Vector3::new(
