@@ -5,7 +5,9 @@
 //! both its inputs and the code that computes it are unchanged. When a step is rerun the cache says
 //! why: no earlier result, the code changed, or which input keys changed since the last run.
 //! Results are stored as JSON (serde_json writes f64 in shortest round-trip form, so a cached value
-//! is bit-identical to the computed one).
+//! is bit-identical to the computed one). Every result is also kept in memory for the rest of the
+//! build, so a step shared by several chapters (the MG model of chapters 4-6) is computed once per
+//! run even with the disk cache disabled (`--no-cache`).
 
 use serde::{de::DeserializeOwned, Serialize};
 use std::path::PathBuf;
@@ -16,6 +18,8 @@ use std::sync::Mutex;
 pub struct Cache {
     dir: Option<PathBuf>,
     log: Mutex<Vec<String>>,
+    /// Results computed or read in this build, by key hash (JSON).
+    memory: Mutex<std::collections::BTreeMap<String, Vec<u8>>>,
 }
 
 impl Cache {
@@ -23,6 +27,7 @@ impl Cache {
         Cache {
             dir: Some(dir),
             log: Mutex::new(Vec::new()),
+            memory: Mutex::new(Default::default()),
         }
     }
 
@@ -30,6 +35,7 @@ impl Cache {
         Cache {
             dir: None,
             log: Mutex::new(Vec::new()),
+            memory: Mutex::new(Default::default()),
         }
     }
 
@@ -56,12 +62,45 @@ impl Cache {
         T: Serialize + DeserializeOwned,
     {
         let key_json = serde_json::to_value(inputs).expect("step inputs are serialisable");
-        let Some(dir) = &self.dir else {
-            return compute();
-        };
         let source = env!("FASCICLE_SOURCE_HASH");
         let key_text = format!("{step}\n{source}\n{key_json}");
         let hash = crate::chapter::sha256_hex(key_text.as_bytes());
+        let remembered = self
+            .memory
+            .lock()
+            .ok()
+            .and_then(|m| m.get(&hash).cloned())
+            .and_then(|b| serde_json::from_slice::<T>(&b).ok());
+        if let Some(value) = remembered {
+            self.note(format!(
+                "{step}: reused the result computed earlier in this build"
+            ));
+            return Ok(value);
+        }
+        let value = self.disk(step, source, &hash, &key_json, compute)?;
+        if let (Ok(bytes), Ok(mut m)) = (serde_json::to_vec(&value), self.memory.lock()) {
+            m.insert(hash, bytes);
+        }
+        Ok(value)
+    }
+
+    /// The disk layer of [`Cache::get_or_compute`].
+    fn disk<T, E>(
+        &self,
+        step: &str,
+        source: &str,
+        hash: &str,
+        key_json: &serde_json::Value,
+        compute: impl FnOnce() -> Result<T, E>,
+    ) -> Result<T, E>
+    where
+        T: Serialize + DeserializeOwned,
+    {
+        let Some(dir) = &self.dir else {
+            let value = compute()?;
+            self.note(format!("{step}: computed (cache disabled)"));
+            return Ok(value);
+        };
         let step_dir = dir.join(step.replace(['/', '\\'], "_"));
         let path = step_dir.join(format!("{}.json", &hash[..24]));
         if let Some(value) = std::fs::read(&path)
@@ -71,7 +110,7 @@ impl Cache {
             self.note(format!("{step}: reused the cached result"));
             return Ok(value);
         }
-        let why = self.why_rerun(&step_dir, source, &key_json);
+        let why = self.why_rerun(&step_dir, source, key_json);
         let value = compute()?;
         self.note(format!("{step}: computed ({why})"));
         let stored = serde_json::to_vec(&value).ok();

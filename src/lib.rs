@@ -18,6 +18,7 @@ pub mod geometry;
 pub mod golden;
 pub mod inputs;
 pub mod mesh;
+pub mod mg_model;
 pub mod pipeline;
 pub mod plot;
 pub mod png;

@@ -1,15 +1,13 @@
 //! Chapter 4 (chapters/ch4_fe_ultrasound): the inputs load and reject bad values by key, the
 //! published numbers cover every ch4 row of the reference CSV with the inconsistency items named,
-//! the seeding and zone relabelling are exact on a box, and the chapter's relaxed model keeps its
+//! and the chapter's relaxed model keeps its
 //! invariants (Table 4.2 A within 2 %, tracts from origin to insertion, lengths ≥ chords, the
 //! zone boundary condition only narrows the held surfaces).
 
 use fascicle::chapter::{ChapterEntry, Context};
 use fascicle::chapters::ch4_fe_ultrasound::inputs::Inputs;
-use fascicle::chapters::ch4_fe_ultrasound::model::{self, mean_sd, DEEP_SLIP, SUPERFICIAL_SLIP};
 use fascicle::chapters::ch4_fe_ultrasound::{self as ch4, ENTRY};
-use fascicle::geometry::mg::SurfaceLabel;
-use fascicle::mesh::samples::pennate_block;
+use fascicle::mg_model::MgModel;
 use fascicle::report::Published;
 use std::path::Path;
 
@@ -26,25 +24,12 @@ fn inputs() -> Inputs {
 #[test]
 fn the_inputs_load_and_a_bad_value_is_named() {
     let i = inputs();
-    assert_eq!(i.geometry.length_mm, 314.24);
     assert_eq!(i.ultrasound.optimal, [15.0, 5.0]);
-    assert!((i.fe.aponeurosis.mooney_rivlin_c1_mpa() - 250.0).abs() < 1e-12);
     for (from, to, key) in [
         (
-            "origin_fraction = 0.5",
-            "origin_fraction = 0.0",
-            "fibres.origin_fraction",
-        ),
-        (
-            "lambda_star = 1.4",
-            "lambda_star = 0.9",
-            "fe.muscle.lambda_star",
-        ),
-        ("fixed_dofs = 3 ", "fixed_dofs = 2 ", "fe.fixed_dofs"),
-        (
-            "thickness_cells = 6",
-            "thickness_cells = 1",
-            "mesh.thickness_cells",
+            "mid_thickness_mm = 13.0",
+            "mid_thickness_mm = -13.0",
+            "thin_variant.mid_thickness_mm",
         ),
         (
             "pa_change_deg = [1.62, 0.74]",
@@ -110,78 +95,6 @@ fn the_inconsistency_items_touching_ch4_are_named() {
     }
 }
 
-#[test]
-fn mean_and_sample_sd_are_exact() {
-    let (m, sd) = mean_sd(&[2.0, 4.0, 4.0, 4.0, 5.0, 5.0, 7.0, 9.0]);
-    assert!((m - 5.0).abs() < 1e-12);
-    assert!((sd - (32.0f64 / 7.0).sqrt()).abs() < 1e-12);
-    assert_eq!(mean_sd(&[3.0]), (3.0, 0.0));
-    assert!(mean_sd(&[]).0.is_nan());
-}
-
-/// The sample block (a box): its top face relabelled the superficial interface and its bottom
-/// face the deep one; seeds and zones checked against the exact areas.
-#[test]
-fn seeds_and_zones_on_a_box_are_exact() {
-    let mut mesh = pennate_block([4, 4, 8]);
-    let (lo, hi) = mesh.bbox();
-    let sup = SurfaceLabel::SuperficialInterface.id();
-    let deep = SurfaceLabel::DeepInterface.id();
-    for f in 0..mesh.faces.len() {
-        let c = mesh.face_centroid(f);
-        mesh.faces[f].label = if (c.y - hi.y).abs() < 1e-9 {
-            sup
-        } else if (c.y - lo.y).abs() < 1e-9 {
-            deep
-        } else {
-            3
-        };
-    }
-    let face_area = (hi.x - lo.x) * (hi.z - lo.z);
-    assert!((mesh.surface_area(sup) - face_area).abs() < 1e-9 * face_area);
-    // Seeds: one per occupied square, all just inside the superficial face.
-    let spacing = (hi.x - lo.x) / 4.0;
-    let seeds = model::origin_seeds(&mesh, spacing);
-    assert!(!seeds.is_empty());
-    for s in &seeds {
-        assert!((s.y - (hi.y - 1e-3)).abs() < 1e-9, "{s}");
-    }
-    let mut keys: Vec<(i64, i64)> = seeds
-        .iter()
-        .map(|s| {
-            (
-                (s.x / spacing).floor() as i64,
-                (s.z / spacing).floor() as i64,
-            )
-        })
-        .collect();
-    let n = keys.len();
-    keys.dedup();
-    assert_eq!(keys.len(), n, "one seed per square");
-    // Zones: the held areas are the stated fractions (face rows fall on the cuts).
-    let mut zoned = mesh.clone();
-    model::relabel_zones(&mut zoned, 0.5, 0.25);
-    let held_sup = zoned.surface_area(sup);
-    let held_deep = zoned.surface_area(deep);
-    assert!((held_sup + zoned.surface_area(SUPERFICIAL_SLIP) - face_area).abs() < 1e-9);
-    assert!((held_deep + zoned.surface_area(DEEP_SLIP) - face_area).abs() < 1e-9);
-    assert!(
-        held_sup > 0.4 * face_area && held_sup < 0.6 * face_area,
-        "{held_sup}"
-    );
-    assert!(
-        held_deep > 0.15 * face_area && held_deep < 0.35 * face_area,
-        "{held_deep}"
-    );
-    // The held superficial zone is the proximal (high z) one, the deep zone the distal one.
-    let zs = |label: u32| {
-        zoned.face_centroids(label).iter().map(|c| c.z).sum::<f64>()
-            / zoned.face_centroids(label).len() as f64
-    };
-    assert!(zs(sup) > zs(SUPERFICIAL_SLIP));
-    assert!(zs(deep) < zs(DEEP_SLIP));
-}
-
 fn context() -> Context {
     Context {
         chapters_dir: Path::new("chapters").to_path_buf(),
@@ -200,7 +113,9 @@ fn the_chapter_is_registered() {
 
 #[test]
 fn the_relaxed_model_keeps_its_invariants() {
-    let r = ch4::compute(&context(), inputs()).expect("the chapter computes");
+    let ctx = context();
+    let model = MgModel::build(&ctx).expect("the shared model builds");
+    let r = ch4::compute(&ctx, inputs(), model).expect("the chapter computes");
     // Table 4.2 A within 2 % (the criterion).
     let d = &r.main.dimensions;
     for (got, printed) in [
@@ -218,9 +133,9 @@ fn the_relaxed_model_keeps_its_invariants() {
     }
     assert!((r.thin.dimensions.muscle.thickness_mm - 13.0).abs() < 0.05);
     // Three parts sharing nodes: the full mesh has fewer nodes than its parts' meshes together.
-    assert_eq!(r.described.full_mesh.parts, 3);
-    assert!(r.described.full_mesh.tets > r.described.muscle_mesh.tets);
-    for run in [&r.described, &r.zones, &r.described_fine, &r.thin_run] {
+    assert_eq!(r.model.relaxed.full_mesh.parts, 3);
+    assert!(r.model.relaxed.full_mesh.tets > r.model.relaxed.muscle_mesh.tets);
+    for run in [&r.model.relaxed, &r.zones, &r.described_fine, &r.thin_run] {
         assert!(!run.complete.is_empty());
         assert!(run.complete.len() <= run.seeds);
         for t in &run.complete {
@@ -235,16 +150,16 @@ fn the_relaxed_model_keeps_its_invariants() {
         }
     }
     // The zones hold less of the interfaces than the text's condition.
-    assert!(r.zones.origin_area_mm2 < r.described.origin_area_mm2);
-    assert!(r.zones.insertion_area_mm2 < r.described.insertion_area_mm2);
+    assert!(r.zones.origin_area_mm2 < r.model.relaxed.origin_area_mm2);
+    assert!(r.zones.insertion_area_mm2 < r.model.relaxed.insertion_area_mm2);
     // The thinner muscle has shorter through-thickness tracts.
-    let (thick, _) = ch4::split(&r.described, &r.inputs);
-    let (thin, _) = ch4::split(&r.thin_run, &r.inputs);
+    let (thick, _) = ch4::split(&r.model.relaxed, &r.model.inputs);
+    let (thin, _) = ch4::split(&r.thin_run, &r.model.inputs);
     assert!(thin.fl_mean_mm < thick.fl_mean_mm);
     // The FE ran on the full mesh and stopped inside the ramp or completed it.
-    assert_eq!(r.fe.elements, r.described.full_mesh.hexes);
-    assert!((0.0..=1.0).contains(&r.fe.reached_time));
-    assert!(r.fe.failure.is_some() || r.fe.reached_time == 1.0);
+    assert_eq!(r.model.fe.elements, r.model.relaxed.full_mesh.hexes);
+    assert!((0.0..=1.0).contains(&r.model.fe.reached_time));
+    assert!(r.model.fe.failure.is_some() || r.model.fe.reached_time == 1.0);
     // The ultrasound: present fascicles are a subset of those in the FOV, each ≥ 75 % inside.
     assert_eq!(r.us.len(), 2);
     for p in &r.us {

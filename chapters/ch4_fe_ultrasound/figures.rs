@@ -1,9 +1,9 @@
 //! Chapter 4's figures: the tracts in the sagittal and frontal views (Figure 4.2D) for both
 //! boundary conditions, and the relaxed fascicle-length and pennation distributions (Figure 4.6).
 
-use super::model::RunResult;
 use super::{Results, COMMAND, INPUTS};
 use crate::chapter::ChapterError;
+use crate::mg_model::relaxed::RunResult;
 use crate::plot::{colormap, figure, Chart, Colorbar, Mark, Rgb};
 use crate::report::Figure;
 use std::fmt::Write;
@@ -15,14 +15,14 @@ pub fn all(r: &Results) -> Result<Vec<Figure>, ChapterError> {
     Ok(vec![
         tracts(
             r,
-            &r.described,
+            &r.model.relaxed,
             "described",
             "as described (whole interfaces held)",
             false,
         )?,
         tracts(
             r,
-            &r.described,
+            &r.model.relaxed,
             "described",
             "as described (whole interfaces held)",
             true,
@@ -55,7 +55,7 @@ fn tracts(
     what: &str,
     frontal: bool,
 ) -> Result<Figure, ChapterError> {
-    let half = 0.5 * r.inputs.geometry.length_mm + 10.0;
+    let half = 0.5 * r.model.inputs.geometry.length_mm + 10.0;
     let (title, xl, yl, xr, yr) = if frontal {
         (
             "frontal view",
@@ -141,7 +141,7 @@ fn distribution(r: &Results, pennation: bool) -> Result<Figure, ChapterError> {
     let mut csv = String::from("boundary,bin_start,bin_end,count\n");
     let mut ymax: f64 = 1.0;
     for (name, run, color, offset) in [
-        ("as described", &r.described, RED, 0.0),
+        ("as described", &r.model.relaxed, RED, 0.0),
         ("zones (beyond the text)", &r.zones, BLUE, 0.5),
     ] {
         let values: Vec<f64> = run

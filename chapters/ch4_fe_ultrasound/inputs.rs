@@ -1,23 +1,15 @@
-//! Chapter 4's inputs (`inputs.toml`), typed per concern and validated on load: the reconstructed
-//! geometry of Table 4.2 A and its ~13 mm variant (§4.3.2), the mesh, the fibre field and its
-//! labelled alternative boundary condition, the tractography and filters of §4.3.6, the FE settings
-//! of §4.3.3 and Table 4.2 B, the stiffness sweep of §4.3.7, the simulated probe of §4.3.5 and the
-//! in vivo data of Table 4.1.
+//! Chapter 4's own inputs (`inputs.toml`): the ~13 mm thickness variant (§4.3.2), the stiffness
+//! sweep of §4.3.7, the probe locations of §4.3.5-4.3.6 and the in vivo data of Table 4.1. The
+//! model itself (geometry, mesh, fibres, tracts, filters, FE, probe) is the shared MG model's
+//! (`chapters/mg_model/inputs.toml`, `crate::mg_model::ModelInputs`).
 
-use crate::geometry::mg::MgParams;
 use crate::inputs::{in_range, positive, Check, Validate};
 use serde::{Deserialize, Serialize};
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Inputs {
-    pub geometry: MgParams,
     pub thin_variant: ThinVariant,
-    pub mesh: Mesh,
-    pub fibres: Fibres,
-    pub tracts: Tracts,
-    pub filters: Filters,
-    pub fe: Fe,
     pub stiffness_sweep: StiffnessSweep,
     pub ultrasound: Ultrasound,
     pub us_data: UsData,
@@ -31,88 +23,6 @@ pub struct ThinVariant {
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct Mesh {
-    pub cell_mm: f64,
-    pub thickness_cells: usize,
-    pub aponeurosis_cells: usize,
-    pub fine_cell_mm: f64,
-    pub fine_thickness_cells: usize,
-}
-
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Fibres {
-    pub origin_potential: f64,
-    pub insertion_potential: f64,
-    pub laplace_tolerance: f64,
-    pub origin_fraction: f64,
-    pub insertion_fraction: f64,
-}
-
-/// The `[tracts]` table (shared with every chapter that traces fascicles).
-pub use crate::tract::TractInputs as Tracts;
-
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Filters {
-    pub max_fl_mm: f64,
-    pub max_pa_deg: f64,
-    pub sd_criterion: f64,
-    pub presence_pct: f64,
-}
-
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Fe {
-    pub proximal_displacement_mm: f64,
-    pub anterior_displacement_mm: f64,
-    pub fixed_dofs: u32,
-    pub activation_start: f64,
-    pub activation_end: f64,
-    pub evaluation_activation_pct: f64,
-    pub time_steps: usize,
-    /// Smallest time step before the solve is declared failed (t ∈ [0, 1]).
-    pub min_time_step: f64,
-    /// Cut-backs of one step before the solve is declared failed.
-    pub max_retries: usize,
-    /// Newton iterations of one attempt of a step.
-    pub max_iterations: usize,
-    pub muscle: MuscleMaterial,
-    pub aponeurosis: AponeurosisMaterial,
-}
-
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct MuscleMaterial {
-    pub bulk_modulus_mpa: f64,
-    pub g1_mpa: f64,
-    pub g2_mpa: f64,
-    pub p1: f64,
-    pub p2: f64,
-    pub lambda_ofl: f64,
-    pub lambda_star: f64,
-    pub sigma_max_mpa: f64,
-}
-
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct AponeurosisMaterial {
-    pub youngs_modulus_mpa: f64,
-    pub poisson_ratio: f64,
-    pub alpha: f64,
-    pub beta: f64,
-    pub ksi_mpa: f64,
-}
-
-impl AponeurosisMaterial {
-    /// The uncoupled Mooney-Rivlin c1 equivalent to the neo-Hookean (E, ν): c1 = μ/2 = E/(4(1+ν)).
-    pub fn mooney_rivlin_c1_mpa(&self) -> f64 {
-        self.youngs_modulus_mpa / (4.0 * (1.0 + self.poisson_ratio))
-    }
-}
-
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
 pub struct StiffnessSweep {
     pub youngs_moduli_mpa: Vec<f64>,
 }
@@ -120,10 +30,6 @@ pub struct StiffnessSweep {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Ultrasound {
-    pub probe_length_mm: f64,
-    pub probe_width_mm: f64,
-    pub probe_position_pct: f64,
-    pub min_r_squared: f64,
     pub centroid: [f64; 2],
     pub optimal: [f64; 2],
 }
@@ -146,152 +52,6 @@ impl Validate for ThinVariant {
     }
 }
 
-impl Validate for Mesh {
-    fn validate(&self, p: &str) -> Result<(), Check> {
-        in_range(p, "cell_mm", self.cell_mm, 0.5, 50.0)?;
-        in_range(p, "fine_cell_mm", self.fine_cell_mm, 0.5, 50.0)?;
-        for (key, n, lo, hi) in [
-            ("thickness_cells", self.thickness_cells, 2, 200),
-            ("fine_thickness_cells", self.fine_thickness_cells, 2, 200),
-            ("aponeurosis_cells", self.aponeurosis_cells, 1, 20),
-        ] {
-            if n < lo || n > hi {
-                return Err(Check::fail(
-                    p,
-                    key,
-                    format!("a cell count in [{lo}, {hi}], got {n}"),
-                ));
-            }
-        }
-        Ok(())
-    }
-}
-
-impl Validate for Fibres {
-    fn validate(&self, p: &str) -> Result<(), Check> {
-        for (key, v) in [
-            ("origin_potential", self.origin_potential),
-            ("insertion_potential", self.insertion_potential),
-        ] {
-            if !v.is_finite() {
-                return Err(Check::fail(p, key, format!("a finite potential, got {v}")));
-            }
-        }
-        if self.origin_potential <= self.insertion_potential {
-            return Err(Check::fail(
-                p,
-                "origin_potential",
-                "a value above insertion_potential (fibres run from origin to insertion)",
-            ));
-        }
-        in_range(p, "laplace_tolerance", self.laplace_tolerance, 1e-14, 1e-3)?;
-        in_range(p, "origin_fraction", self.origin_fraction, 0.05, 1.0)?;
-        in_range(p, "insertion_fraction", self.insertion_fraction, 0.05, 1.0)
-    }
-}
-
-impl Validate for Filters {
-    fn validate(&self, p: &str) -> Result<(), Check> {
-        positive(p, "max_fl_mm", self.max_fl_mm)?;
-        in_range(p, "max_pa_deg", self.max_pa_deg, 0.0, 180.0)?;
-        positive(p, "sd_criterion", self.sd_criterion)?;
-        in_range(p, "presence_pct", self.presence_pct, 0.0, 100.0)
-    }
-}
-
-impl Validate for MuscleMaterial {
-    fn validate(&self, p: &str) -> Result<(), Check> {
-        positive(p, "bulk_modulus_mpa", self.bulk_modulus_mpa)?;
-        positive(p, "g1_mpa", self.g1_mpa)?;
-        positive(p, "g2_mpa", self.g2_mpa)?;
-        positive(p, "p1", self.p1)?;
-        positive(p, "p2", self.p2)?;
-        positive(p, "lambda_ofl", self.lambda_ofl)?;
-        if self.lambda_star <= 1.0 {
-            return Err(Check::fail(
-                p,
-                "lambda_star",
-                format!("a stretch above 1, got {}", self.lambda_star),
-            ));
-        }
-        positive(p, "sigma_max_mpa", self.sigma_max_mpa)
-    }
-}
-
-impl Validate for AponeurosisMaterial {
-    fn validate(&self, p: &str) -> Result<(), Check> {
-        positive(p, "youngs_modulus_mpa", self.youngs_modulus_mpa)?;
-        in_range(p, "poisson_ratio", self.poisson_ratio, -0.99, 0.49)?;
-        in_range(p, "alpha", self.alpha, 0.0, 1e3)?;
-        in_range(p, "beta", self.beta, 2.0, 1e3)?;
-        in_range(p, "ksi_mpa", self.ksi_mpa, 0.0, 1e7)
-    }
-}
-
-impl Validate for Fe {
-    fn validate(&self, p: &str) -> Result<(), Check> {
-        for (key, v) in [
-            ("proximal_displacement_mm", self.proximal_displacement_mm),
-            ("anterior_displacement_mm", self.anterior_displacement_mm),
-        ] {
-            in_range(p, key, v, -100.0, 100.0)?;
-        }
-        if self.fixed_dofs != 3 {
-            return Err(Check::fail(
-                p,
-                "fixed_dofs",
-                format!(
-                    "3 (all translations of the proximal ends), got {}",
-                    self.fixed_dofs
-                ),
-            ));
-        }
-        in_range(p, "activation_start", self.activation_start, 0.0, 1.0)?;
-        in_range(p, "activation_end", self.activation_end, 0.0, 1.0)?;
-        if self.activation_start >= self.activation_end {
-            return Err(Check::fail(
-                p,
-                "activation_start",
-                "a value below activation_end",
-            ));
-        }
-        in_range(
-            p,
-            "evaluation_activation_pct",
-            self.evaluation_activation_pct,
-            0.0,
-            100.0,
-        )?;
-        if self.time_steps == 0 || self.time_steps > 10_000 {
-            return Err(Check::fail(
-                p,
-                "time_steps",
-                format!("a step count in [1, 10000], got {}", self.time_steps),
-            ));
-        }
-        crate::inputs::in_range(p, "min_time_step", self.min_time_step, 1e-8, 0.5)?;
-        if self.max_retries > 50 {
-            return Err(Check::fail(
-                p,
-                "max_retries",
-                format!("at most 50 cut-backs, got {}", self.max_retries),
-            ));
-        }
-        if self.max_iterations == 0 || self.max_iterations > 200 {
-            return Err(Check::fail(
-                p,
-                "max_iterations",
-                format!(
-                    "an iteration count in [1, 200], got {}",
-                    self.max_iterations
-                ),
-            ));
-        }
-        self.muscle.validate(&format!("{p}.muscle"))?;
-        self.aponeurosis.validate(&format!("{p}.aponeurosis"))
-    }
-}
-
 impl Validate for StiffnessSweep {
     fn validate(&self, p: &str) -> Result<(), Check> {
         if self.youngs_moduli_mpa.is_empty() {
@@ -306,10 +66,6 @@ impl Validate for StiffnessSweep {
 
 impl Validate for Ultrasound {
     fn validate(&self, p: &str) -> Result<(), Check> {
-        in_range(p, "probe_length_mm", self.probe_length_mm, 1.0, 500.0)?;
-        in_range(p, "probe_width_mm", self.probe_width_mm, 0.5, 200.0)?;
-        in_range(p, "probe_position_pct", self.probe_position_pct, 0.0, 100.0)?;
-        in_range(p, "min_r_squared", self.min_r_squared, 0.0, 1.0)?;
         for (key, o) in [("centroid", self.centroid), ("optimal", self.optimal)] {
             for (k, v) in o.iter().enumerate() {
                 in_range(p, &format!("{key}[{k}]"), *v, -200.0, 200.0)?;
@@ -344,13 +100,7 @@ impl Validate for UsData {
 
 impl Validate for Inputs {
     fn validate(&self, _: &str) -> Result<(), Check> {
-        self.geometry.validate("geometry")?;
         self.thin_variant.validate("thin_variant")?;
-        self.mesh.validate("mesh")?;
-        self.fibres.validate("fibres")?;
-        self.tracts.validate("tracts")?;
-        self.filters.validate("filters")?;
-        self.fe.validate("fe")?;
         self.stiffness_sweep.validate("stiffness_sweep")?;
         self.ultrasound.validate("ultrasound")?;
         self.us_data.validate("us_data")

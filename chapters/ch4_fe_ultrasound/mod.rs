@@ -8,21 +8,25 @@
 //! 3. the fibre field (Laplace, §4.3.2) and the tracts seeded on the origin aponeurosis, their 3D
 //!    length and three pennation definitions, the ≤ 75 mm filter (§4.3.4, §4.3.6, §4.4.1): as
 //!    described, and with one labelled alternative boundary condition (origin/insertion zones);
-//! 4. not yet reproduced here: the FE contraction (§4.3.3), the simulated ultrasound (§4.3.5,
-//!    Table 4.3) and the stiffness sweep (§4.3.7); their printed numbers grade as missing.
+//! 4. the FE contraction (§4.3.3) and the simulated ultrasound at the centroid and the optimal
+//!    location (§4.3.5, Table 4.3), both of the shared model (`crate::mg_model`);
+//! 5. not yet reproduced here: the stiffness sweep (§4.3.7) and the location scan; their printed
+//!    numbers grade as missing.
+//!
+//! The model (geometry, mesh, fibres, tracts, FE, probe) is the shared MG model of chapters 4-6
+//! (`chapters/mg_model/inputs.toml`); this folder's `inputs.toml` holds the chapter's studies.
 
-pub mod fe;
 mod figures;
-pub mod geometry;
 pub mod inputs;
-pub mod model;
-pub mod us;
 
 use crate::chapter::{ChapterEntry, ChapterError, ChapterFiles, ChapterReport, Context};
 use crate::geometry::mg::{MgParams, MgSolid, PartDimensions};
+use crate::mg_model::imaging::Placement;
+use crate::mg_model::measure::{self as geometry};
+use crate::mg_model::relaxed::{self as model, Architecture, Boundary, RunResult};
+use crate::mg_model::{cached_run, MgModel, ModelInputs};
 use crate::report::{Cell, Registry, Table, Tolerance};
 use inputs::Inputs;
-use model::{Architecture, Boundary, RunResult, RunSpec};
 
 pub const ENTRY: ChapterEntry = ChapterEntry {
     id: "ch4",
@@ -34,6 +38,7 @@ pub const ENTRY: ChapterEntry = ChapterEntry {
 
 const COMMAND: &str = "cargo run --release -- build --chapter ch4";
 const INPUTS: &str = "chapters/ch4_fe_ultrasound/inputs.toml";
+const MODEL_INPUTS: &str = "chapters/mg_model/inputs.toml";
 
 fn contents() -> Vec<(&'static str, &'static str)> {
     vec![
@@ -63,10 +68,10 @@ fn contents() -> Vec<(&'static str, &'static str)> {
 /// Everything the chapter computed.
 pub struct Results {
     pub inputs: Inputs,
+    /// The shared model: its inputs, the as-described relaxed run and the FE contraction.
+    pub model: MgModel,
     pub main: geometry::Measured,
     pub thin: geometry::Measured,
-    /// As described: whole interfaces held.
-    pub described: RunResult,
     /// Beyond the text: origin/insertion zones.
     pub zones: RunResult,
     /// The as-described run on the fine mesh.
@@ -75,223 +80,72 @@ pub struct Results {
     pub thin_run: RunResult,
     /// The zones run on the 13 mm variant.
     pub thin_zones: RunResult,
-    /// The FE contraction of the as-described model.
-    pub fe: fe::FeResult,
     /// The simulated ultrasound at the centroid and the optimal location.
-    pub us: Vec<us::Placement>,
-}
-
-fn run_spec(
-    inputs: &Inputs,
-    geometry: &MgParams,
-    fine: bool,
-    boundary: Boundary,
-    keep: bool,
-) -> RunSpec {
-    let m = &inputs.mesh;
-    let f = &inputs.fibres;
-    let t = &inputs.tracts;
-    RunSpec {
-        geometry: geometry.clone(),
-        cell_mm: if fine { m.fine_cell_mm } else { m.cell_mm },
-        thickness_cells: if fine {
-            m.fine_thickness_cells
-        } else {
-            m.thickness_cells
-        },
-        aponeurosis_cells: m.aponeurosis_cells,
-        boundary,
-        origin_potential: f.origin_potential,
-        insertion_potential: f.insertion_potential,
-        laplace_tolerance: f.laplace_tolerance,
-        seed_spacing_mm: t.seed_spacing_mm,
-        initial_step_mm: t.initial_step_mm,
-        min_step_mm: t.min_step_mm,
-        max_step_mm: t.max_step_mm,
-        tolerance_mm: t.tolerance_mm,
-        max_length_mm: t.max_length_mm,
-        keep_polylines: keep,
-    }
-}
-
-fn cached_run(ctx: &Context, step: &str, spec: &RunSpec) -> Result<RunResult, ChapterError> {
-    ctx.cache
-        .get_or_compute(step, spec, || model::run(spec))
-        .map_err(|e| match e {
-            model::RunError::Solid(s) => ChapterError::Input(crate::inputs::InputError::new(
-                &ctx.chapter_dir(ENTRY.folder).join("inputs.toml"),
-                "geometry",
-                format!("a buildable solid ({step}): {s}"),
-            )),
-            other => ChapterError::compute(step, other),
-        })
+    pub us: Vec<Placement>,
 }
 
 fn solid(ctx: &Context, params: &MgParams) -> Result<MgSolid, ChapterError> {
     MgSolid::new(params).map_err(|e| {
-        ChapterError::Input(crate::inputs::InputError::new(
-            &ctx.chapter_dir(ENTRY.folder).join("inputs.toml"),
-            "geometry",
-            format!("a buildable solid: {e}"),
-        ))
+        crate::mg_model::input_error(ctx, "geometry", format!("a buildable solid: {e}"))
     })
 }
 
-/// Runs the chapter's computations.
-pub fn compute(ctx: &Context, inputs: Inputs) -> Result<Results, ChapterError> {
-    let us = &inputs.ultrasound;
+/// Runs the chapter's computations on the shared model `model`.
+pub fn compute(ctx: &Context, inputs: Inputs, model: MgModel) -> Result<Results, ChapterError> {
+    let mi: &ModelInputs = &model.inputs;
+    let probe = &mi.probe;
     ctx.say("  the reconstructed solid and its 13 mm variant (Table 4.2 A)");
-    let thin_params = inputs
+    let thin_params = mi
         .geometry
         .with_mid_thickness(inputs.thin_variant.mid_thickness_mm);
-    let main = geometry::measure(
-        &solid(ctx, &inputs.geometry)?,
-        us.probe_length_mm,
-        us.probe_width_mm,
-    );
-    let thin = geometry::measure(
-        &solid(ctx, &thin_params)?,
-        us.probe_length_mm,
-        us.probe_width_mm,
-    );
-    ctx.say("  mesh, fibre field and tracts, as described");
-    let described = cached_run(
-        ctx,
-        "ch4/tracts_described",
-        &run_spec(
-            &inputs,
-            &inputs.geometry,
-            false,
-            Boundary::AsDescribed,
-            true,
-        ),
-    )?;
+    let main = geometry::measure(&model.solid, probe.length_mm, probe.width_mm);
+    let thin = geometry::measure(&solid(ctx, &thin_params)?, probe.length_mm, probe.width_mm);
     ctx.say("  mesh, fibre field and tracts, origin/insertion zones (beyond the text)");
-    let zones_bc = Boundary::Zones {
-        origin_fraction: inputs.fibres.origin_fraction,
-        insertion_fraction: inputs.fibres.insertion_fraction,
-    };
+    let zones_bc = mi.zones();
     let zones = cached_run(
         ctx,
         "ch4/tracts_zones",
-        &run_spec(&inputs, &inputs.geometry, false, zones_bc, true),
+        &mi.run_spec(&mi.geometry, false, zones_bc, true),
     )?;
     ctx.say("  the fine mesh and the 13 mm variant");
     let described_fine = cached_run(
         ctx,
         "ch4/tracts_fine",
-        &run_spec(
-            &inputs,
-            &inputs.geometry,
-            true,
-            Boundary::AsDescribed,
-            false,
-        ),
+        &mi.run_spec(&mi.geometry, true, Boundary::AsDescribed, false),
     )?;
     let thin_run = cached_run(
         ctx,
         "ch4/tracts_thin",
-        &run_spec(&inputs, &thin_params, false, Boundary::AsDescribed, false),
+        &mi.run_spec(&thin_params, false, Boundary::AsDescribed, false),
     )?;
     let thin_zones = cached_run(
         ctx,
         "ch4/tracts_thin_zones",
-        &run_spec(&inputs, &thin_params, false, zones_bc, false),
+        &mi.run_spec(&thin_params, false, zones_bc, false),
     )?;
-    ctx.say("  FE contraction (§4.3.3), as described");
-    let fe_spec = fe::FeSpec {
-        run: run_spec(
-            &inputs,
-            &inputs.geometry,
-            false,
-            Boundary::AsDescribed,
-            true,
-        ),
-        fe: inputs.fe.clone(),
-        aponeurosis_e_mpa: inputs.fe.aponeurosis.youngs_modulus_mpa,
-        dtmax: 1.0 / inputs.fe.time_steps as f64,
-    };
-    let fe = ctx
-        .cache
-        .get_or_compute("ch4/fe_described", &fe_spec, || {
-            fe::run(&fe_spec, &described)
-        })
-        .map_err(|e| ChapterError::compute("ch4/fe_described", e))?;
     ctx.say("  simulated ultrasound at the centroid and the optimal location (§4.3.5)");
-    let us = ultrasound(ctx, &inputs, &described, &fe)?;
-
+    let u = &inputs.ultrasound;
+    let us = model
+        .image(
+            &[model.probe_at(u.centroid), model.probe_at(u.optimal)],
+            &model.imaging_options(),
+        )
+        .map_err(|e| ChapterError::compute("ch4/ultrasound", e))?;
     Ok(Results {
         inputs,
+        model,
         main,
         thin,
-        described,
         zones,
         described_fine,
         thin_run,
         thin_zones,
-        fe,
         us,
     })
 }
 
-fn ultrasound(
-    ctx: &Context,
-    inputs: &Inputs,
-    described: &RunResult,
-    fe: &fe::FeResult,
-) -> Result<Vec<us::Placement>, ChapterError> {
-    use crate::geometry::mg::{Region, SurfaceLabel};
-    use nalgebra::Vector3;
-    let solid = solid(ctx, &inputs.geometry)?;
-    let spec = run_spec(
-        inputs,
-        &inputs.geometry,
-        false,
-        Boundary::AsDescribed,
-        false,
-    );
-    let mesh = solid.mesh(
-        model::resolution(&spec),
-        &[Region::Muscle, Region::SuperficialApo, Region::DeepApo],
-    );
-    let superficial = solid.labelled_points(&mesh.grid, SurfaceLabel::SuperficialInterface);
-    let deep = solid.labelled_points(&mesh.grid, SurfaceLabel::DeepInterface);
-    let v = |p: &[[f64; 3]]| -> Vec<Vector3<f64>> {
-        p.iter().map(|q| Vector3::new(q[0], q[1], q[2])).collect()
-    };
-    let reached = !fe.half.is_empty() && fe.half_superficial.len() == superficial.len();
-    let contracted = reached.then(|| us::Contracted {
-        fascicles: fe.half.iter().map(|t| v(t)).collect(),
-        superficial: v(&fe.half_superficial),
-        deep: v(&fe.half_deep),
-    });
-    let states = us::States {
-        relaxed: described,
-        mesh_nodes: &mesh.hex.nodes,
-        superficial: &superficial,
-        deep: &deep,
-        contracted,
-    };
-    let u = &inputs.ultrasound;
-    let f = &inputs.filters;
-    let filters = crate::ultrasound::Filters {
-        max_length_3d_mm: f.max_fl_mm,
-        max_pennation_3d_rad: f.max_pa_deg.to_radians(),
-        min_fraction_in_fov: f.presence_pct / 100.0,
-    };
-    us::measure(
-        &states,
-        &[u.centroid, u.optimal],
-        u.probe_length_mm,
-        u.probe_width_mm,
-        u.min_r_squared,
-        filters,
-    )
-    .map_err(|e| ChapterError::compute("ch4/ultrasound", e))
-}
-
 /// The architecture of all complete tracts and of the physiological (≤ max FL, ≤ max PA) subset.
-pub fn split(run: &RunResult, inputs: &Inputs) -> (Architecture, Architecture) {
+pub fn split(run: &RunResult, inputs: &ModelInputs) -> (Architecture, Architecture) {
     let f = &inputs.filters;
     let all = model::architecture(run.complete.iter());
     let phys = model::architecture(run.complete.iter().filter(|t| {
@@ -364,7 +218,7 @@ fn add_geometry(q: &mut Registry, prefix: &str, m: &geometry::Measured) {
     );
 }
 
-fn add_run(q: &mut Registry, prefix: &str, run: &RunResult, inputs: &Inputs) {
+fn add_run(q: &mut Registry, prefix: &str, run: &RunResult, inputs: &ModelInputs) {
     let ex = Tolerance::EXACT;
     let sv = Tolerance {
         rtol: 1e-6,
@@ -516,16 +370,17 @@ fn add_run(q: &mut Registry, prefix: &str, run: &RunResult, inputs: &Inputs) {
 /// The chapter's named quantities.
 pub fn quantities(r: &Results) -> Registry {
     let mut q = Registry::new();
-    let i = &r.inputs;
+    let c = &r.inputs;
+    let i = &r.model.inputs;
     let ex = Tolerance::EXACT;
     let fe = &i.fe;
-    let d = &i.us_data;
-    let sweep = &i.stiffness_sweep.youngs_moduli_mpa;
+    let d = &c.us_data;
+    let sweep = &c.stiffness_sweep.youngs_moduli_mpa;
     let mut inputs: Vec<(String, &str, f64, &str)> = vec![
         (
             "ch4.input.thin_variant.mid_thickness_mm".into(),
             "mm",
-            i.thin_variant.mid_thickness_mm,
+            c.thin_variant.mid_thickness_mm,
             "mid-length thickness of the ~13 mm variant (§4.3.2)",
         ),
         (
@@ -693,49 +548,49 @@ pub fn quantities(r: &Results) -> Registry {
         (
             "ch4.input.us.probe_length_mm".into(),
             "mm",
-            i.ultrasound.probe_length_mm,
+            i.probe.length_mm,
             "§4.3.5",
         ),
         (
             "ch4.input.us.probe_width_mm".into(),
             "mm",
-            i.ultrasound.probe_width_mm,
+            i.probe.width_mm,
             "§4.3.5",
         ),
         (
             "ch4.input.us.probe_position_pct".into(),
             "%",
-            i.ultrasound.probe_position_pct,
+            i.probe.position_pct,
             "§4.3.1",
         ),
         (
             "ch4.input.us.min_r_squared".into(),
             "1",
-            i.ultrasound.min_r_squared,
+            i.probe.min_r_squared,
             "§4.3.5",
         ),
         (
             "ch4.input.us.centroid_x_mm".into(),
             "mm",
-            i.ultrasound.centroid[0],
+            c.ultrasound.centroid[0],
             "§4.4.3",
         ),
         (
             "ch4.input.us.centroid_z_mm".into(),
             "mm",
-            i.ultrasound.centroid[1],
+            c.ultrasound.centroid[1],
             "§4.4.3",
         ),
         (
             "ch4.input.us.optimal_x_mm".into(),
             "mm",
-            i.ultrasound.optimal[0],
+            c.ultrasound.optimal[0],
             "§4.4.3",
         ),
         (
             "ch4.input.us.optimal_z_mm".into(),
             "mm",
-            i.ultrasound.optimal[1],
+            c.ultrasound.optimal[1],
             "§4.4.3",
         ),
         (
@@ -812,12 +667,12 @@ pub fn quantities(r: &Results) -> Registry {
     }
     add_geometry(&mut q, "ch4.geometry", &r.main);
     add_geometry(&mut q, "ch4.thin.geometry", &r.thin);
-    add_run(&mut q, "ch4.tracts", &r.described, i);
+    add_run(&mut q, "ch4.tracts", &r.model.relaxed, i);
     add_run(&mut q, "ch4.zones", &r.zones, i);
     add_run(&mut q, "ch4.fine", &r.described_fine, i);
     add_run(&mut q, "ch4.thin", &r.thin_run, i);
     add_run(&mut q, "ch4.thin_zones", &r.thin_zones, i);
-    let m = &r.described.full_mesh;
+    let m = &r.model.relaxed.full_mesh;
     q.add(
         "ch4.mesh.nodes",
         "nodes",
@@ -872,7 +727,7 @@ pub fn quantities(r: &Results) -> Registry {
         ex,
     );
     // The relaxed architecture as the text reports it (§4.4.1-4.4.2), from the as-described run.
-    let (all, phys) = split(&r.described, i);
+    let (all, phys) = split(&r.model.relaxed, i);
     let sv = Tolerance {
         rtol: 1e-6,
         atol: 1e-6,
@@ -921,7 +776,7 @@ pub fn quantities(r: &Results) -> Registry {
         "its SD",
         sv,
     );
-    let fe = &r.fe;
+    let fe = &r.model.fe;
     q.add(
         "ch4.fe.nodes",
         "nodes",
@@ -968,7 +823,10 @@ fn add_contracted(q: &mut Registry, r: &Results) {
         rtol: 1e-6,
         atol: 1e-6,
     };
-    for (name, tracts) in [("contracted", &r.fe.half), ("contracted_full", &r.fe.full)] {
+    for (name, tracts) in [
+        ("contracted", &r.model.fe.half),
+        ("contracted_full", &r.model.fe.full),
+    ] {
         if tracts.is_empty() {
             continue;
         }
@@ -997,7 +855,7 @@ fn add_contracted(q: &mut Registry, r: &Results) {
     }
 }
 
-fn add_us(q: &mut Registry, prefix: &str, placements: &[us::Placement]) {
+fn add_us(q: &mut Registry, prefix: &str, placements: &[Placement]) {
     let sv = Tolerance {
         rtol: 1e-6,
         atol: 1e-6,
@@ -1193,7 +1051,7 @@ fn tables(r: &TableContext) -> Vec<Table> {
         ],
     );
     geo.command = COMMAND.into();
-    geo.inputs = vec![INPUTS.into()];
+    geo.inputs = vec![INPUTS.into(), MODEL_INPUTS.into()];
 
     let mut mesh = Table::new("ch4.mesh", "The meshes", "Structured mapped hexahedra split into six tetrahedra; muscle and aponeuroses share the interface nodes.", &["mesh", "nodes", "tetrahedra"]);
     mesh.row(
@@ -1211,7 +1069,7 @@ fn tables(r: &TableContext) -> Vec<Table> {
         ],
     );
     mesh.command = COMMAND.into();
-    mesh.inputs = vec![INPUTS.into()];
+    mesh.inputs = vec![INPUTS.into(), MODEL_INPUTS.into()];
 
     let mut tr = Table::new(
         "ch4.tracts",
@@ -1310,7 +1168,7 @@ fn tables(r: &TableContext) -> Vec<Table> {
         2,
     );
     tr.command = COMMAND.into();
-    tr.inputs = vec![INPUTS.into()];
+    tr.inputs = vec![INPUTS.into(), MODEL_INPUTS.into()];
     let mut t43 = Table::new(
         "ch4.table4_3",
         "Table 4.3: simulated ultrasound at the centroid [0,0] and the optimal location [15,5]",
@@ -1366,7 +1224,7 @@ fn tables(r: &TableContext) -> Vec<Table> {
         t43.row(label, cells);
     }
     t43.command = COMMAND.into();
-    t43.inputs = vec![INPUTS.into()];
+    t43.inputs = vec![INPUTS.into(), MODEL_INPUTS.into()];
 
     let mut fe = Table::new("ch4.fe", "FE contraction (§4.3.3)", "HEX8 three-field elements on the main mesh, Table 4.2 B materials, activation and MTJ displacement ramped together over t ∈ [0, 1].", &["quantity", "value"]);
     fe.row("nodes", vec![Cell::value("ch4.fe.nodes", 0)])
@@ -1385,7 +1243,7 @@ fn tables(r: &TableContext) -> Vec<Table> {
             vec![Cell::graded("ch4.s4_4_1.pa.contracted_deg")],
         );
     fe.command = COMMAND.into();
-    fe.inputs = vec![INPUTS.into()];
+    fe.inputs = vec![INPUTS.into(), MODEL_INPUTS.into()];
     vec![geo, mesh, tr, t43, fe]
 }
 
@@ -1394,19 +1252,23 @@ fn run(ctx: &Context) -> Result<ChapterReport, ChapterError> {
         inputs,
         published,
         narrative,
-        hashes,
+        mut hashes,
     } = ChapterFiles::<Inputs>::load(ctx, ENTRY.folder)?;
+    let model = MgModel::build(ctx)?;
+    hashes.push(model.input_hash.clone());
+    let mi = &model.inputs;
     let mut settings = serde_json::json!({
-        "mesh": inputs.mesh,
-        "fibres": inputs.fibres,
-        "tracts": inputs.tracts,
+        "mesh": mi.mesh,
+        "fibres": mi.fibres,
+        "tracts": mi.tracts,
+        "fe": mi.fe,
         "laplace": {"method": "Jacobi-preconditioned conjugate gradients"},
     });
-    let results = compute(ctx, inputs)?;
+    let results = compute(ctx, inputs, model)?;
     settings["laplace"]["iterations_described"] =
-        serde_json::json!(results.described.laplace_iterations);
+        serde_json::json!(results.model.relaxed.laplace_iterations);
     settings["laplace"]["iterations_zones"] = serde_json::json!(results.zones.laplace_iterations);
-    settings["incomplete_tracts_described"] = serde_json::json!(results.described.incomplete);
+    settings["incomplete_tracts_described"] = serde_json::json!(results.model.relaxed.incomplete);
     settings["incomplete_tracts_zones"] = serde_json::json!(results.zones.incomplete);
     let registry = quantities(&results);
     let figures = figures::all(&results)?;

@@ -14,15 +14,22 @@
 //!   must-point curve lands steps on t = 0.5 and t = 1.
 //! - Deformed fascicles: every tract point `X` is located in its reference element (natural
 //!   coordinates ξ) and carried to `X + Σ N_a(ξ) u_a` (`crate::fem::locate`).
+//! - Deformed 3D pennation (definition iii, §4.3.4): at each end `X` of a tract, with the reference
+//!   outward normal `N` of the aponeurosis face there and two unit tangents `T1 ⊥ N`, `T2 = N × T1`,
+//!   the points `X`, `X + εT1`, `X + εT2` (ε = 0.5 mm) are carried like tract points to `x0, x1,
+//!   x2`; the deformed normal is `n = (x1 − x0) × (x2 − x0)` (the surface patch moves with the
+//!   material, so `n ∥ F⁻ᵀN` to first order in ε) and the angle is that of the deformed end tangent
+//!   to the plane of `n`.
 
 use super::inputs::Fe;
-use super::model::{fibre_field, resolution, RunError, RunResult, RunSpec};
+use super::relaxed::{fibre_field, resolution, RunError, RunResult, RunSpec};
 use crate::fem::locate::PointLocator;
 use crate::fem::{
     solve, DevMaterial, ElementBlock, ElementKind, FemError, FiberExpPow, FixedBc, LoadCurve,
     Material, Model, MuscleParams, Param, PrescribedBc,
 };
 use crate::geometry::mg::{Region, SurfaceLabel};
+use crate::ultrasound::{angle_to_plane, end_tangent, FascicleEnd};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeSet;
@@ -60,6 +67,45 @@ pub struct FeResult {
     /// Deformed muscle-interface vertices (superficial, deep) at the evaluation activation.
     pub half_superficial: Vec<[f64; 3]>,
     pub half_deep: Vec<[f64; 3]>,
+    /// Deformed pennation (definition iii, degrees) of each complete tract at the evaluation
+    /// activation and at t = 1 (`None` where an end angle could not be formed).
+    pub half_pa_deg: Vec<Option<f64>>,
+    pub full_pa_deg: Vec<Option<f64>>,
+}
+
+/// Offset of the surface patch carried to form the deformed normal, mm.
+const PATCH_MM: f64 = 0.5;
+
+/// The reference patch `[X, X + εT1, X + εT2]` at a tract end with outward normal `n`.
+pub fn patch(x: Vector3<f64>, n: Vector3<f64>) -> [Vector3<f64>; 3] {
+    let helper = if n.x.abs() < 0.9 {
+        Vector3::x()
+    } else {
+        Vector3::y()
+    };
+    let t1 = n.cross(&helper).normalize();
+    let t2 = n.cross(&t1);
+    [x, x + PATCH_MM * t1, x + PATCH_MM * t2]
+}
+
+/// The angle (degrees) of the end tangent of `tract` at `end` to the plane through the carried
+/// `patch`.
+pub fn deformed_end_angle(
+    tract: &[Vector3<f64>],
+    end: FascicleEnd,
+    patch: &[Vector3<f64>],
+) -> Option<f64> {
+    let normal = (patch[1] - patch[0]).cross(&(patch[2] - patch[0]));
+    let t = end_tangent(tract, end).ok()?;
+    angle_to_plane(&t, &normal).ok().map(f64::to_degrees)
+}
+
+/// Definition iii (the mean of the two end angles, either alone if one is missing).
+fn mean_angle(deep: Option<f64>, superficial: Option<f64>) -> Option<f64> {
+    match (deep, superficial) {
+        (Some(a), Some(b)) => Some(0.5 * (a + b)),
+        (a, b) => a.or(b),
+    }
 }
 
 fn v3(p: &Vector3<f64>) -> [f64; 3] {
@@ -69,6 +115,8 @@ fn v3(p: &Vector3<f64>) -> [f64; 3] {
 /// The FE model with the reference vertices of the superficial and deep muscle interfaces.
 pub struct Built {
     pub model: Model,
+    /// The relaxed model's fibre field (its surface normals give the pennation patches).
+    pub field: super::relaxed::Field,
     pub superficial: Vec<Vector3<f64>>,
     pub deep: Vec<Vector3<f64>>,
     /// Muscle elements whose centroid was not located in the fibre field.
@@ -215,6 +263,7 @@ pub fn build(spec: &FeSpec) -> Result<Built, RunError> {
     let deep = solid.labelled_points(grid, SurfaceLabel::DeepInterface);
     Ok(Built {
         model,
+        field,
         superficial: sup,
         deep,
         fibre_fallbacks: fallbacks,
@@ -226,6 +275,7 @@ pub fn build(spec: &FeSpec) -> Result<Built, RunError> {
 pub fn run(spec: &FeSpec, relaxed: &RunResult) -> Result<FeResult, RunError> {
     let Built {
         model,
+        field,
         superficial: sup,
         deep,
         fibre_fallbacks,
@@ -247,6 +297,25 @@ pub fn run(spec: &FeSpec, relaxed: &RunResult) -> Result<FeResult, RunError> {
         })
         .collect();
     let tract_locs: Vec<_> = tracts.iter().map(|t| locate_all(t)).collect();
+    // Reference patches at the origin (first point, superficial) and insertion (last point,
+    // deep) ends, `None` where no surface face is found there.
+    let origin = SurfaceLabel::SuperficialInterface.id();
+    let insertion = SurfaceLabel::DeepInterface.id();
+    let end_patch =
+        |x: Vector3<f64>, label: u32| field.field.surface_normal_at(x, label).map(|n| patch(x, n));
+    let patches: Vec<[Option<[Vector3<f64>; 3]>; 2]> = tracts
+        .iter()
+        .map(|t| {
+            [
+                t.first().and_then(|&x| end_patch(x, origin)),
+                t.last().and_then(|&x| end_patch(x, insertion)),
+            ]
+        })
+        .collect();
+    let patch_locs: Vec<[Option<Vec<_>>; 2]> = patches
+        .iter()
+        .map(|[a, b]| [a.map(|p| locate_all(&p)), b.map(|p| locate_all(&p))])
+        .collect();
     let sup_locs = locate_all(&sup);
     let deep_locs = locate_all(&deep);
     let unlocated_points = tract_locs.iter().flatten().filter(|l| l.is_none()).count();
@@ -264,6 +333,8 @@ pub fn run(spec: &FeSpec, relaxed: &RunResult) -> Result<FeResult, RunError> {
         full: Vec::new(),
         half_superficial: Vec::new(),
         half_deep: Vec::new(),
+        half_pa_deg: Vec::new(),
+        full_pa_deg: Vec::new(),
     };
     let carry = |pts: &[Vector3<f64>],
                  locs: &[Option<crate::fem::locate::Location>],
@@ -279,8 +350,32 @@ pub fn run(spec: &FeSpec, relaxed: &RunResult) -> Result<FeResult, RunError> {
             })
             .collect::<Vec<[f64; 3]>>()
     };
+    let pennation = |deformed: &[Vec<[f64; 3]>], step: &crate::fem::StepResult| {
+        deformed
+            .iter()
+            .zip(patches.iter().zip(&patch_locs))
+            .map(|(t, (p, l))| {
+                let t: Vec<Vector3<f64>> =
+                    t.iter().map(|q| Vector3::new(q[0], q[1], q[2])).collect();
+                let angle = |k: usize, end: FascicleEnd| {
+                    let (p, l) = (p[k].as_ref()?, l[k].as_ref()?);
+                    if l.iter().any(|l| l.is_none()) {
+                        return None;
+                    }
+                    let carried: Vec<Vector3<f64>> = carry(p, l, step)
+                        .iter()
+                        .map(|q| Vector3::new(q[0], q[1], q[2]))
+                        .collect();
+                    deformed_end_angle(&t, end, &carried)
+                };
+                mean_angle(angle(1, FascicleEnd::Last), angle(0, FascicleEnd::First))
+            })
+            .collect::<Vec<_>>()
+    };
     let mut half = Vec::new();
     let mut full = Vec::new();
+    let mut half_pa = Vec::new();
+    let mut full_pa = Vec::new();
     let mut half_sup = Vec::new();
     let mut half_deep = Vec::new();
     let mut reached = 0.0;
@@ -295,6 +390,7 @@ pub fn run(spec: &FeSpec, relaxed: &RunResult) -> Result<FeResult, RunError> {
                 .collect();
             half_sup = carry(&sup, &sup_locs, step);
             half_deep = carry(&deep, &deep_locs, step);
+            half_pa = pennation(&half, step);
         }
         if at(1.0) {
             full = tracts
@@ -302,6 +398,7 @@ pub fn run(spec: &FeSpec, relaxed: &RunResult) -> Result<FeResult, RunError> {
                 .zip(&tract_locs)
                 .map(|(t, l)| carry(t, l, step))
                 .collect();
+            full_pa = pennation(&full, step);
         }
     });
     out.reached_time = reached;
@@ -329,5 +426,7 @@ pub fn run(spec: &FeSpec, relaxed: &RunResult) -> Result<FeResult, RunError> {
     out.full = full;
     out.half_superficial = half_sup;
     out.half_deep = half_deep;
+    out.half_pa_deg = half_pa;
+    out.full_pa_deg = full_pa;
     Ok(out)
 }

@@ -1,0 +1,178 @@
+//! The MG model shared by chapters 4, 5 and 6 (§4.3.2-4.3.5): the MRI-style reconstruction
+//! (`crate::geometry::mg`), its mesh, Laplace fibre field and tracts (`relaxed`), the FE
+//! contraction with the deformed fascicles (`contraction`), the measured geometry (`measure`) and
+//! the simulated ultrasound of both states (`imaging`). Its inputs are one file,
+//! `chapters/mg_model/inputs.toml` (`inputs::ModelInputs`), so every chapter sees the same model;
+//! [`MgModel::build`] builds it through the step cache (steps `mg/relaxed` and `mg/contraction`),
+//! so within a run and across runs each expensive step is computed once.
+
+pub mod contraction;
+pub mod imaging;
+pub mod inputs;
+pub mod measure;
+pub mod relaxed;
+
+use crate::chapter::{ChapterError, Context};
+use crate::geometry::mg::{MgSolid, Region, SurfaceLabel};
+use contraction::FeResult;
+pub use inputs::ModelInputs;
+use nalgebra::Vector3;
+use relaxed::RunResult;
+
+/// One deformed state of the model.
+#[derive(Debug, Clone)]
+pub struct State {
+    /// The complete tracts, deformed (same order and point count as the relaxed ones).
+    pub fascicles: Vec<Vec<Vector3<f64>>>,
+    /// Deformed muscle-interface vertices, superficial and deep.
+    pub superficial: Vec<Vector3<f64>>,
+    pub deep: Vec<Vector3<f64>>,
+    /// 3D pennation (definition iii) of each fascicle, degrees (90° where no angle was formed).
+    pub pa_deg: Vec<f64>,
+}
+
+/// The built model: relaxed tracts, contraction, and the geometry the probe sees.
+pub struct MgModel {
+    pub inputs: ModelInputs,
+    /// `chapters/mg_model/inputs.toml` and its SHA-256, for the manifest.
+    pub input_hash: (String, String),
+    pub solid: MgSolid,
+    /// The as-described relaxed run (polylines kept).
+    pub relaxed: RunResult,
+    pub fe: FeResult,
+    /// The relaxed complete tracts as points, and their 3D pennation (definition iii, degrees;
+    /// 90° where no angle was formed).
+    pub relaxed_fascicles: Vec<Vec<Vector3<f64>>>,
+    pub relaxed_pa_deg: Vec<f64>,
+    /// Relaxed muscle-interface vertices.
+    pub superficial: Vec<Vector3<f64>>,
+    pub deep: Vec<Vector3<f64>>,
+    /// The probe's reference point: the middle of the full mesh's bounding box.
+    pub reference: Vector3<f64>,
+    /// The contracted state at the evaluation activation, and at full activation, when the FE
+    /// reached them.
+    pub contracted: Option<State>,
+    pub full: Option<State>,
+}
+
+fn points(p: &[[f64; 3]]) -> Vec<Vector3<f64>> {
+    p.iter().map(|q| Vector3::new(q[0], q[1], q[2])).collect()
+}
+
+fn angles(a: &[Option<f64>]) -> Vec<f64> {
+    a.iter().map(|a| a.unwrap_or(90.0)).collect()
+}
+
+/// An input error in the model's file, naming `key`.
+pub fn input_error(ctx: &Context, key: &str, expected: impl Into<String>) -> ChapterError {
+    ChapterError::Input(crate::inputs::InputError::new(
+        &ctx.chapter_dir(inputs::FOLDER).join("inputs.toml"),
+        key,
+        expected,
+    ))
+}
+
+/// The relaxed run of `spec` through the cache (a geometry that cannot be built is an input
+/// error of `[geometry]`).
+pub fn cached_run(
+    ctx: &Context,
+    step: &str,
+    spec: &relaxed::RunSpec,
+) -> Result<RunResult, ChapterError> {
+    ctx.cache
+        .get_or_compute(step, spec, || relaxed::run(spec))
+        .map_err(|e| match e {
+            relaxed::RunError::Solid(s) => {
+                input_error(ctx, "geometry", format!("a buildable solid ({step}): {s}"))
+            }
+            other => ChapterError::compute(step, other),
+        })
+}
+
+/// The FE contraction of `spec` (whose relaxed run is `relaxed`) through the cache.
+pub fn cached_contraction(
+    ctx: &Context,
+    step: &str,
+    spec: &contraction::FeSpec,
+    relaxed: &RunResult,
+) -> Result<FeResult, ChapterError> {
+    ctx.cache
+        .get_or_compute(step, spec, || contraction::run(spec, relaxed))
+        .map_err(|e| ChapterError::compute(step, e))
+}
+
+impl MgModel {
+    /// Loads `chapters/mg_model/inputs.toml` and builds the model (cached steps).
+    pub fn build(ctx: &Context) -> Result<MgModel, ChapterError> {
+        let (inputs, input_hash) = ModelInputs::load(ctx)?;
+        MgModel::from_inputs(ctx, inputs, input_hash)
+    }
+
+    /// Builds the model of `inputs` (cached steps).
+    pub fn from_inputs(
+        ctx: &Context,
+        inputs: ModelInputs,
+        input_hash: (String, String),
+    ) -> Result<MgModel, ChapterError> {
+        let solid = MgSolid::new(&inputs.geometry)
+            .map_err(|e| input_error(ctx, "geometry", format!("a buildable solid: {e}")))?;
+        ctx.say("  the MG model: mesh, fibre field and tracts (as described)");
+        let spec = inputs.described();
+        let relaxed = cached_run(ctx, "mg/relaxed", &spec)?;
+        ctx.say("  the MG model: FE contraction (§4.3.3)");
+        let fe_spec = inputs.fe_spec(inputs.fe.aponeurosis.youngs_modulus_mpa);
+        let fe = cached_contraction(ctx, "mg/contraction", &fe_spec, &relaxed)?;
+        let mesh = solid.mesh(
+            relaxed::resolution(&spec),
+            &[Region::Muscle, Region::SuperficialApo, Region::DeepApo],
+        );
+        let superficial = solid.labelled_points(&mesh.grid, SurfaceLabel::SuperficialInterface);
+        let deep = solid.labelled_points(&mesh.grid, SurfaceLabel::DeepInterface);
+        let reference = crate::ultrasound::reference_point(&mesh.hex.nodes)
+            .ok_or_else(|| ChapterError::compute("mg/reference", "an empty or non-finite mesh"))?;
+        let relaxed_fascicles: Vec<Vec<Vector3<f64>>> =
+            relaxed.complete.iter().map(|t| points(&t.points)).collect();
+        let relaxed_pa_deg = relaxed
+            .complete
+            .iter()
+            .map(|t| t.pa_mean_deg().unwrap_or(90.0))
+            .collect();
+        let n = relaxed_fascicles.len();
+        let state = |f: &[Vec<[f64; 3]>], s: &[[f64; 3]], d: &[[f64; 3]], pa: &[Option<f64>]| {
+            (f.len() == n && s.len() == superficial.len() && d.len() == deep.len()).then(|| State {
+                fascicles: f.iter().map(|t| points(t)).collect(),
+                superficial: points(s),
+                deep: points(d),
+                pa_deg: angles(pa),
+            })
+        };
+        let contracted = state(
+            &fe.half,
+            &fe.half_superficial,
+            &fe.half_deep,
+            &fe.half_pa_deg,
+        );
+        // The interface vertices are recorded at the evaluation activation only; at t = 1 the
+        // fascicles and their pennation are what the chapters use.
+        let full = (fe.full.len() == n).then(|| State {
+            fascicles: fe.full.iter().map(|t| points(t)).collect(),
+            superficial: Vec::new(),
+            deep: Vec::new(),
+            pa_deg: angles(&fe.full_pa_deg),
+        });
+        Ok(MgModel {
+            inputs,
+            input_hash,
+            solid,
+            relaxed,
+            fe,
+            relaxed_fascicles,
+            relaxed_pa_deg,
+            superficial,
+            deep,
+            reference,
+            contracted,
+            full,
+        })
+    }
+}
