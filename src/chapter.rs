@@ -24,6 +24,9 @@ pub struct ChapterReport {
     pub inputs: Vec<(String, String)>,
     /// Solver and mesh settings, for the manifest.
     pub settings: serde_json::Value,
+    /// Data files for other tools (FE input, VTK, STL, per-fascicle CSV), by file name; written to
+    /// `exports/<chapter id>/`.
+    pub exports: Vec<(String, Vec<u8>)>,
 }
 
 /// The shared state of a build that chapters use.

@@ -195,3 +195,39 @@ fn the_relaxed_model_keeps_its_invariants() {
         }
     }
 }
+
+/// The location scan's grid, z-scores and tie-breaking are exact on hand-made values.
+#[test]
+fn the_scan_scores_and_picks_deterministically() {
+    use fascicle::chapters::ch4_fe_ultrasound::scan::{best, grid, score, LocationScore};
+    let g = grid([-10.0, 10.0], [0.0, 20.0], 10.0, 10.0);
+    assert_eq!(g.len(), 9);
+    assert_eq!(g[0], [-10.0, 0.0]);
+    assert_eq!(g[1], [-10.0, 10.0]);
+    assert_eq!(g[8], [10.0, 20.0]);
+    let data = inputs().us_data;
+    // FL one SD above, PA two SDs below, changes missing.
+    let v = [Some(62.34 + 1.97), Some(14.0 - 2.0 * 1.22), None, None];
+    let (available, within, distance) = score(&v, &data, 1.0);
+    assert_eq!((available, within), (2, 1));
+    assert!((distance - 5f64.sqrt()).abs() < 1e-12);
+    let s = |x: f64, within: usize, distance: f64| LocationScore {
+        offset_mm: [x, 0.0],
+        imaged: true,
+        n_in_fov: 1,
+        fl_mm: Some(1.0),
+        pa_deg: Some(1.0),
+        dfl_mm: None,
+        dpa_deg: None,
+        available: 2,
+        within,
+        distance,
+    };
+    let scores = vec![
+        s(0.0, 1, 3.0),
+        s(5.0, 2, 4.0),
+        s(10.0, 2, 4.0),
+        s(15.0, 2, 5.0),
+    ];
+    assert_eq!(best(&scores).unwrap().offset_mm, [5.0, 0.0]);
+}

@@ -144,3 +144,15 @@ fn seeds_and_zones_on_a_box_are_exact() {
     assert!(zs(sup) > zs(SUPERFICIAL_SLIP));
     assert!(zs(deep) < zs(DEEP_SLIP));
 }
+
+/// The legacy-VTK tract file lists every point once and every tract as one polyline.
+#[test]
+fn the_tract_export_is_well_formed() {
+    let t = vec![
+        vec![Vector3::zeros(), Vector3::x()],
+        vec![Vector3::y(), Vector3::z(), Vector3::new(1.0, 1.0, 1.0)],
+    ];
+    let s = fascicle::mg_model::export::tracts_vtk("t", &t);
+    assert!(s.contains("POINTS 5 double\n"));
+    assert!(s.contains("LINES 2 7\n2 0 1\n3 2 3 4\n"));
+}

@@ -895,6 +895,7 @@ fn run(ctx: &Context) -> Result<ChapterReport, ChapterError> {
         narrative_template: narrative,
         inputs: hashes,
         settings,
+        exports: Vec::new(),
     })
 }
 

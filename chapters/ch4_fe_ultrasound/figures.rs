@@ -43,7 +43,139 @@ pub fn all(r: &Results) -> Result<Vec<Figure>, ChapterError> {
         )?,
         distribution(r, false)?,
         distribution(r, true)?,
+        image(r, 0, false)?,
+        image(r, 0, true)?,
+        image(r, 1, false)?,
+        image(r, 1, true)?,
+        scan_map(r)?,
     ])
+}
+
+/// Figures 4.8 (centroid, placement 0) and 4.9 ([15, 5], placement 1): the simulated image,
+/// relaxed or contracted, with the ≥ 75 % present fascicles marked.
+fn image(r: &Results, placement: usize, contracted: bool) -> Result<Figure, ChapterError> {
+    let p = &r.us[placement];
+    let (state, records, label) = if contracted {
+        (
+            &p.pair.contracted,
+            &p.table.contracted_records,
+            "contracted (50 %)",
+        )
+    } else {
+        (&p.pair.relaxed, &p.table.relaxed_records, "relaxed")
+    };
+    let marked: Vec<usize> = records.iter().filter(|f| f.present).map(|f| f.id).collect();
+    let [x, z] = p.probe.offset_mm;
+    let fig = if placement == 0 { "4.8" } else { "4.9" };
+    let standin = contracted && !p.contracted;
+    let title = format!(
+        "Figure {fig} (reproduced): simulated image at [{x}, {z}], {label}{}",
+        if standin {
+            " — FE not reached: relaxed shown"
+        } else {
+            ""
+        }
+    );
+    let (chart, csv) = crate::ultrasound::drawing::draw_image(&title, &p.pair, state, &marked);
+    let id = format!(
+        "ch4_fig{}_image_{}_{}",
+        if placement == 0 { "4_8" } else { "4_9" },
+        if placement == 0 {
+            "centroid"
+        } else {
+            "optimal"
+        },
+        if contracted { "contracted" } else { "relaxed" }
+    );
+    Ok(figure(
+        &chart,
+        &id,
+        &format!("The 2D curved fascicles (blue) and their linearized lines (orange; red: ≥ 75 % present and physiological) between the fitted aponeurosis lines, in the 60 mm FOV; {} fascicles in the FOV.", state.fascicles.iter().filter(|f| f.fraction_in_fov > 0.0).count()),
+        csv,
+        false,
+        COMMAND,
+        &[INPUTS],
+    )?)
+}
+
+/// Beyond the text: the location scan as a map of quantities within 1 SD of Table 4.1 (colour),
+/// with the centroid, [15, 5] and the best location marked.
+fn scan_map(r: &Results) -> Result<Figure, ChapterError> {
+    let (mut x0, mut x1, mut z0, mut z1) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    for s in &r.scan {
+        x0 = x0.min(s.offset_mm[0]);
+        x1 = x1.max(s.offset_mm[0]);
+        z0 = z0.min(s.offset_mm[1]);
+        z1 = z1.max(s.offset_mm[1]);
+    }
+    let ls = &r.inputs.location_scan;
+    let (hx, hz) = (0.5 * ls.step_x_mm, 0.5 * ls.step_z_mm);
+    let mut chart = Chart::new(
+        "Probe locations scored against Table 4.1 (beyond the text)",
+        "x, mediolateral offset (mm)",
+        "z, proximodistal offset (mm)",
+        (x0 - hx - 5.0, x1 + hx + 5.0),
+        (z0 - hz - 5.0, z1 + hz + 5.0),
+    );
+    chart.colorbar = Some(Colorbar {
+        min: 0.0,
+        max: 4.0,
+        label: "quantities within 1 SD".into(),
+    });
+    let mut csv =
+        String::from("x_mm,z_mm,imaged,n_in_fov,fl_mm,pa_deg,dfl_mm,dpa_deg,within,distance\n");
+    let opt = |v: Option<f64>| v.map(|v| format!("{v:.4}")).unwrap_or_default();
+    for s in &r.scan {
+        let [x, z] = s.offset_mm;
+        let _ = writeln!(
+            csv,
+            "{x},{z},{},{},{},{},{},{},{},{:.4}",
+            s.imaged,
+            s.n_in_fov,
+            opt(s.fl_mm),
+            opt(s.pa_deg),
+            opt(s.dfl_mm),
+            opt(s.dpa_deg),
+            s.within,
+            s.distance
+        );
+        chart.marks.push(Mark::Rect {
+            from: (x - hx, z - hz),
+            to: (x + hx, z + hz),
+            color: if s.imaged && s.available > 0 {
+                colormap(s.within as f64 / 4.0)
+            } else {
+                (230, 230, 230)
+            },
+            filled: true,
+        });
+    }
+    let mut mark = |at: [f64; 2], text: &str, color: Rgb| {
+        chart.marks.push(Mark::Points {
+            points: vec![(at[0], at[1])],
+            color,
+            size: 5,
+        });
+        chart.marks.push(Mark::Text {
+            at: (at[0] + 2.0, at[1] + 2.0),
+            text: text.into(),
+            color,
+        });
+    };
+    mark(r.inputs.ultrasound.centroid, "[0,0]", BLUE);
+    mark(r.inputs.ultrasound.optimal, "[15,5]", RED);
+    if let Some(b) = super::scan::best(&r.scan) {
+        mark(b.offset_mm, "best", (0, 0, 0));
+    }
+    Ok(figure(
+        &chart,
+        "ch4_scan_locations",
+        "Each cell is one probe location (offset of the probe centre from the centroid); colour: how many of relaxed FL, relaxed PA, ΔFL, ΔPA (linearized, all fascicles in the FOV) are within 1 SD of Table 4.1 (grey: no image). While the FE contraction is missing only the two relaxed quantities count.",
+        csv,
+        false,
+        COMMAND,
+        &[INPUTS],
+    )?)
 }
 
 /// Every `stride`-th complete tract, projected on the sagittal (z, y) or frontal (x, z) plane,

@@ -13,6 +13,43 @@ pub struct Inputs {
     pub stiffness_sweep: StiffnessSweep,
     pub ultrasound: Ultrasound,
     pub us_data: UsData,
+    pub location_scan: LocationScan,
+}
+
+/// Beyond the text: the grid of probe offsets scanned against Table 4.1 (`scan.rs`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LocationScan {
+    pub x_mm: [f64; 2],
+    pub z_mm: [f64; 2],
+    pub step_x_mm: f64,
+    pub step_z_mm: f64,
+}
+
+impl Validate for LocationScan {
+    fn validate(&self, p: &str) -> Result<(), Check> {
+        positive(p, "step_x_mm", self.step_x_mm)?;
+        positive(p, "step_z_mm", self.step_z_mm)?;
+        for (key, r) in [("x_mm", self.x_mm), ("z_mm", self.z_mm)] {
+            if !(r[0].is_finite() && r[1].is_finite() && r[0] <= r[1]) {
+                return Err(Check::fail(
+                    p,
+                    key,
+                    format!("[low, high] with low ≤ high, got {r:?}"),
+                ));
+            }
+        }
+        let n = ((self.x_mm[1] - self.x_mm[0]) / self.step_x_mm + 1.0)
+            * ((self.z_mm[1] - self.z_mm[0]) / self.step_z_mm + 1.0);
+        if n > 5000.0 {
+            return Err(Check::fail(
+                p,
+                "step_x_mm",
+                format!("at most 5000 locations, got about {}", n.round()),
+            ));
+        }
+        Ok(())
+    }
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -101,6 +138,7 @@ impl Validate for UsData {
 impl Validate for Inputs {
     fn validate(&self, _: &str) -> Result<(), Check> {
         self.thin_variant.validate("thin_variant")?;
+        self.location_scan.validate("location_scan")?;
         self.stiffness_sweep.validate("stiffness_sweep")?;
         self.ultrasound.validate("ultrasound")?;
         self.us_data.validate("us_data")

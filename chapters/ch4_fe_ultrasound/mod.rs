@@ -18,6 +18,9 @@
 
 mod figures;
 pub mod inputs;
+pub mod scan;
+pub mod stiffness;
+mod validation;
 
 use crate::chapter::{ChapterEntry, ChapterError, ChapterFiles, ChapterReport, Context};
 use crate::geometry::mg::{MgParams, MgSolid, PartDimensions};
@@ -62,6 +65,30 @@ fn contents() -> Vec<(&'static str, &'static str)> {
             "figure ch4_fig4_6_distributions",
             "relaxed fascicle length and pennation distributions",
         ),
+        (
+            "table ch4.table4_3",
+            "Table 4.3: simulated ultrasound at the centroid and [15, 5]",
+        ),
+        (
+            "table ch4.table4_1",
+            "Table 4.1 against the model at the centroid, [15, 5] and the best scanned location",
+        ),
+        (
+            "table ch4.stiffness",
+            "aponeurosis stiffness sweep and fascicle strain (Figure 4.11)",
+        ),
+        (
+            "figure ch4_fig4_8_image_*, ch4_fig4_9_image_*",
+            "simulated images at the centroid and [15, 5], relaxed and contracted",
+        ),
+        (
+            "figure ch4_scan_locations",
+            "probe locations scored against Table 4.1 (beyond the text)",
+        ),
+        (
+            "exports/ch4/",
+            "mg_model.feb, VTK (mesh, fibres, tracts), STL surfaces, per-fascicle CSV per probe",
+        ),
     ]
 }
 
@@ -82,6 +109,10 @@ pub struct Results {
     pub thin_zones: RunResult,
     /// The simulated ultrasound at the centroid and the optimal location.
     pub us: Vec<Placement>,
+    /// Beyond the text: every location of the scan, scored against Table 4.1.
+    pub scan: Vec<scan::LocationScore>,
+    /// The aponeurosis stiffness sweep (§4.3.7); empty when the base contraction is missing.
+    pub stiffness: Vec<stiffness::SweepPoint>,
 }
 
 fn solid(ctx: &Context, params: &MgParams) -> Result<MgSolid, ChapterError> {
@@ -131,6 +162,23 @@ pub fn compute(ctx: &Context, inputs: Inputs, model: MgModel) -> Result<Results,
             &model.imaging_options(),
         )
         .map_err(|e| ChapterError::compute("ch4/ultrasound", e))?;
+    ctx.say("  scan of probe locations against Table 4.1 (beyond the text)");
+    let ls = &inputs.location_scan;
+    let offsets = scan::grid(ls.x_mm, ls.z_mm, ls.step_x_mm, ls.step_z_mm);
+    let scan = scan::scan(
+        &model,
+        &offsets,
+        &model.imaging_options(),
+        &inputs.us_data,
+        mi.filters.sd_criterion,
+    );
+    ctx.say("  aponeurosis stiffness sweep (§4.3.7)");
+    let stiffness = stiffness::sweep(
+        ctx,
+        &model,
+        &us[1],
+        &inputs.stiffness_sweep.youngs_moduli_mpa,
+    )?;
     Ok(Results {
         inputs,
         model,
@@ -141,6 +189,8 @@ pub fn compute(ctx: &Context, inputs: Inputs, model: MgModel) -> Result<Results,
         thin_run,
         thin_zones,
         us,
+        scan,
+        stiffness,
     })
 }
 
@@ -814,6 +864,8 @@ pub fn quantities(r: &Results) -> Registry {
     );
     add_contracted(&mut q, r);
     add_us(&mut q, "ch4.us", &r.us);
+    validation::add_quantities(&mut q, r);
+    stiffness::add_quantities(&mut q, &r.stiffness);
 
     q
 }
@@ -1272,17 +1324,26 @@ fn run(ctx: &Context) -> Result<ChapterReport, ChapterError> {
     settings["incomplete_tracts_zones"] = serde_json::json!(results.zones.incomplete);
     let registry = quantities(&results);
     let figures = figures::all(&results)?;
+    ctx.say("  exports: .feb, VTK, STL, per-fascicle CSV");
+    let exports = crate::mg_model::export::model_exports(&results.model, &results.us)
+        .map_err(|e| ChapterError::compute("ch4/exports", e))?;
     Ok(ChapterReport {
         id: ENTRY.id.into(),
         title: ENTRY.title.into(),
-        tables: tables(&TableContext {
-            published_ids: published.number.iter().map(|n| n.id.clone()).collect(),
-        }),
+        tables: {
+            let mut t = tables(&TableContext {
+                published_ids: published.number.iter().map(|n| n.id.clone()).collect(),
+            });
+            t.push(validation::table(&results));
+            t.push(stiffness::table(&results.stiffness));
+            t
+        },
         registry,
         published,
         figures,
         narrative_template: narrative,
         inputs: hashes,
         settings,
+        exports,
     })
 }

@@ -71,6 +71,72 @@ pub struct FeResult {
     /// activation and at t = 1 (`None` where an end angle could not be formed).
     pub half_pa_deg: Vec<Option<f64>>,
     pub full_pa_deg: Vec<Option<f64>>,
+    /// The solved state at the evaluation activation (for the VTK export), when reached.
+    pub half_state: Option<Snapshot>,
+}
+
+/// A solved state in serialisable form: nodal displacements (mm), element mean Cauchy stress
+/// (MPa, row-major 3 × 3) and element mean `J`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Snapshot {
+    pub time: f64,
+    pub displacements: Vec<[f64; 3]>,
+    pub stress: Vec<[f64; 9]>,
+    pub j: Vec<f64>,
+}
+
+impl Snapshot {
+    fn of(step: &crate::fem::StepResult) -> Snapshot {
+        Snapshot {
+            time: step.time,
+            displacements: step.displacements.iter().map(v3).collect(),
+            stress: step
+                .element_stress
+                .iter()
+                .map(|m| {
+                    let mut a = [0.0; 9];
+                    for r in 0..3 {
+                        for c in 0..3 {
+                            a[3 * r + c] = m[(r, c)];
+                        }
+                    }
+                    a
+                })
+                .collect(),
+            j: step.element_j.clone(),
+        }
+    }
+
+    /// The snapshot as a solver step (for `fem::write_vtu`); the reference state when `None`.
+    pub fn to_step(snapshot: Option<&Snapshot>, model: &Model) -> crate::fem::StepResult {
+        let ne = model.element_count();
+        let nn = model.nodes.len();
+        crate::fem::StepResult {
+            step: 0,
+            time: snapshot.map_or(0.0, |s| s.time),
+            displacements: match snapshot {
+                Some(s) => s
+                    .displacements
+                    .iter()
+                    .map(|u| Vector3::new(u[0], u[1], u[2]))
+                    .collect(),
+                None => vec![Vector3::zeros(); nn],
+            },
+            element_stress: match snapshot {
+                Some(s) => s
+                    .stress
+                    .iter()
+                    .map(|a| nalgebra::Matrix3::from_row_slice(a))
+                    .collect(),
+                None => vec![nalgebra::Matrix3::zeros(); ne],
+            },
+            element_j: snapshot.map_or(vec![1.0; ne], |s| s.j.clone()),
+            element_deformation: vec![nalgebra::Matrix3::identity(); ne],
+            reactions: vec![Vector3::zeros(); nn],
+            iterations: 0,
+            history: Vec::new(),
+        }
+    }
 }
 
 /// Offset of the surface patch carried to form the deformed normal, mm.
@@ -335,6 +401,7 @@ pub fn run(spec: &FeSpec, relaxed: &RunResult) -> Result<FeResult, RunError> {
         half_deep: Vec::new(),
         half_pa_deg: Vec::new(),
         full_pa_deg: Vec::new(),
+        half_state: None,
     };
     let carry = |pts: &[Vector3<f64>],
                  locs: &[Option<crate::fem::locate::Location>],
@@ -375,6 +442,7 @@ pub fn run(spec: &FeSpec, relaxed: &RunResult) -> Result<FeResult, RunError> {
     let mut half = Vec::new();
     let mut full = Vec::new();
     let mut half_pa = Vec::new();
+    let mut half_state = None;
     let mut full_pa = Vec::new();
     let mut half_sup = Vec::new();
     let mut half_deep = Vec::new();
@@ -391,6 +459,7 @@ pub fn run(spec: &FeSpec, relaxed: &RunResult) -> Result<FeResult, RunError> {
             half_sup = carry(&sup, &sup_locs, step);
             half_deep = carry(&deep, &deep_locs, step);
             half_pa = pennation(&half, step);
+            half_state = Some(Snapshot::of(step));
         }
         if at(1.0) {
             full = tracts
@@ -428,5 +497,6 @@ pub fn run(spec: &FeSpec, relaxed: &RunResult) -> Result<FeResult, RunError> {
     out.half_deep = half_deep;
     out.half_pa_deg = half_pa;
     out.full_pa_deg = full_pa;
+    out.half_state = half_state;
     Ok(out)
 }

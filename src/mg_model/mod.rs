@@ -7,6 +7,7 @@
 //! so within a run and across runs each expensive step is computed once.
 
 pub mod contraction;
+pub mod export;
 pub mod imaging;
 pub mod inputs;
 pub mod measure;
@@ -101,7 +102,60 @@ pub fn cached_contraction(
         .map_err(|e| ChapterError::compute(step, e))
 }
 
+/// The deformed states of `fe` at the evaluation activation and at t = 1, when it reached them
+/// with every one of the `n` fascicles and the interface vertex counts given.
+fn deformed_states(
+    fe: &FeResult,
+    n: usize,
+    n_superficial: usize,
+    n_deep: usize,
+) -> (Option<State>, Option<State>) {
+    let contracted = (fe.half.len() == n
+        && fe.half_superficial.len() == n_superficial
+        && fe.half_deep.len() == n_deep)
+        .then(|| State {
+            fascicles: fe.half.iter().map(|t| points(t)).collect(),
+            superficial: points(&fe.half_superficial),
+            deep: points(&fe.half_deep),
+            pa_deg: angles(&fe.half_pa_deg),
+        });
+    // The interface vertices are recorded at the evaluation activation only; at t = 1 the
+    // fascicles and their pennation are what the chapters use.
+    let full = (fe.full.len() == n).then(|| State {
+        fascicles: fe.full.iter().map(|t| points(t)).collect(),
+        superficial: Vec::new(),
+        deep: Vec::new(),
+        pa_deg: angles(&fe.full_pa_deg),
+    });
+    (contracted, full)
+}
+
 impl MgModel {
+    /// The same model contracted by another FE result of the same relaxed run (e.g. a sweep of
+    /// a material parameter, §4.3.7).
+    pub fn with_contraction(&self, fe: FeResult) -> MgModel {
+        let (contracted, full) = deformed_states(
+            &fe,
+            self.relaxed_fascicles.len(),
+            self.superficial.len(),
+            self.deep.len(),
+        );
+        MgModel {
+            inputs: self.inputs.clone(),
+            input_hash: self.input_hash.clone(),
+            solid: self.solid.clone(),
+            relaxed: self.relaxed.clone(),
+            fe,
+            relaxed_fascicles: self.relaxed_fascicles.clone(),
+            relaxed_pa_deg: self.relaxed_pa_deg.clone(),
+            superficial: self.superficial.clone(),
+            deep: self.deep.clone(),
+            reference: self.reference,
+            contracted,
+            full,
+        }
+    }
+
     /// Loads `chapters/mg_model/inputs.toml` and builds the model (cached steps).
     pub fn build(ctx: &Context) -> Result<MgModel, ChapterError> {
         let (inputs, input_hash) = ModelInputs::load(ctx)?;
@@ -137,29 +191,8 @@ impl MgModel {
             .iter()
             .map(|t| t.pa_mean_deg().unwrap_or(90.0))
             .collect();
-        let n = relaxed_fascicles.len();
-        let state = |f: &[Vec<[f64; 3]>], s: &[[f64; 3]], d: &[[f64; 3]], pa: &[Option<f64>]| {
-            (f.len() == n && s.len() == superficial.len() && d.len() == deep.len()).then(|| State {
-                fascicles: f.iter().map(|t| points(t)).collect(),
-                superficial: points(s),
-                deep: points(d),
-                pa_deg: angles(pa),
-            })
-        };
-        let contracted = state(
-            &fe.half,
-            &fe.half_superficial,
-            &fe.half_deep,
-            &fe.half_pa_deg,
-        );
-        // The interface vertices are recorded at the evaluation activation only; at t = 1 the
-        // fascicles and their pennation are what the chapters use.
-        let full = (fe.full.len() == n).then(|| State {
-            fascicles: fe.full.iter().map(|t| points(t)).collect(),
-            superficial: Vec::new(),
-            deep: Vec::new(),
-            pa_deg: angles(&fe.full_pa_deg),
-        });
+        let (contracted, full) =
+            deformed_states(&fe, relaxed_fascicles.len(), superficial.len(), deep.len());
         Ok(MgModel {
             inputs,
             input_hash,

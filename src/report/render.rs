@@ -214,6 +214,9 @@ pub fn render(chapters: &[ChapterReport]) -> Result<BTreeMap<String, Vec<u8>>, R
                 files.insert(format!("figures/{}.png", f.id), png.clone());
             }
         }
+        for (name, bytes) in &ch.exports {
+            files.insert(format!("exports/{}/{name}", ch.id), bytes.clone());
+        }
         let mut c = tera::Context::new();
         c.insert("ch", r);
         files.insert(

@@ -32,6 +32,7 @@
 
 pub mod aponeurosis;
 pub mod curved;
+pub mod drawing;
 pub mod fov;
 pub mod linearize;
 pub mod measure;

@@ -1,0 +1,178 @@
+//! The aponeurosis stiffness sweep of §4.3.7 (Figure 4.11): the contraction rerun with the
+//! aponeurosis Young's modulus E of `[stiffness_sweep]` (the Mooney-Rivlin c1 = E/(4(1+ν)) and the
+//! bulk modulus scaled with it), and the mean fascicle strain (Equation 6,
+//! `ε = (L_contracted − L_relaxed) / L_relaxed`) at the optimal location for the 3D, 2D curved and
+//! linearized lengths, over the fascicles in the relaxed FOV followed into the contracted image
+//! (fascicle tracking; §4.4.5 notes no fascicle was ≥ 75 % present in both states there).
+//! The sweep needs the base contraction: when it did not reach the evaluation activation, the
+//! sweep is not run (its FE solves would fail the same way) and says so.
+
+use crate::chapter::{ChapterError, Context};
+use crate::mg_model::imaging::Placement;
+use crate::mg_model::{cached_contraction, MgModel};
+use serde::{Deserialize, Serialize};
+
+/// One modulus of the sweep.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SweepPoint {
+    pub youngs_modulus_mpa: f64,
+    pub reached_time: f64,
+    /// Mean strains (3D, 2D curved, linearized) and the fascicles behind each.
+    pub strain_3d: Option<(f64, usize)>,
+    pub strain_curved: Option<(f64, usize)>,
+    pub strain_linearized: Option<(f64, usize)>,
+}
+
+fn mean(pairs: &[(f64, f64)]) -> Option<(f64, usize)> {
+    if pairs.is_empty() {
+        return None;
+    }
+    let s: f64 = pairs.iter().map(|(r, c)| (c - r) / r).sum();
+    Some((s / pairs.len() as f64, pairs.len()))
+}
+
+/// The mean strains of one contracted image (see the module documentation).
+pub fn strains(p: &Placement) -> [Option<(f64, usize)>; 3] {
+    let rel = &p.pair.relaxed.fascicles;
+    let con = &p.pair.contracted.fascicles;
+    let mut three_d = Vec::new();
+    let mut curved = Vec::new();
+    let mut linear = Vec::new();
+    for (r, c) in rel.iter().zip(con) {
+        if r.fraction_in_fov <= 0.0 {
+            continue;
+        }
+        three_d.push((r.length_3d_mm, c.length_3d_mm));
+        if c.fraction_in_fov > 0.0 {
+            curved.push((r.curved.length_mm, c.curved.length_mm));
+        }
+        if let (Ok(a), Ok(b)) = (&r.linearized, &c.linearized) {
+            linear.push((a.length_mm, b.length_mm));
+        }
+    }
+    [mean(&three_d), mean(&curved), mean(&linear)]
+}
+
+/// Runs the sweep (the original modulus first) when the base model contracted.
+pub fn sweep(
+    ctx: &Context,
+    model: &MgModel,
+    base: &Placement,
+    moduli: &[f64],
+) -> Result<Vec<SweepPoint>, ChapterError> {
+    if model.contracted.is_none() {
+        return Ok(Vec::new());
+    }
+    let original = model.inputs.fe.aponeurosis.youngs_modulus_mpa;
+    let point = |e: f64, p: &Placement, reached: f64| {
+        let [a, b, c] = strains(p);
+        SweepPoint {
+            youngs_modulus_mpa: e,
+            reached_time: reached,
+            strain_3d: a,
+            strain_curved: b,
+            strain_linearized: c,
+        }
+    };
+    let mut out = vec![point(original, base, model.fe.reached_time)];
+    for &e in moduli {
+        let spec = model.inputs.fe_spec(e);
+        let fe = cached_contraction(ctx, "ch4/fe_stiffness", &spec, &model.relaxed)?;
+        let reached = fe.reached_time;
+        let swept = model.with_contraction(fe);
+        let placed = swept
+            .image(&[base.probe], &swept.imaging_options())
+            .map_err(|err| ChapterError::compute("ch4/stiffness", err))?;
+        let p = &placed[0];
+        out.push(if p.contracted {
+            point(e, p, reached)
+        } else {
+            SweepPoint {
+                youngs_modulus_mpa: e,
+                reached_time: reached,
+                strain_3d: None,
+                strain_curved: None,
+                strain_linearized: None,
+            }
+        });
+    }
+    Ok(out)
+}
+
+/// `ch4.stiffness.*`: per modulus `e<E>` the reached time and the three mean strains (%).
+pub fn add_quantities(q: &mut crate::report::Registry, sweep: &[SweepPoint]) {
+    use crate::report::Tolerance;
+    q.add(
+        "ch4.stiffness.moduli_run",
+        "moduli",
+        sweep.len() as f64,
+        "aponeurosis moduli whose contraction was run (0 when the base contraction is missing)",
+        Tolerance::EXACT,
+    );
+    for p in sweep {
+        let pre = format!("ch4.stiffness.e{}", p.youngs_modulus_mpa);
+        q.add(
+            &format!("{pre}.reached_time"),
+            "1",
+            p.reached_time,
+            "FE time reached",
+            Tolerance::SOLVER,
+        );
+        for (key, v) in [
+            ("strain_3d_pct", p.strain_3d),
+            ("strain_curved_pct", p.strain_curved),
+            ("strain_linearized_pct", p.strain_linearized),
+        ] {
+            if let Some((m, _)) = v {
+                q.add(
+                    &format!("{pre}.{key}"),
+                    "%",
+                    100.0 * m,
+                    "mean fascicle strain (Eq. 6) at the optimal location",
+                    Tolerance::SOLVER,
+                );
+            }
+        }
+    }
+}
+
+/// Figure 4.11's numbers as a table (one row per modulus).
+pub fn table(sweep: &[SweepPoint]) -> crate::report::Table {
+    use crate::report::{Cell, Table};
+    let mut t = Table::new(
+        "ch4.stiffness",
+        "Aponeurosis stiffness and mean fascicle strain at [15, 5] (§4.3.7, §4.4.5, Figure 4.11)",
+        "Mean strain ε = (L_contracted − L_relaxed)/L_relaxed over the fascicles in the relaxed FOV, 50 % activation. Not run when the base contraction does not reach 50 % activation (table ch4.fe).",
+        &["Young's modulus (MPa)", "FE time reached", "3D (%)", "2D curved (%)", "linearized (%)"],
+    );
+    if sweep.is_empty() {
+        t.row(
+            "not run",
+            vec![
+                Cell::text("the base contraction did not reach 50 % activation"),
+                Cell::text(""),
+                Cell::text(""),
+                Cell::text(""),
+            ],
+        );
+    }
+    for p in sweep {
+        let pre = format!("ch4.stiffness.e{}", p.youngs_modulus_mpa);
+        let cell = |key: &str, v: Option<(f64, usize)>| match v {
+            Some(_) => Cell::value(format!("{pre}.{key}"), 2),
+            None => Cell::text("—"),
+        };
+        t.row(
+            &format!("{}", p.youngs_modulus_mpa),
+            vec![
+                Cell::value(format!("{pre}.reached_time"), 3),
+                cell("strain_3d_pct", p.strain_3d),
+                cell("strain_curved_pct", p.strain_curved),
+                cell("strain_linearized_pct", p.strain_linearized),
+            ],
+        );
+    }
+    t.command = super::COMMAND.into();
+    t.inputs = vec![super::INPUTS.into(), super::MODEL_INPUTS.into()];
+    t
+}

@@ -1,0 +1,134 @@
+//! Exports of the shared MG model for other tools (issue 4, "Exports"): the FE model as FEBio
+//! input (`.feb`, solvable by FEBio: `fem::write_feb`), the mesh with fibres, displacements,
+//! stress and `J` as VTK XML unstructured grids (`fem::write_vtu`; relaxed, and contracted at the
+//! evaluation activation when the FE reached it), the complete tracts as a legacy-VTK polyline
+//! file (relaxed and contracted), the three regions' closed surfaces as binary STL, and one
+//! per-fascicle CSV per probe image (3D and linearized length and pennation, fraction in the FOV,
+//! filters), each as `(file name, bytes)`.
+
+use super::contraction::{self, Snapshot};
+use super::imaging::Placement;
+use super::MgModel;
+use crate::geometry::mg::surface::write_stl_binary;
+use crate::geometry::mg::Region;
+use nalgebra::Vector3;
+use std::fmt::Write;
+
+/// Tracts as a legacy VTK polydata file of polylines.
+pub fn tracts_vtk(title: &str, tracts: &[Vec<Vector3<f64>>]) -> String {
+    let n: usize = tracts.iter().map(Vec::len).sum();
+    let mut s = format!(
+        "# vtk DataFile Version 3.0\n{title}\nASCII\nDATASET POLYDATA\nPOINTS {n} double\n"
+    );
+    for p in tracts.iter().flatten() {
+        let _ = writeln!(s, "{} {} {}", p.x, p.y, p.z);
+    }
+    let _ = writeln!(s, "LINES {} {}", tracts.len(), n + tracts.len());
+    let mut k = 0;
+    for t in tracts {
+        let _ = write!(s, "{}", t.len());
+        for _ in t {
+            let _ = write!(s, " {k}");
+            k += 1;
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// The per-fascicle CSV of one probe image: one row per fascicle and state.
+pub fn placement_csv(p: &Placement) -> String {
+    let mut s = String::from(
+        "state,fascicle,fraction_in_fov,length_3d_mm,pennation_3d_deg,linearized_length_mm,linearized_pennation_deg,curved_length_2d_mm,passes_filters,present\n",
+    );
+    let opt = |v: Option<f64>| v.map(|v| format!("{v}")).unwrap_or_default();
+    for (state, records) in [
+        ("relaxed", &p.table.relaxed_records),
+        ("contracted", &p.table.contracted_records),
+    ] {
+        if state == "contracted" && !p.contracted {
+            continue;
+        }
+        for r in records {
+            let _ = writeln!(
+                s,
+                "{state},{},{},{},{},{},{},{},{},{}",
+                r.id,
+                r.fraction_in_fov,
+                r.length_3d_mm,
+                r.pennation_3d_rad.to_degrees(),
+                opt(r.linearized_length_mm),
+                opt(r.linearized_pennation_rad.map(f64::to_degrees)),
+                r.curved_length_2d_mm,
+                r.passes_filters,
+                r.present
+            );
+        }
+    }
+    s
+}
+
+/// Every model export (see the module documentation) and one CSV per placement, named
+/// `fascicles_<x>_<z>.csv`.
+pub fn model_exports(
+    model: &MgModel,
+    placements: &[Placement],
+) -> Result<Vec<(String, Vec<u8>)>, super::relaxed::RunError> {
+    let spec = model
+        .inputs
+        .fe_spec(model.inputs.fe.aponeurosis.youngs_modulus_mpa);
+    let built = contraction::build(&spec)?;
+    let fe = &built.model;
+    let mut out: Vec<(String, Vec<u8>)> = vec![
+        (
+            "mg_model.feb".into(),
+            crate::fem::write_feb(fe, &[]).into_bytes(),
+        ),
+        (
+            "mg_model_relaxed.vtu".into(),
+            crate::fem::write_vtu(fe, &Snapshot::to_step(None, fe)).into_bytes(),
+        ),
+        (
+            "tracts_relaxed.vtk".into(),
+            tracts_vtk(
+                "fascicle: relaxed complete tracts (mm)",
+                &model.relaxed_fascicles,
+            )
+            .into_bytes(),
+        ),
+    ];
+    if let Some(state) = &model.fe.half_state {
+        out.push((
+            "mg_model_contracted.vtu".into(),
+            crate::fem::write_vtu(fe, &Snapshot::to_step(Some(state), fe)).into_bytes(),
+        ));
+    }
+    if let Some(c) = &model.contracted {
+        out.push((
+            "tracts_contracted.vtk".into(),
+            tracts_vtk("fascicle: contracted complete tracts (mm)", &c.fascicles).into_bytes(),
+        ));
+    }
+    for (region, name) in [
+        (Region::Muscle, "muscle"),
+        (Region::SuperficialApo, "superficial_aponeurosis"),
+        (Region::DeepApo, "deep_aponeurosis"),
+    ] {
+        let mut bytes = Vec::new();
+        write_stl_binary(
+            &mut bytes,
+            &format!("fascicle MG {name} (mm)"),
+            &model.solid.boundary_triangles(region, 8),
+        )
+        .expect("writing to memory");
+        out.push((format!("{name}.stl"), bytes));
+    }
+    for p in placements {
+        let [x, z] = p.probe.offset_mm;
+        out.push((
+            format!("fascicles_{x}_{z}.csv"),
+            placement_csv(p).into_bytes(),
+        ));
+    }
+    Ok(out)
+}
