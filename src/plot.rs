@@ -6,6 +6,7 @@
 use crate::report::Figure;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
+use std::fmt::Write as _;
 use std::sync::Once;
 
 static FONTS: Once = Once::new();
@@ -346,4 +347,65 @@ pub fn figure(
         command: command.into(),
         inputs: inputs.iter().map(|s| s.to_string()).collect(),
     })
+}
+
+/// One series of a grouped bar chart: its label, colour and one optional `(mean, SD)` per category.
+pub type BarSeries = (String, Rgb, Vec<Option<(f64, Option<f64>)>>);
+
+/// A grouped bar chart: one group per category, one bar per series (mean, with an SD whisker
+/// where given), a zero line; returns the chart and its CSV (`category,series,mean,sd`).
+pub fn grouped_bars(
+    title: &str,
+    y_label: &str,
+    categories: &[String],
+    series: &[BarSeries],
+) -> (Chart, String) {
+    let mut lo: f64 = 0.0;
+    let mut hi: f64 = 0.0;
+    for (_, _, values) in series {
+        for (m, sd) in values.iter().flatten() {
+            let s = sd.unwrap_or(0.0);
+            lo = lo.min(m - s);
+            hi = hi.max(m + s);
+        }
+    }
+    let pad = 0.1 * (hi - lo).max(1e-9);
+    let n = categories.len() as f64;
+    let mut chart = Chart::new(title, "", y_label, (-0.5, n - 0.5), (lo - pad, hi + pad));
+    chart.x_categories = categories.to_vec();
+    let width = 0.8 / series.len().max(1) as f64;
+    let mut csv = String::from("category,series,mean,sd\n");
+    for (j, (label, color, values)) in series.iter().enumerate() {
+        for (k, v) in values.iter().enumerate() {
+            let Some((m, sd)) = v else { continue };
+            let _ = writeln!(
+                csv,
+                "{},{label},{m},{}",
+                categories[k],
+                sd.map(|s| s.to_string()).unwrap_or_default()
+            );
+            let x0 = k as f64 - 0.4 + width * j as f64;
+            chart.marks.push(Mark::Rect {
+                from: (x0 + 0.05 * width, 0.0),
+                to: (x0 + 0.95 * width, *m),
+                color: *color,
+                filled: true,
+            });
+            if let Some(s) = sd {
+                let xc = x0 + 0.5 * width;
+                chart.marks.push(Mark::Polyline {
+                    points: vec![(xc, m - s), (xc, m + s)],
+                    color: (0, 0, 0),
+                    width: 1,
+                });
+            }
+        }
+        chart.legend.push((label.clone(), *color));
+    }
+    chart.marks.push(Mark::Polyline {
+        points: vec![(-0.5, 0.0), (n - 0.5, 0.0)],
+        color: (0, 0, 0),
+        width: 1,
+    });
+    (chart, csv)
 }

@@ -48,7 +48,122 @@ pub fn all(r: &Results) -> Result<Vec<Figure>, ChapterError> {
         image(r, 1, false)?,
         image(r, 1, true)?,
         scan_map(r)?,
+        dti(r)?,
+        validation_bars(r, false)?,
+        validation_bars(r, true)?,
     ])
+}
+
+const GREY: Rgb = (150, 150, 150);
+const GREEN: Rgb = (40, 150, 70);
+
+/// Figure 4.7: relaxed 3D architecture of the ≤ 75 mm fascicles against the text's DTI values
+/// (§4.4.2), as described and with the zone boundary condition.
+fn dti(r: &Results) -> Result<Figure, ChapterError> {
+    let (_, phys) = super::split(&r.model.relaxed, &r.model.inputs);
+    let (_, zones) = super::split(&r.zones, &r.model.inputs);
+    let (zones_all, _) = super::split(&r.zones, &r.model.inputs);
+    let pick = |a: &crate::mg_model::relaxed::Architecture| {
+        if a.count == 0 {
+            vec![None, None]
+        } else {
+            vec![
+                Some((a.fl_mean_mm, Some(a.fl_sd_mm))),
+                Some((a.pa_mean_deg, Some(a.pa_sd_deg))),
+            ]
+        }
+    };
+    let series: Vec<crate::plot::BarSeries> = vec![
+        (
+            "DTI (the text, §4.4.2)".into(),
+            GREY,
+            vec![Some((52.03, Some(13.48))), Some((19.56, Some(9.22)))],
+        ),
+        ("model as described, ≤ 75 mm".into(), BLUE, pick(&phys)),
+        (
+            "zones (beyond the text), ≤ 75 mm".into(),
+            GREEN,
+            pick(&zones),
+        ),
+        ("zones, all".into(), RED, pick(&zones_all)),
+    ];
+    let (chart, csv) = crate::plot::grouped_bars(
+        "Figure 4.7 (reproduced): relaxed 3D architecture against DTI",
+        "mean ± SD (mm or °)",
+        &["fascicle length (mm)".into(), "pennation iii (°)".into()],
+        &series,
+    );
+    Ok(figure(
+        &chart,
+        "ch4_fig4_7_dti",
+        "Mean ± SD of the relaxed 3D fascicle length and pennation (definition iii) of the physiological (≤ 75 mm) tracts, against the DTI values the text quotes; a missing bar: no tract passes the filter.",
+        csv,
+        false,
+        COMMAND,
+        &[INPUTS],
+    )?)
+}
+
+/// Figure 4.10 B/C: relaxed value and change of the linearized FL (or PA) at [15, 5] and at the
+/// best scanned location against Table 4.1.
+fn validation_bars(r: &Results, pennation: bool) -> Result<Figure, ChapterError> {
+    let d = &r.inputs.us_data;
+    let (rel, chg, what, unit) = if pennation {
+        (d.pa_relaxed_deg, d.pa_change_deg, "pennation", "°")
+    } else {
+        (d.fl_relaxed_mm, d.fl_change_mm, "fascicle length", "mm")
+    };
+    let model = |s: &super::scan::LocationScore| {
+        let (a, b) = if pennation {
+            (s.pa_deg, s.dpa_deg)
+        } else {
+            (s.fl_mm, s.dfl_mm)
+        };
+        vec![a.map(|v| (v, None)), b.map(|v| (v, None))]
+    };
+    let locations = super::validation::locations(r);
+    let at_optimal = locations
+        .iter()
+        .find(|(n, _)| *n == "optimal")
+        .map(|(_, s)| s);
+    let mut series: Vec<crate::plot::BarSeries> = vec![(
+        "in vivo (Table 4.1)".into(),
+        GREY,
+        vec![Some((rel[0], Some(rel[1]))), Some((chg[0], Some(chg[1])))],
+    )];
+    if let Some(s) = at_optimal {
+        series.push(("model at [15, 5]".into(), BLUE, model(s)));
+    }
+    if let Some(b) = super::scan::best(&r.scan) {
+        series.push((
+            format!(
+                "model at the best location [{}, {}]",
+                b.offset_mm[0], b.offset_mm[1]
+            ),
+            RED,
+            model(b),
+        ));
+    }
+    let (chart, csv) = crate::plot::grouped_bars(
+        &format!("Figure 4.10 (reproduced): {what} against in vivo ultrasound"),
+        &format!("{what} ({unit})"),
+        &["relaxed".into(), "change with contraction".into()],
+        &series,
+    );
+    let id = if pennation {
+        "ch4_fig4_10c_pennation"
+    } else {
+        "ch4_fig4_10b_fascicle_length"
+    };
+    Ok(figure(
+        &chart,
+        id,
+        "Linearized means over all fascicles in the FOV (50 % activation for the change; absent while the FE contraction has not reached it), against Table 4.1 (mean ± SD).",
+        csv,
+        false,
+        COMMAND,
+        &[INPUTS],
+    )?)
 }
 
 /// Figures 4.8 (centroid, placement 0) and 4.9 ([15, 5], placement 1): the simulated image,
@@ -92,7 +207,7 @@ fn image(r: &Results, placement: usize, contracted: bool) -> Result<Figure, Chap
         &id,
         &format!("The 2D curved fascicles (blue) and their linearized lines (orange; red: ≥ 75 % present and physiological) between the fitted aponeurosis lines, in the 60 mm FOV; {} fascicles in the FOV.", state.fascicles.iter().filter(|f| f.fraction_in_fov > 0.0).count()),
         csv,
-        false,
+        true,
         COMMAND,
         &[INPUTS],
     )?)

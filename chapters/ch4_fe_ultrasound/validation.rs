@@ -17,7 +17,7 @@ const LABELS: [&str; 4] = [
 ];
 
 /// The scores of the two placements of Table 4.3 and of the best scanned location.
-fn locations(r: &Results) -> Vec<(&'static str, LocationScore)> {
+pub(super) fn locations(r: &Results) -> Vec<(&'static str, LocationScore)> {
     let data = &r.inputs.us_data;
     let k = r.model.inputs.filters.sd_criterion;
     let mut out = Vec::new();
