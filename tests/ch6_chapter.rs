@@ -77,13 +77,13 @@ fn the_sweep_is_minus_40_to_40_at_9_equidistant_sites() {
     assert_eq!(sites.len(), 9);
     assert_eq!(sites[4], [0.0, 0.0], "the mid-belly is the centre");
     // Neighbours on the grid are one spacing apart, in x and in z.
-    for k in 0..9 {
+    for (k, site) in sites.iter().enumerate() {
         let (i, j) = (k % 3, k / 3);
         if i < 2 {
-            assert_eq!(sites[k + 1][0] - sites[k][0], s.site_spacing_mm);
+            assert_eq!(sites[k + 1][0] - site[0], s.site_spacing_mm);
         }
         if j < 2 {
-            assert_eq!(sites[k + 3][1] - sites[k][1], s.site_spacing_mm);
+            assert_eq!(sites[k + 3][1] - site[1], s.site_spacing_mm);
         }
     }
     assert_eq!(ch6::angle_key(-40.0), "m40");

@@ -63,6 +63,10 @@ fn contents() -> Vec<(&'static str, &'static str)> {
             "errors and ≥ 75 % counts against the tilt angle (9 sites)",
         ),
         (
+            "table ch6.rotation_tilted",
+            "the rotation sweep under a fixed 20° tilt",
+        ),
+        (
             "table ch6.slopes",
             "error slopes against Bolsterlee et al. (2016a)",
         ),
@@ -75,6 +79,10 @@ fn contents() -> Vec<(&'static str, &'static str)> {
             "fascicle curvature (Equation 8) against Muramatsu et al. (2002)",
         ),
         ("table ch6.bmode", "the B-mode-like frames"),
+        (
+            "figure ch6_alignment_errors",
+            "linearization errors of the unaligned and pitched probes",
+        ),
         (
             "figure ch6_rotation_*, ch6_tilt_*",
             "maps and curves of the sweeps",
