@@ -599,5 +599,6 @@ fn run(ctx: &Context) -> Result<ChapterReport, ChapterError> {
         narrative_template: narrative,
         inputs: hashes,
         settings,
+        exports: Vec::new(),
     })
 }
