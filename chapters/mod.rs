@@ -4,8 +4,13 @@ use crate::chapter::ChapterEntry;
 
 pub mod ch3_ex_vivo;
 pub mod ch4_fe_ultrasound;
+pub mod ch5_error_study;
 
-static ALL: [ChapterEntry; 2] = [ch3_ex_vivo::ENTRY, ch4_fe_ultrasound::ENTRY];
+static ALL: [ChapterEntry; 3] = [
+    ch3_ex_vivo::ENTRY,
+    ch4_fe_ultrasound::ENTRY,
+    ch5_error_study::ENTRY,
+];
 
 /// Every chapter, in the dissertation's order.
 pub fn all() -> &'static [ChapterEntry] {
