@@ -1,0 +1,53 @@
+//! Chapter 5's regression goldens: every quantity chapter 5 emits, pinned in
+//! `tests/golden/ch5.json` (`FASCICLE_BLESS=1 cargo test --release --test golden_ch5` rewrites it
+//! from this run). While the FE contraction does not converge only the relaxed numbers exist; the
+//! goldens pin what is computed now, so any drift (and the contraction's arrival) is seen.
+//!
+//! Published bounds that re-blessing cannot move, where the text's claim holds for this model:
+//! §5.4.1 / Figure 5.3, "an inverse relationship between percentage of fascicle length present in
+//! the simulated US FOV and the percentage difference (error)" (a negative least-squares slope);
+//! and §5.5, "the magnitude of percentage difference was < 20 % for fascicle length at all
+//! locations" (the ≥ 75 % rows; here over the relaxed state, the one computed).
+
+use fascicle::golden;
+use fascicle::pipeline::{run_chapters, BuildOptions};
+
+#[test]
+fn chapter5_goldens() {
+    let opts = BuildOptions {
+        out_dir: std::env::temp_dir(),
+        chapters: vec!["ch5".into()],
+        chapters_dir: fascicle::chapter::default_chapters_dir(),
+        quiet: true,
+        use_cache: false,
+    };
+    let mut run = run_chapters(&opts).expect("chapter 5 builds");
+    let q = run.reports.remove(0).registry;
+    let slope = q.value("ch5.fig53.slope").expect("the Figure 5.3 fit");
+    assert!(slope < 0.0, "Figure 5.3: slope {slope} is not inverse");
+    let errors: Vec<(String, f64)> = q
+        .iter()
+        .filter(|x| x.name.ends_with(".pcterr.relaxed.avg_fl_pct"))
+        .map(|x| (x.name.clone(), x.value))
+        .collect();
+    assert!(!errors.is_empty());
+    for (name, e) in &errors {
+        assert!(e.abs() < 20.0, "§5.5: {name} = {e} %");
+    }
+    let path = golden::golden_path("ch5");
+    if std::env::var("FASCICLE_BLESS").is_ok_and(|s| s == "1") {
+        golden::bless("ch5", &q).expect("write goldens");
+        eprintln!("blessed {} quantities into {}", q.len(), path.display());
+        return;
+    }
+    let pinned = golden::read_golden(&path).expect("tests/golden/ch5.json exists (bless it)");
+    let drifts = golden::compare(&q, &pinned);
+    for d in &drifts {
+        eprintln!("drift: {d}");
+    }
+    assert!(
+        drifts.is_empty(),
+        "{} quantities of chapter 5 drifted (listed above)",
+        drifts.len()
+    );
+}
