@@ -268,18 +268,18 @@ fn table5(r: &Results, c: &Ctx) -> Table {
         let mut cells = Vec::new();
         for (m, block) in [("3d", "3d"), ("lin", "linearized")] {
             for (key, _) in &keys {
-                for s in 0..2 {
+                for (s, when) in IF.iter().enumerate() {
                     if final_only && s == 0 {
                         cells.push(Cell::text("N/A"));
                         continue;
                     }
-                    let id = format!("ch5.table5.{block}.{key}.{}.{field}", IF[s]);
+                    let id = format!("ch5.table5.{block}.{key}.{when}.{field}");
                     cells.push(c.cell(&id, &measurement(key, m, s, field), dec));
                 }
             }
         }
         for (key, _) in &keys {
-            for s in 0..2 {
+            for (s, when) in IF.iter().enumerate() {
                 if pct.is_empty() || (final_only && s == 0) {
                     cells.push(Cell::text("N/A"));
                     continue;
@@ -291,7 +291,7 @@ fn table5(r: &Results, c: &Ctx) -> Table {
                     "pa_all_pct" => "pa_all_mean_pct",
                     other => other,
                 };
-                let id = format!("ch5.table5.pctdiff.{key}.{}.{printed}", IF[s]);
+                let id = format!("ch5.table5.pctdiff.{key}.{when}.{printed}");
                 cells.push(c.cell(&id, &pcterr(key, s, pct), 0));
             }
         }
