@@ -343,18 +343,19 @@ fn appendix1(l: &LocationResult, contracted: bool) -> Result<Figure, ChapterErro
             l.location.bracket()
         ),
         "along the probe a (mm, + proximal)",
-        "depth (mm, − deeper)",
+        "− depth from the model's mid-depth (mm; up = superficial)",
         (-half - 5.0, half + 5.0),
         (-40.0, 5.0),
     );
     chart.equal_aspect = true;
-    let mut deepest: f64 = 10.0;
+    let (mut shallowest, mut deepest) = (f64::INFINITY, f64::NEG_INFINITY);
     for f in &m.fascicles {
         for piece in &f.curved.pieces {
             let pts: Vec<(f64, f64)> = piece.iter().map(|p| (p.x, -p.y)).collect();
             for p in piece {
                 let _ = writeln!(csv, "curved,{},{:.4},{:.4}", f.id, p.x, p.y);
                 deepest = deepest.max(p.y);
+                shallowest = shallowest.min(p.y);
             }
             chart.marks.push(Mark::Polyline {
                 points: pts,
@@ -380,6 +381,7 @@ fn appendix1(l: &LocationResult, contracted: bool) -> Result<Figure, ChapterErro
         let (a0, a1) = (-half, half);
         let (d0, d1) = (line.depth_at(a0), line.depth_at(a1));
         deepest = deepest.max(d0).max(d1);
+        shallowest = shallowest.min(d0).min(d1);
         let _ = writeln!(csv, "{name}_line,,{a0:.4},{d0:.4}");
         let _ = writeln!(csv, "{name}_line,,{a1:.4},{d1:.4}");
         chart.marks.push(Mark::Polyline {
@@ -388,11 +390,13 @@ fn appendix1(l: &LocationResult, contracted: bool) -> Result<Figure, ChapterErro
             width: 2,
         });
     }
-    let bottom = deepest + 5.0;
-    chart.y_range = (-bottom, 5.0);
+    // Depth is measured from the probe's reference depth (the model's mid-depth), so it is negative
+    // on the superficial side; the drawing spans what the image holds, with a margin.
+    let (top, bottom) = (shallowest - 3.0, deepest + 3.0);
+    chart.y_range = (-bottom - 2.0, -top + 2.0);
     chart.marks.push(Mark::Rect {
-        from: (-half, -bottom + 1.0),
-        to: (half, 0.0),
+        from: (-half, -bottom),
+        to: (half, -top),
         color: GREY,
         filled: false,
     });

@@ -734,6 +734,13 @@ fn add_inputs(q: &mut Registry, r: &Results) {
         );
     }
     q.add(
+        "ch5.n_not_imaged",
+        "locations",
+        r.failed.len() as f64,
+        "locations where no aponeurosis line could be fitted under the probe (table ch5.table4 names them)",
+        EX,
+    );
+    q.add(
         "ch5.contracted_available",
         "1",
         f64::from(u8::from(r.contracted)),
