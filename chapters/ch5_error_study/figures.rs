@@ -7,6 +7,7 @@
 
 use super::quantities::{eq7, paired_changes, visible};
 use super::{LocationResult, Results, COMMAND, INPUTS, MODEL_INPUTS};
+use crate::bmode;
 use crate::chapter::ChapterError;
 use crate::plot::{figure, Chart, Mark, Rgb};
 use crate::report::{Figure, Registry};
@@ -405,10 +406,28 @@ fn appendix1(l: &LocationResult, contracted: bool) -> Result<Figure, ChapterErro
         .push(("fascicle in FOV (2D curved)".into(), RED));
     chart.legend.push(("linearized".into(), GREEN));
     chart.legend.push(("aponeurosis lines".into(), BLACK));
-    make(
+    let mut fig = make(
         &chart,
         &format!("ch5_app1_{}_{st}", l.key),
-        &format!("Simulated image at {} ({st}): fascicles' in-FOV parts, their linearized segments, the aponeurosis lines, the FOV box.", l.location.bracket()),
+        &format!("Simulated image at {} ({st}): fascicles' in-FOV parts, their linearized segments, the aponeurosis lines, the FOV box; the PNG beside it is a B-mode-like rendering of the same image (crate::bmode, an illustration).", l.location.bracket()),
         csv,
-    )
+    )?;
+    fig.png = Some(bmode_png(l, m, deepest)?);
+    Ok(fig)
+}
+
+/// The B-mode-like raster of one image (`crate::bmode`): 3 mm of subcutaneous tissue above the
+/// superficial line, down to 5 mm below the deepest point drawn.
+fn bmode_png(
+    l: &LocationResult,
+    m: &StateMeasurement,
+    deepest: f64,
+) -> Result<Vec<u8>, ChapterError> {
+    let curved: Vec<_> = m.fascicles.iter().map(|f| f.curved.clone()).collect();
+    let probe = &l.reused.probe;
+    let mut scene = bmode::Scene::from_probe_image(probe, &m.lines, &curved, 3.0, 10.0);
+    scene.window.depth_mm = (deepest + 5.0 - scene.window.top_mm).max(10.0);
+    let image = bmode::render(&scene, &bmode::BmodeOptions::default())
+        .map_err(|e| ChapterError::compute("ch5/appendix1_bmode", e))?;
+    Ok(image.to_png())
 }
