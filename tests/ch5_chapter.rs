@@ -375,6 +375,36 @@ fn the_relaxed_path_and_the_contracted_path_on_stand_in_states() {
             }
         }
     }
+    // The tables and figures of the contracted path render: no cell names a missing quantity, and
+    // the contracted-only figures (Figure 5.4B contracted, 5.6, 5.7, Appendix 1 contracted) exist.
+    for t in ch5::tables(&r, &q, &p) {
+        let rt = fascicle::report::table::render_table(&t, &q, &p);
+        for row in &rt.rows {
+            for c in &row.cells {
+                assert!(
+                    !c.text.starts_with("missing quantity"),
+                    "{}: {}",
+                    t.id,
+                    c.text
+                );
+                assert!(
+                    !c.text.starts_with("unknown printed number"),
+                    "{}: {}",
+                    t.id,
+                    c.text
+                );
+            }
+        }
+    }
+    let figs = ch5::figures(&r, &q).expect("the figures render");
+    for id in [
+        "ch5_fig5_4b_map_contracted",
+        "ch5_fig5_6_tracking",
+        "ch5_fig5_7_aponeurosis",
+        "ch5_app1_loc15_5_contracted",
+    ] {
+        assert!(figs.iter().any(|f| f.id == id), "{id}");
+    }
     // The window change is the difference of the two states' emitted means.
     if let (Some(c), Some(r0), Some(d)) = (
         q.value("ch5.loc.loc15_5.lin.contracted.fl_mean_mm"),

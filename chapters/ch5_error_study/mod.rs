@@ -206,6 +206,23 @@ pub fn compute(ctx: &Context, inputs: Inputs, model: MgModel) -> Result<Results,
     })
 }
 
+/// The chapter's figures for computed results `r` and their quantities `q`.
+pub fn figures(
+    r: &Results,
+    q: &crate::report::Registry,
+) -> Result<Vec<crate::report::Figure>, ChapterError> {
+    figures::all(r, q)
+}
+
+/// The chapter's tables for computed results `r`, their quantities and the printed numbers.
+pub fn tables(
+    r: &Results,
+    q: &crate::report::Registry,
+    published: &Published,
+) -> Vec<crate::report::Table> {
+    tables::all(r, q, published)
+}
+
 /// Whether quantity `name` needs the contracted state.
 pub fn needs_contraction(name: &str) -> bool {
     let group = [
