@@ -185,6 +185,8 @@ pub struct Control {
     pub max_iter: usize,
     /// Extra Newton iterations after FEBio's criteria are met (tightens the answer).
     pub polish_iter: usize,
+    /// Pseudo-time viscous regularisation η (0 = off, FEBio's path); see `solver`.
+    pub viscosity: f64,
 }
 
 impl Default for Control {
@@ -205,6 +207,7 @@ impl Default for Control {
             lstol: 0.9,
             max_iter: 30,
             polish_iter: 1,
+            viscosity: 0.0,
         }
     }
 }
