@@ -347,6 +347,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             w.centroid.z,
             start.elapsed().as_secs_f64()
         );
+        if let (Some(first), Some(last)) = (step.history.first(), step.history.last()) {
+            line += &format!(
+                " |R|²/|R0|² {:.1e}",
+                last.residual_norm2 / first.residual_norm2.max(f64::MIN_POSITIVE)
+            );
+        }
         if want_tracts && step.step > 0 {
             let l = mean_length(&carried(step));
             line += &format!(" tract {l:.2} mm ({:+.2})", l - l0);

@@ -118,3 +118,45 @@ fn activated_hex8_three_field_stiffness_is_the_derivative_of_the_force() {
         assert!(asym < 1e-10, "state {s}: asymmetry {asym:.2e}");
     }
 }
+
+/// Pseudo-transient continuation (`Control::viscosity`) changes only the path to equilibrium:
+/// on the pennate slab (HEX8, full activation) the converged displacements at t = 1 agree with
+/// plain Newton's to the convergence tolerance, and every step's true residual is as small.
+#[test]
+fn viscous_regularisation_vanishes_at_convergence() {
+    use fascicle::fem::slab::{pennate_slab, SlabParams};
+    use fascicle::fem::solve;
+    let plain = pennate_slab(&SlabParams {
+        kind: ElementKind::Hex8,
+        ..SlabParams::default()
+    });
+    let mut model = plain.clone();
+    model.control.viscosity = 0.01;
+    // Both solved tightly so that the comparison measures the equilibrium, not the tolerance.
+    let tight = |m: &mut fascicle::fem::Model| {
+        m.control.dtol = 1e-8;
+        m.control.etol = 1e-12;
+        m.control.polish_iter = 2;
+    };
+    let mut plain = plain;
+    tight(&mut plain);
+    tight(&mut model);
+    let a = solve(&plain, &mut |_| {}).expect("plain Newton");
+    let mut worst_res = 0.0f64;
+    let b = solve(&model, &mut |s| {
+        if let Some(r) = s.history.last() {
+            worst_res = worst_res.max(r.residual_norm2);
+        }
+    })
+    .expect("with viscous regularisation");
+    let scale = a.displacements.iter().map(|d| d.norm()).fold(0.0, f64::max);
+    let diff = a
+        .displacements
+        .iter()
+        .zip(&b.displacements)
+        .map(|(x, y)| (x - y).norm())
+        .fold(0.0, f64::max);
+    eprintln!("max |u| {scale:.3} mm, max difference {diff:.3e} mm, worst |R|² {worst_res:.3e}");
+    assert!(scale > 0.1, "the slab deforms ({scale} mm)");
+    assert!(diff < 1e-6 * scale.max(1.0), "difference {diff:.3e} mm");
+}

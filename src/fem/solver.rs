@@ -18,6 +18,18 @@
 //! `r(s) = Δu·R(u + sΔu)` on `[0, 1]` (Illinois rule), and `μ_min` falls tenfold after a full
 //! step and rises tenfold otherwise. Positive definite iterations are untouched (FEBio's path).
 //!
+//! Pseudo-transient continuation (opt-in, `Control::viscosity` = η > 0; beyond FEBio, labelled):
+//! every iteration takes the viscously regularised direction `(K + μ_k D) Δu = R`, `D = diag|K_ii|`,
+//! with the pseudo-time step growing as the residual falls, `μ_k = η |R_k| / |R_0|` (switched
+//! evolution relaxation), raised tenfold until Cholesky succeeds, and the bracketing line search.
+//! The regularisation enters only the matrix, never the residual, so it vanishes at convergence
+//! (`μ_k → 0`, the converged state is an equilibrium of the unregularised problem); it is the
+//! implicit pseudo-time integration of `η D u̇ = R(u)` relaxed to zero within each step, for
+//! stiffnesses that are nearly singular and indefinite away from equilibrium (active stress ≫
+//! shear modulus). With viscosity the residual criterion `|R1|² ≤ 1e-6 |R0|²` is also required
+//! (unless `rtol` is set), because damped steps are short and would pass the displacement and
+//! energy criteria early.
+//!
 //! Convergence (FEBio FESolidSolver2): with `R0`, `Δu0` of the first iteration and `s, Δu, R1`
 //! of the current one,
 //! - residual `|R1|² ≤ rtol |R0|²`,
@@ -528,7 +540,23 @@ impl<'m> Problem<'m> {
             let base = u.to_vec();
             let indefinite = self.last_factorisation != Factorisation::Llt;
             let mut r_start = dot(&du, &r_ref);
-            let mut search = self.line_search(u, &du, r_start, &f_ext, t, &c);
+            if c.viscosity > 0.0 {
+                // Pseudo-transient continuation: (K + μ_k D) Δu = R with the pseudo-time step
+                // growing as the residual falls (μ_k = η |R_k|/|R_0|, SER), so μ_k → 0 and the
+                // converged state is the unregularised equilibrium.
+                let mu =
+                    c.viscosity * (dot(&r_ref, &r_ref) / norm_ri.max(f64::MIN_POSITIVE)).sqrt();
+                self.damping = mu.clamp(1e-10, 1e3);
+                du = self
+                    .damped_direction(&state, &r_ref)
+                    .ok_or_else(|| Failure::Diverged("no positive definite shift".into()))?;
+                r_start = dot(&du, &r_ref);
+            }
+            let mut search = if c.viscosity > 0.0 {
+                self.bracketing_line_search(u, &du, r_start, &f_ext, t, &c)
+            } else {
+                self.line_search(u, &du, r_start, &f_ext, t, &c)
+            };
             // An indefinite stiffness can give a direction that is not one of descent or along
             // which the line search stalls: then take the damped Newton direction instead.
             let stalled = match &search {
@@ -537,7 +565,7 @@ impl<'m> Problem<'m> {
                 }
                 Err(_) => true,
             };
-            if indefinite && stalled {
+            if indefinite && stalled && c.viscosity <= 0.0 {
                 if let Some(damped) = self.damped_direction(&state, &r_ref) {
                     u.copy_from_slice(&base);
                     du = damped;
@@ -566,7 +594,12 @@ impl<'m> Problem<'m> {
             if !norm_r1.is_finite() {
                 return Err(Failure::Diverged("residual is not finite".into()));
             }
-            let ok_r = c.rtol <= 0.0 || norm_r1 <= c.rtol * norm_ri;
+            let rtol = if c.rtol <= 0.0 && c.viscosity > 0.0 {
+                1e-6
+            } else {
+                c.rtol
+            };
+            let ok_r = rtol <= 0.0 || norm_r1 <= rtol * norm_ri;
             let ok_d = c.dtol <= 0.0 || norm_u <= c.dtol * c.dtol * norm_big_u;
             let ok_e = c.etol <= 0.0 || norm_e1 <= c.etol * norm_ei;
             if converged || (ok_r && ok_d && ok_e) || norm_r1 < c.min_residual {
@@ -576,7 +609,9 @@ impl<'m> Problem<'m> {
                 }
                 polish += 1;
             }
-            du = self.linear_solve(&a1.values, &r1)?;
+            if c.viscosity <= 0.0 {
+                du = self.linear_solve(&a1.values, &r1)?;
+            }
             r_ref = r1;
             state = a1;
         }
@@ -598,8 +633,8 @@ impl<'m> Problem<'m> {
             for (q, d) in a.diag.iter().enumerate() {
                 values[self.element_entries + q] = mu * d.abs().max(1e-12 * big);
             }
-            let solved = self.linear_solve(&values, rhs);
-            if let (Ok(du), Factorisation::Llt) = (solved, self.last_factorisation) {
+            let solved = self.system.as_mut().map(|s| s.solve_spd(&values, rhs));
+            if let Some(Ok(Some(du))) = solved {
                 self.last_factorisation = found;
                 return Some(du);
             }

@@ -94,6 +94,12 @@ impl SparseSystem {
             .map_err(|e| format!("{e:?}"))
     }
 
+    /// Solves `K x = b` by Cholesky alone: `None` when `K` is not positive definite.
+    pub fn solve_spd(&mut self, values: &[f64], rhs: &[f64]) -> Result<Option<Vec<f64>>, String> {
+        let k = self.matrix(values)?;
+        self.solve_llt(&k, rhs)
+    }
+
     /// Solves `K x = b` (Cholesky first, LU if `K` is not positive definite).
     pub fn solve(
         &mut self,
