@@ -1,18 +1,28 @@
 //! Diagnostic study of chapter 4's FE contraction of the MG model (§4.3.3, Table 4.2 B): why it
-//! fails to converge and which physically meaningful choices make it reach full activation.
+//! fails to converge and which physically meaningful choices make it go further.
 //!
 //! The model is built by the chapter (`fe::build`), then modified here (load path, element kind,
-//! fibres, solver control) and solved with `fem::solve`, printing per converged step the time,
-//! Newton iterations, the smallest element `J` (with where that element lies) and the wall time.
+//! fibres, the MTJ boundary condition, solver control) and solved with `fem::solve`, printing per
+//! converged step the time, Newton iterations, the smallest element `J` (with where that element
+//! lies: block, position `s` along the length, 0 distal .. 1 proximal, whether it has an
+//! aponeurosis node, its centroid), the residual reduction `|R|²/|R0|²` and the wall time; on
+//! failure the residual history and the ten smallest `J` of the last converged state.
 //!
 //! Usage: `cargo run --release --example mg_fe_study -- key=value ...`, keys:
 //! - `fibres=described|zones` the as-described Laplace field or the origin/insertion zones;
-//! - `kind=hex8|tet4` HEX8 three-field or TET4 (six Kuhn tetrahedra per cell);
+//! - `kind=hex8|tet4` HEX8 three-field or TET4 (six Kuhn tetrahedra per cell, [`to_tet4`]);
 //! - `cell=6 tcells=6` in-plane cell size (mm) and muscle layers through the thickness;
-//! - `path=together|disp_first|act_first` the load path (see [`load_path`]);
+//! - `path=together|disp_first|act_first` the load path ([`load_path`]);
+//! - `mtj=apo` the distal displacement on the aponeurosis end only ([`distal_on_aponeurosis`]);
 //! - `dtmax=0.05 dtmin=0.001 retries=5 iter=25 step0=…` solver control;
-//! - `visc=η` pseudo-time viscous regularisation (see `fem::Control::viscosity`);
+//! - `visc=η` pseudo-transient continuation (`fem::Control::viscosity`, labelled, vanishes at
+//!   convergence);
+//! - diagnostics beyond Table 4.2 B, labelled when used: `g=G` (G1 = G2 = G), `p1=P1`, `act=s` and
+//!   `disp=s` (activation and displacement scaled; 0 switches one off), `straight=1` (every muscle
+//!   fibre the block's mean direction);
 //! - `tracts=1` also carries the complete tracts and prints their mean length change.
+//!
+//! Measured on 2 shared cores (chapter mesh: 4,322 nodes, 3,300 HEX8), see the branch report.
 use fascicle::chapters::ch4_fe_ultrasound::fe::{build, FeSpec};
 use fascicle::chapters::ch4_fe_ultrasound::inputs::Inputs;
 use fascicle::chapters::ch4_fe_ultrasound::model::{self, Boundary, RunSpec};
@@ -206,6 +216,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             }
         }
         println!("DIAGNOSTIC: muscle G1 = G2 = {g} MPa (Table 4.2 B: 5e-4)");
+    }
+    // Diagnostic only: the passive fibre scale P1 (0 removes the kink of f_p at λ̃ = 1).
+    if let Some(p1) = args.get("p1").and_then(|v| v.parse::<f64>().ok()) {
+        if let fascicle::fem::Material::Uncoupled { parts, .. } = &mut model.materials[0] {
+            for p in parts {
+                if let fascicle::fem::DevMaterial::Muscle(m) = p {
+                    m.p1 = p1;
+                }
+            }
+        }
+        println!("DIAGNOSTIC: muscle P1 = {p1} (Table 4.2 B: 0.05)");
     }
     // Diagnostic: every muscle fibre replaced by the block's mean fibre (a straight, uniform field).
     if arg(&args, "straight", 0) == 1 {

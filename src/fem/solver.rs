@@ -26,9 +26,9 @@
 //! (`μ_k → 0`, the converged state is an equilibrium of the unregularised problem); it is the
 //! implicit pseudo-time integration of `η D u̇ = R(u)` relaxed to zero within each step, for
 //! stiffnesses that are nearly singular and indefinite away from equilibrium (active stress ≫
-//! shear modulus). With viscosity the residual criterion `|R1|² ≤ 1e-6 |R0|²` is also required
-//! (unless `rtol` is set), because damped steps are short and would pass the displacement and
-//! energy criteria early.
+//! shear modulus). The convergence criteria are FEBio's, below, plus (unless `rtol` is set) the
+//! residual criterion `|R1|² ≤ 10⁻³ |R0|²`: damped steps are short and would otherwise pass the
+//! displacement and energy criteria before the residual falls.
 //!
 //! Convergence (FEBio FESolidSolver2): with `R0`, `Δu0` of the first iteration and `s, Δu, R1`
 //! of the current one,
@@ -51,6 +51,9 @@ use super::sparse::{Factorisation, SparseSystem};
 use super::{DevMaterial, FemError, Material};
 use nalgebra::{Matrix3, Vector3};
 use rayon::prelude::*;
+
+/// The residual criterion `|R1|² ≤ VISCOUS_RTOL |R0|²` required with viscous regularisation.
+pub const VISCOUS_RTOL: f64 = 1e-3;
 
 /// One Newton iteration's norms.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -594,8 +597,10 @@ impl<'m> Problem<'m> {
             if !norm_r1.is_finite() {
                 return Err(Failure::Diverged("residual is not finite".into()));
             }
+            // Damped steps are short and can pass the displacement and energy criteria while the
+            // residual has not fallen: with viscosity the residual criterion is required too.
             let rtol = if c.rtol <= 0.0 && c.viscosity > 0.0 {
-                1e-6
+                VISCOUS_RTOL
             } else {
                 c.rtol
             };
