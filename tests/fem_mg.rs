@@ -1,7 +1,9 @@
 //! Chapter 4's MG muscle at strongly activated, sheared states (issue 4): the consistent tangents
 //! of the uncoupled Blemker material (Table 4.2 B: G1 = G2 = 5e-4 MPa, σmax = 0.3 MPa, K = 10) and
 //! of the HEX8 three-field element against central finite differences, with the fibre shortened
-//! onto the ascending limb (λ̃ < 1), stretched onto the descending limb, and sheared across it.
+//! onto the ascending limb (λ̃ < 1), stretched onto the descending limb, and sheared across it;
+//! and the solver's opt-in viscous regularisation (`Control::viscosity`), which must leave the
+//! converged equilibrium unchanged.
 use fascicle::fem::element::evaluate;
 use fascicle::fem::material::{DevMaterial, Material};
 use fascicle::fem::tensor::{contract, VOIGT_PAIRS};
