@@ -23,12 +23,12 @@
 //! - `tracts=1` also carries the complete tracts and prints their mean length change.
 //!
 //! Measured on 2 shared cores (chapter mesh: 4,322 nodes, 3,300 HEX8), see the branch report.
-use fascicle::chapters::ch4_fe_ultrasound::fe::{build, FeSpec};
-use fascicle::chapters::ch4_fe_ultrasound::inputs::Inputs;
-use fascicle::chapters::ch4_fe_ultrasound::model::{self, Boundary, RunSpec};
 use fascicle::fem::locate::PointLocator;
 use fascicle::fem::{solve, ElementBlock, ElementKind, LoadCurve, Model, StepResult};
 use fascicle::mesh::grid::KUHN_TETS;
+use fascicle::mg_model::contraction::{build, FeSpec};
+use fascicle::mg_model::relaxed::{self as model, Boundary, RunSpec};
+use fascicle::mg_model::ModelInputs as Inputs;
 use nalgebra::Vector3;
 use std::collections::BTreeMap;
 use std::time::Instant;
@@ -39,25 +39,12 @@ fn arg<T: std::str::FromStr>(args: &BTreeMap<String, String>, key: &str, default
         .unwrap_or(default)
 }
 
-/// The chapter's relaxed-model spec (as `chapters/ch4_fe_ultrasound/mod.rs::run_spec`).
+/// The shared model's relaxed spec (`ModelInputs::run_spec`) on a chosen resolution.
 fn run_spec(inputs: &Inputs, boundary: Boundary, cell: f64, tcells: usize) -> RunSpec {
-    let (m, f, t) = (&inputs.mesh, &inputs.fibres, &inputs.tracts);
     RunSpec {
-        geometry: inputs.geometry.clone(),
         cell_mm: cell,
         thickness_cells: tcells,
-        aponeurosis_cells: m.aponeurosis_cells,
-        boundary,
-        origin_potential: f.origin_potential,
-        insertion_potential: f.insertion_potential,
-        laplace_tolerance: f.laplace_tolerance,
-        seed_spacing_mm: t.seed_spacing_mm,
-        initial_step_mm: t.initial_step_mm,
-        min_step_mm: t.min_step_mm,
-        max_step_mm: t.max_step_mm,
-        tolerance_mm: t.tolerance_mm,
-        max_length_mm: t.max_length_mm,
-        keep_polylines: true,
+        ..inputs.run_spec(&inputs.geometry, false, boundary, true)
     }
 }
 
@@ -162,9 +149,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .skip(1)
         .filter_map(|a| a.split_once('=').map(|(k, v)| (k.into(), v.into())))
         .collect();
-    let inputs: Inputs = fascicle::inputs::load(std::path::Path::new(
-        "chapters/ch4_fe_ultrasound/inputs.toml",
-    ))?;
+    let inputs: Inputs =
+        fascicle::inputs::load(std::path::Path::new("chapters/mg_model/inputs.toml"))?;
     let boundary = match args
         .get("fibres")
         .map(String::as_str)

@@ -210,8 +210,37 @@ mod tests {
         assert_eq!(calls, 2);
         let log = cache.log();
         assert_eq!(log[0], "square: computed (no earlier result)");
-        assert_eq!(log[1], "square: reused the cached result");
+        assert_eq!(
+            log[1],
+            "square: reused the result computed earlier in this build"
+        );
         assert_eq!(log[2], "square: computed (inputs changed: n)");
+        // A later build reads it from disk.
+        let later = Cache::new(dir.clone());
+        let v: u32 = later
+            .get_or_compute("square", &serde_json::json!({"n": 3, "m": 1}), || {
+                Err::<u32, ()>(())
+            })
+            .unwrap();
+        assert_eq!(v, 9);
+        assert_eq!(later.log()[0], "square: reused the cached result");
         let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn a_disabled_cache_computes_each_step_once_per_build() {
+        let cache = Cache::disabled();
+        let mut calls = 0;
+        for _ in 0..3 {
+            let v = cache
+                .get_or_compute("step", &7, || {
+                    calls += 1;
+                    Ok::<_, ()>(49)
+                })
+                .unwrap();
+            assert_eq!(v, 49);
+        }
+        assert_eq!(calls, 1);
+        assert_eq!(cache.log()[0], "step: computed (cache disabled)");
     }
 }

@@ -98,7 +98,9 @@ fn the_inconsistency_items_touching_ch4_are_named() {
 fn context() -> Context {
     Context {
         chapters_dir: Path::new("chapters").to_path_buf(),
-        cache: fascicle::cache::Cache::disabled(),
+        cache: fascicle::cache::Cache::new(
+            std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(".fascicle-cache"),
+        ),
         quiet: true,
     }
 }

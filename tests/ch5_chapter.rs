@@ -196,7 +196,7 @@ fn close(a: f64, b: f64, tol: f64) -> bool {
 
 #[test]
 fn the_relaxed_path_and_the_contracted_path_on_stand_in_states() {
-    let dir = std::env::temp_dir().join(format!("fascicle-ch5-test-cache-{}", std::process::id()));
+    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(".fascicle-cache");
     let ctx = context(&dir);
     let p = published();
 
@@ -413,5 +413,4 @@ fn the_relaxed_path_and_the_contracted_path_on_stand_in_states() {
     ) {
         assert!(close(d, c - r0, 1e-9));
     }
-    let _ = std::fs::remove_dir_all(&dir);
 }

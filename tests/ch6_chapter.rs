@@ -230,7 +230,9 @@ fn scaled_state(model: &MgModel, s: f64) -> State {
 fn on_the_model_rotations_and_the_contracted_path_behave() {
     let ctx = Context {
         chapters_dir: Path::new("chapters").to_path_buf(),
-        cache: fascicle::cache::Cache::disabled(),
+        cache: fascicle::cache::Cache::new(
+            std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(".fascicle-cache"),
+        ),
         quiet: true,
     };
     let mut model = MgModel::build(&ctx).expect("the shared model builds");

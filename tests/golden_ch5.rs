@@ -15,11 +15,13 @@ use fascicle::pipeline::{run_chapters, BuildOptions};
 #[test]
 fn chapter5_goldens() {
     let opts = BuildOptions {
-        out_dir: std::env::temp_dir(),
+        // The step cache is shared by the chapter 4-6 tests (keyed by the source hash and the
+        // inputs), so the shared MG model is computed once per test run.
+        out_dir: std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")),
         chapters: vec!["ch5".into()],
         chapters_dir: fascicle::chapter::default_chapters_dir(),
         quiet: true,
-        use_cache: false,
+        use_cache: true,
     };
     let mut run = run_chapters(&opts).expect("chapter 5 builds");
     let q = run.reports.remove(0).registry;
