@@ -48,6 +48,7 @@ pub fn all(r: &Results) -> Result<Vec<Figure>, ChapterError> {
         image(r, 1, false)?,
         image(r, 1, true)?,
         scan_map(r)?,
+        linearization_steps(r)?,
         dti(r)?,
         validation_bars(r, false)?,
         validation_bars(r, true)?,
@@ -206,6 +207,50 @@ fn image(r: &Results, placement: usize, contracted: bool) -> Result<Figure, Chap
         &chart,
         &id,
         &format!("The 2D curved fascicles (blue) and their linearized lines (orange; red: ≥ 75 % present and physiological) between the fitted aponeurosis lines, in the 60 mm FOV; {} fascicles in the FOV.", state.fascicles.iter().filter(|f| f.fraction_in_fov > 0.0).count()),
+        csv,
+        true,
+        COMMAND,
+        &[INPUTS],
+    )?)
+}
+
+/// Figure 4.5: the linearization steps on one fascicle of the centroid image: its in-FOV part as a
+/// 2D curve, the line through the in-FOV endpoints, extended or truncated to both aponeurosis
+/// lines. The fascicle shown is the linearized one whose share in the FOV is nearest 50 % (a
+/// partly imaged fascicle, so the extension is visible); ties go to the first.
+fn linearization_steps(r: &Results) -> Result<Figure, ChapterError> {
+    let p = &r.us[0];
+    let state = &p.pair.relaxed;
+    let chosen = state
+        .fascicles
+        .iter()
+        .filter(|f| f.fraction_in_fov > 0.0 && f.linearized.is_ok())
+        .fold(
+            None::<&crate::ultrasound::FascicleMeasurement>,
+            |best, f| match best {
+                Some(b) if (b.fraction_in_fov - 0.5).abs() <= (f.fraction_in_fov - 0.5).abs() => {
+                    Some(b)
+                }
+                _ => Some(f),
+            },
+        );
+    let mut one = state.clone();
+    one.fascicles = chosen.into_iter().cloned().collect();
+    let marked: Vec<usize> = one.fascicles.iter().map(|f| f.id).collect();
+    let share = one
+        .fascicles
+        .first()
+        .map_or(0.0, |f| 100.0 * f.fraction_in_fov);
+    let (chart, csv) = crate::ultrasound::drawing::draw_image(
+        "Figure 4.5 (reproduced): linearizing one fascicle at [0, 0]",
+        &p.pair,
+        &one,
+        &marked,
+    );
+    Ok(figure(
+        &chart,
+        "ch4_fig4_5_linearization",
+        &format!("Steps of §4.3.5 on one fascicle ({share:.0} % of its 3D length in the FOV): the in-FOV part projected on the image plane (blue), the aponeurosis lines fitted through the interface vertices in the FOV (black), and the straight line through the in-FOV endpoints extended or truncated to both lines (red); its length and its angle to the deep line are the linearized FL and PA."),
         csv,
         true,
         COMMAND,
