@@ -29,11 +29,9 @@
 //! on both sides of the gap is linearized across it, as a reader of the dual image would draw it.
 
 use super::aponeurosis::fit_aponeuroses;
-use super::curved::project_to_image;
 use super::fov::{check_fascicle, polyline_length, FovClip};
-use super::linearize::linearize;
 use super::measure::{
-    ContractedLines, FascicleMeasurement, PairMeasurement, PairOptions, StateGeometry,
+    measure_state_clipped, ContractedLines, PairMeasurement, PairOptions, StateGeometry,
     StateMeasurement,
 };
 use super::probe::{Probe, ProbeFrame};
@@ -259,25 +257,8 @@ impl CompositeFov {
         fascicles: &[Vec<Vector3<f64>>],
         lines: &AponeurosisPair,
     ) -> Result<StateMeasurement, UltrasoundError> {
-        let fascicles = fascicles
-            .iter()
-            .enumerate()
-            .map(|(id, polyline)| {
-                let clip = self.clip(id, polyline)?;
-                let curved = project_to_image(&self.frame, &clip);
-                let linearized = linearize(&curved, lines);
-                Ok(FascicleMeasurement {
-                    id,
-                    fraction_in_fov: clip.fraction_in_fov,
-                    length_3d_mm: clip.length_mm,
-                    curved,
-                    linearized,
-                })
-            })
-            .collect::<Result<Vec<_>, UltrasoundError>>()?;
-        Ok(StateMeasurement {
-            lines: *lines,
-            fascicles,
+        measure_state_clipped(&self.frame, fascicles, lines, |id, polyline| {
+            self.clip(id, polyline)
         })
     }
 

@@ -19,7 +19,7 @@
 
 use super::aponeurosis::{fit_aponeuroses, AponeurosisOptions, AponeurosisPair, LinePicks};
 use super::curved::{project_to_image, Curved2d};
-use super::fov::clip_to_fov;
+use super::fov::{clip_to_fov, FovClip};
 use super::linearize::{linearize, Linearized, NotLinearized};
 use super::probe::{Probe, ProbeFrame};
 use super::UltrasoundError;
@@ -59,11 +59,24 @@ pub fn measure_state(
     fascicles: &[Vec<Vector3<f64>>],
     lines: &AponeurosisPair,
 ) -> Result<StateMeasurement, UltrasoundError> {
+    measure_state_clipped(frame, fascicles, lines, |id, polyline| {
+        clip_to_fov(frame, id, polyline)
+    })
+}
+
+/// [`measure_state`] with the field of view given by `clip` (fascicle id, polyline → its in-FOV
+/// part), for fields of view other than the probe's cuboid (e.g. coupled probes, §6.2.2).
+pub fn measure_state_clipped(
+    frame: &ProbeFrame,
+    fascicles: &[Vec<Vector3<f64>>],
+    lines: &AponeurosisPair,
+    clip: impl Fn(usize, &[Vector3<f64>]) -> Result<FovClip, UltrasoundError>,
+) -> Result<StateMeasurement, UltrasoundError> {
     let fascicles = fascicles
         .iter()
         .enumerate()
         .map(|(id, polyline)| {
-            let clip = clip_to_fov(frame, id, polyline)?;
+            let clip = clip(id, polyline)?;
             let curved = project_to_image(frame, &clip);
             let linearized = linearize(&curved, lines);
             Ok(FascicleMeasurement {
