@@ -4,21 +4,29 @@
 //! invariants (Table 4.2 A within 2 %, tracts from origin to insertion, lengths ≥ chords, the
 //! zone boundary condition only narrows the held surfaces).
 
-use fascicle::chapter::{ChapterEntry, Context};
+use fascicle::chapter::ChapterEntry;
 use fascicle::chapters::ch4_fe_ultrasound::inputs::Inputs;
 use fascicle::chapters::ch4_fe_ultrasound::{self as ch4, ENTRY};
 use fascicle::mg_model::MgModel;
 use fascicle::report::Published;
 use std::path::Path;
 
-const DIR: &str = "chapters/ch4_fe_ultrasound";
+mod common;
 
 fn inputs_text() -> String {
-    std::fs::read_to_string(format!("{DIR}/inputs.toml")).expect("inputs.toml")
+    common::inputs_text("ch4_fe_ultrasound")
 }
 
 fn inputs() -> Inputs {
-    fascicle::inputs::parse(Path::new("inputs.toml"), &inputs_text()).expect("valid inputs")
+    common::inputs("ch4_fe_ultrasound")
+}
+
+fn csv_rows() -> Vec<csv::StringRecord> {
+    common::csv_rows(&["ch4."])
+}
+
+fn published() -> Published {
+    common::published("ch4_fe_ultrasound")
 }
 
 #[test]
@@ -43,19 +51,6 @@ fn the_inputs_load_and_a_bad_value_is_named() {
         let err = fascicle::inputs::parse::<Inputs>(Path::new("inputs.toml"), &bad).unwrap_err();
         assert_eq!(err.key, key, "{err:?}");
     }
-}
-
-fn csv_rows() -> Vec<csv::StringRecord> {
-    let mut r = csv::Reader::from_path("chapters/dissertation-numbers.csv").expect("the CSV");
-    r.records()
-        .map(|x| x.expect("a row"))
-        .filter(|x| x[0].starts_with("ch4."))
-        .collect()
-}
-
-fn published() -> Published {
-    let text = std::fs::read_to_string(format!("{DIR}/published.toml")).expect("published.toml");
-    Published::parse(Path::new("published.toml"), &text).expect("valid published.toml")
 }
 
 #[test]
@@ -95,16 +90,6 @@ fn the_inconsistency_items_touching_ch4_are_named() {
     }
 }
 
-fn context() -> Context {
-    Context {
-        chapters_dir: Path::new("chapters").to_path_buf(),
-        cache: fascicle::cache::Cache::new(
-            std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(".fascicle-cache"),
-        ),
-        quiet: true,
-    }
-}
-
 #[test]
 fn the_chapter_is_registered() {
     let all: &[ChapterEntry] = fascicle::chapters::all();
@@ -115,7 +100,7 @@ fn the_chapter_is_registered() {
 
 #[test]
 fn the_relaxed_model_keeps_its_invariants() {
-    let ctx = context();
+    let ctx = common::context();
     let model = MgModel::build(&ctx).expect("the shared model builds");
     let r = ch4::compute(&ctx, inputs(), model).expect("the chapter computes");
     // Table 4.2 A within 2 % (the criterion).

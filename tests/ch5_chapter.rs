@@ -5,7 +5,7 @@
 //! image); and the contracted path, driven by stand-in contracted states built here (the identity,
 //! and an affine shortening along z), gives the changes those maps imply.
 
-use fascicle::chapter::{ChapterEntry, Context};
+use fascicle::chapter::ChapterEntry;
 use fascicle::chapters::ch5_error_study::inputs::Inputs;
 use fascicle::chapters::ch5_error_study::{self as ch5, needs_contraction, ENTRY};
 use fascicle::mg_model::{MgModel, State};
@@ -14,14 +14,22 @@ use fascicle::ultrasound::polyline_length;
 use nalgebra::{Matrix3, Vector3};
 use std::path::Path;
 
-const DIR: &str = "chapters/ch5_error_study";
+mod common;
 
 fn inputs_text() -> String {
-    std::fs::read_to_string(format!("{DIR}/inputs.toml")).expect("inputs.toml")
+    common::inputs_text("ch5_error_study")
 }
 
 fn inputs() -> Inputs {
-    fascicle::inputs::parse(Path::new("inputs.toml"), &inputs_text()).expect("valid inputs")
+    common::inputs("ch5_error_study")
+}
+
+fn csv_rows() -> Vec<csv::StringRecord> {
+    common::csv_rows(&["ch5.", "app2."])
+}
+
+fn published() -> Published {
+    common::published("ch5_error_study")
 }
 
 #[test]
@@ -61,19 +69,6 @@ fn the_inputs_load_and_a_bad_value_is_named() {
         let err = fascicle::inputs::parse::<Inputs>(Path::new("inputs.toml"), &bad).unwrap_err();
         assert_eq!(err.key, key, "{err:?}");
     }
-}
-
-fn csv_rows() -> Vec<csv::StringRecord> {
-    let mut r = csv::Reader::from_path("chapters/dissertation-numbers.csv").expect("the CSV");
-    r.records()
-        .map(|x| x.expect("a row"))
-        .filter(|x| x[0].starts_with("ch5.") || x[0].starts_with("app2."))
-        .collect()
-}
-
-fn published() -> Published {
-    let text = std::fs::read_to_string(format!("{DIR}/published.toml")).expect("published.toml");
-    Published::parse(Path::new("published.toml"), &text).expect("valid published.toml")
 }
 
 #[test]
@@ -165,14 +160,6 @@ fn contracted_names_are_recognised() {
     }
 }
 
-fn context(cache_dir: &Path) -> Context {
-    Context {
-        chapters_dir: Path::new("chapters").to_path_buf(),
-        cache: fascicle::cache::Cache::new(cache_dir.to_path_buf()),
-        quiet: true,
-    }
-}
-
 /// The relaxed model mapped by `p ↦ c + A (p − c)` about the model's reference point, as a
 /// stand-in contracted state (3D pennation kept from the relaxed state).
 fn affine_state(model: &MgModel, a: Matrix3<f64>) -> State {
@@ -196,8 +183,7 @@ fn close(a: f64, b: f64, tol: f64) -> bool {
 
 #[test]
 fn the_relaxed_path_and_the_contracted_path_on_stand_in_states() {
-    let dir = std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(".fascicle-cache");
-    let ctx = context(&dir);
+    let ctx = common::context();
     let p = published();
 
     // 1. As the model is: the relaxed numbers only, while the FE contraction is missing.

@@ -7,23 +7,22 @@
 //! with the curvature scaled by 1/s.
 
 use approx::assert_relative_eq;
-use fascicle::chapter::{ChapterEntry, Context};
+use fascicle::chapter::ChapterEntry;
 use fascicle::chapters::ch6_extensions::inputs::Inputs;
 use fascicle::chapters::ch6_extensions::{self as ch6, studies, ENTRY};
 use fascicle::mg_model::{MgModel, State};
-use fascicle::report::Published;
 use fascicle::ultrasound::FascicleRecord;
 use nalgebra::Vector3;
 use std::path::Path;
 
-const DIR: &str = "chapters/ch6_extensions";
+mod common;
 
 fn inputs_text() -> String {
-    std::fs::read_to_string(format!("{DIR}/inputs.toml")).expect("inputs.toml")
+    common::inputs_text("ch6_extensions")
 }
 
 fn inputs() -> Inputs {
-    fascicle::inputs::parse(Path::new("inputs.toml"), &inputs_text()).expect("valid inputs")
+    common::inputs("ch6_extensions")
 }
 
 #[test]
@@ -181,8 +180,7 @@ fn the_chapter_is_registered_and_prints_no_numbers() {
     assert!(all
         .iter()
         .any(|e| e.id == "ch6" && e.folder == ENTRY.folder));
-    let text = std::fs::read_to_string(format!("{DIR}/published.toml")).expect("published.toml");
-    let p = Published::parse(Path::new("published.toml"), &text).expect("valid");
+    let p = common::published("ch6_extensions");
     assert!(p.number.is_empty());
     let mut r = csv::Reader::from_path("chapters/dissertation-numbers.csv").expect("the CSV");
     assert_eq!(
@@ -228,13 +226,7 @@ fn scaled_state(model: &MgModel, s: f64) -> State {
 
 #[test]
 fn on_the_model_rotations_and_the_contracted_path_behave() {
-    let ctx = Context {
-        chapters_dir: Path::new("chapters").to_path_buf(),
-        cache: fascicle::cache::Cache::new(
-            std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(".fascicle-cache"),
-        ),
-        quiet: true,
-    };
+    let ctx = common::context();
     let mut model = MgModel::build(&ctx).expect("the shared model builds");
     let image = |m: &MgModel, site: [f64; 2], roll: f64, yaw: f64| {
         studies::image_one(m, studies::probe(m, site, roll, 0.0, yaw), "test")
