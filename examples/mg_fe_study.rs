@@ -15,6 +15,7 @@
 //! - `path=together|disp_first|act_first` the load path ([`load_path`]);
 //! - `mtj=apo` the distal displacement on the aponeurosis end only ([`distal_on_aponeurosis`]);
 //! - `dtmax=0.05 dtmin=0.001 retries=5 iter=25 step0=…` solver control;
+//! - `rtol=r` FEBio's residual criterion `|R1|² ≤ r |R0|²` (default off, as FEBio);
 //! - `visc=η` pseudo-transient continuation (`fem::Control::viscosity`, labelled, vanishes at
 //!   convergence);
 //! - diagnostics beyond Table 4.2 B, labelled when used: `g=G` (G1 = G2 = G), `p1=P1`, `act=s` and
@@ -174,6 +175,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         fe,
         aponeurosis_e_mpa: inputs.fe.aponeurosis.youngs_modulus_mpa,
         dtmax,
+        end_time: 1.0,
     };
     let t0 = Instant::now();
     let built = build(&spec)?;
@@ -191,6 +193,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         model.control.step_size = 1.0 / model.control.time_steps as f64;
     }
     model.control.viscosity = arg(&args, "visc", 0.0);
+    model.control.rtol = arg(&args, "rtol", model.control.rtol);
     // Diagnostic only (not Table 4.2 B): the muscle's shear moduli G1 = G2 = g.
     if let Some(g) = args.get("g").and_then(|v| v.parse::<f64>().ok()) {
         if let fascicle::fem::Material::Uncoupled { parts, .. } = &mut model.materials[0] {

@@ -7,11 +7,22 @@
 //! Results are stored as JSON (serde_json writes f64 in shortest round-trip form, so a cached value
 //! is bit-identical to the computed one). Every result is also kept in memory for the rest of the
 //! build, so a step shared by several chapters (the MG model of chapters 4-6) is computed once per
-//! run even with the disk cache disabled (`--no-cache`).
+//! run even with the disk cache disabled (`--no-cache`). Within one process, two threads that
+//! ask for the same step and inputs at once (tests of one binary sharing a cache folder) compute
+//! it once: the second waits for the first and then reads its result.
 
 use serde::{de::DeserializeOwned, Serialize};
+use std::collections::BTreeMap;
 use std::path::PathBuf;
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex, OnceLock};
+
+/// One lock per step key hash, shared by every cache of the process.
+fn key_lock(hash: &str) -> Arc<Mutex<()>> {
+    static LOCKS: OnceLock<Mutex<BTreeMap<String, Arc<Mutex<()>>>>> = OnceLock::new();
+    let locks = LOCKS.get_or_init(Default::default);
+    let mut map = locks.lock().unwrap_or_else(|e| e.into_inner());
+    map.entry(hash.to_string()).or_default().clone()
+}
 
 /// The step cache of a build; `Cache::disabled()` computes everything.
 #[derive(Debug)]
@@ -19,7 +30,7 @@ pub struct Cache {
     dir: Option<PathBuf>,
     log: Mutex<Vec<String>>,
     /// Results computed or read in this build, by key hash (JSON).
-    memory: Mutex<std::collections::BTreeMap<String, Vec<u8>>>,
+    memory: Mutex<BTreeMap<String, Vec<u8>>>,
 }
 
 impl Cache {
@@ -77,6 +88,8 @@ impl Cache {
             ));
             return Ok(value);
         }
+        let lock = key_lock(&hash);
+        let _guard = lock.lock().unwrap_or_else(|e| e.into_inner());
         let value = self.disk(step, source, &hash, &key_json, compute)?;
         if let (Ok(bytes), Ok(mut m)) = (serde_json::to_vec(&value), self.memory.lock()) {
             m.insert(hash, bytes);

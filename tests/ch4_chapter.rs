@@ -147,6 +147,28 @@ fn the_relaxed_model_keeps_its_invariants() {
     assert_eq!(r.model.fe.elements, r.model.relaxed.full_mesh.hexes);
     assert!((0.0..=1.0).contains(&r.model.fe.reached_time));
     assert!(r.model.fe.failure.is_some() || r.model.fe.reached_time == 1.0);
+    // The labelled calibration runs exactly when Table 4.2 B's run stopped before the evaluation
+    // activation, and then the contracted states are its own.
+    let half = r.model.inputs.fe.evaluation_activation_pct / 100.0;
+    assert_eq!(
+        r.model.is_calibrated(),
+        r.model.fe.reached_time < half && r.model.inputs.fe.calibration.is_some()
+    );
+    let used = r.model.contraction();
+    assert_eq!(
+        r.model.contracted.is_some(),
+        used.reached_time >= half - 1e-9,
+        "contracted state iff the run it comes from reached t = {half}"
+    );
+    if let Some(c) = &r.model.contracted {
+        assert_eq!(c.fascicles.len(), r.model.relaxed_fascicles.len());
+        let carried: Vec<Vec<[f64; 3]>> = c
+            .fascicles
+            .iter()
+            .map(|t| t.iter().map(|p| [p.x, p.y, p.z]).collect())
+            .collect();
+        assert_eq!(carried, used.half);
+    }
     // The ultrasound: present fascicles are a subset of those in the FOV, each ≥ 75 % inside.
     assert_eq!(r.us.len(), 2);
     for p in &r.us {

@@ -40,6 +40,12 @@ fn the_model_inputs_load_and_a_bad_value_is_named() {
             "mesh.thickness_cells",
         ),
         ("width_mm = 15.0", "width_mm = 0.0", "probe.width_mm"),
+        (
+            "residual_tolerance = 1e-3",
+            "residual_tolerance = 2.0",
+            "fe.residual_tolerance",
+        ),
+        ("g1_mpa = 0.2", "g1_mpa = -0.2", "fe.calibration.g1_mpa"),
     ] {
         let text = inputs_text();
         assert!(text.contains(from), "{from}");
@@ -48,6 +54,35 @@ fn the_model_inputs_load_and_a_bad_value_is_named() {
             fascicle::inputs::parse::<ModelInputs>(Path::new("inputs.toml"), &bad).unwrap_err();
         assert_eq!(err.key, key, "{err:?}");
     }
+}
+
+/// The labelled calibration changes the muscle's shear moduli and the solver effort only; without
+/// a `[fe.calibration]` table there is none.
+#[test]
+fn the_calibrated_spec_differs_from_table_4_2_b_only_where_labelled() {
+    let i: ModelInputs =
+        fascicle::inputs::parse(Path::new("inputs.toml"), &inputs_text()).expect("valid inputs");
+    let e = i.fe.aponeurosis.youngs_modulus_mpa;
+    let described = i.fe_spec(e);
+    let calibrated = i.calibrated_spec(e).expect("a calibration");
+    let c = i.fe.calibration.clone().expect("a calibration");
+    assert_eq!(calibrated.fe.muscle.g1_mpa, c.g1_mpa);
+    assert_eq!(calibrated.fe.muscle.g2_mpa, c.g2_mpa);
+    assert_eq!(calibrated.fe.max_retries, c.max_retries);
+    let mut undo = calibrated.clone();
+    undo.fe.muscle = described.fe.muscle.clone();
+    undo.fe.min_time_step = described.fe.min_time_step;
+    undo.fe.max_retries = described.fe.max_retries;
+    undo.fe.max_iterations = described.fe.max_iterations;
+    undo.fe.calibration = described.fe.calibration.clone();
+    assert_eq!(undo, described);
+    let start = inputs_text().find("[fe.calibration]").expect("the table");
+    let end = inputs_text().find("[probe]").expect("the probe table");
+    let text = inputs_text();
+    let without = format!("{}{}", &text[..start], &text[end..]);
+    let j: ModelInputs =
+        fascicle::inputs::parse(Path::new("inputs.toml"), &without).expect("valid inputs");
+    assert!(j.calibrated_spec(e).is_none());
 }
 
 /// A fascicle ending on the plane y = 0 at 20° to it, and an affine map `F` (shear and stretch):

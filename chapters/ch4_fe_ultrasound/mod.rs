@@ -862,6 +862,43 @@ pub fn quantities(r: &Results) -> Registry {
         "muscle elements without a located fibre direction",
         ex,
     );
+    q.add(
+        "ch4.fe.calibrated",
+        "1",
+        if r.model.is_calibrated() { 1.0 } else { 0.0 },
+        "1 when the contracted states come from the labelled calibration [fe.calibration]",
+        ex,
+    );
+    if let (Some(c), Some(cal)) = (&r.model.calibrated, &r.model.inputs.fe.calibration) {
+        q.add(
+            "ch4.fe.calibrated.g_mpa",
+            "MPa",
+            cal.g1_mpa,
+            "calibrated G1 (= G2 here) of the muscle (Table 4.2 B: 5e-4)",
+            ex,
+        );
+        q.add(
+            "ch4.fe.calibrated.reached_time",
+            "1",
+            c.reached_time,
+            "last converged time of the calibrated run (1 = complete)",
+            sv,
+        );
+        q.add(
+            "ch4.fe.calibrated.steps",
+            "steps",
+            c.steps as f64,
+            "converged steps of the calibrated run",
+            ex,
+        );
+        q.add(
+            "ch4.fe.calibrated.cutbacks",
+            "cut-backs",
+            c.cutbacks as f64,
+            "cut-backs of the calibrated run",
+            ex,
+        );
+    }
     add_contracted(&mut q, r);
     add_us(&mut q, "ch4.us", &r.us);
     validation::add_quantities(&mut q, r);
@@ -876,8 +913,8 @@ fn add_contracted(q: &mut Registry, r: &Results) {
         atol: 1e-6,
     };
     for (name, tracts) in [
-        ("contracted", &r.model.fe.half),
-        ("contracted_full", &r.model.fe.full),
+        ("contracted", &r.model.contraction().half),
+        ("contracted_full", &r.model.contraction().full),
     ] {
         if tracts.is_empty() {
             continue;
@@ -1059,6 +1096,8 @@ fn add_us(q: &mut Registry, prefix: &str, placements: &[Placement]) {
 /// What the tables need to know: the published ids (a cell is graded only where one is printed).
 struct TableContext {
     published_ids: std::collections::BTreeSet<String>,
+    /// Whether the contracted states come from the labelled calibration.
+    calibrated: bool,
 }
 
 fn tables(r: &TableContext) -> Vec<Table> {
@@ -1224,7 +1263,7 @@ fn tables(r: &TableContext) -> Vec<Table> {
     let mut t43 = Table::new(
         "ch4.table4_3",
         "Table 4.3: simulated ultrasound at the centroid [0,0] and the optimal location [15,5]",
-        "Graded cells against Table 4.3 (as-described model). Contracted cells stay missing while the FE contraction does not reach the evaluation state (table ch4.fe).",
+        "Graded cells against Table 4.3 (as-described model). Contracted cells come from the FE contraction of table ch4.fe (the labelled calibration [fe.calibration] when Table 4.2 B's run stops early) and stay missing when no run reaches the evaluation state.",
         &["row", "[0,0] relaxed", "[0,0] contracted", "[15,5] relaxed", "[15,5] contracted"],
     );
     for (label, key, q, dec) in [
@@ -1278,22 +1317,40 @@ fn tables(r: &TableContext) -> Vec<Table> {
     t43.command = COMMAND.into();
     t43.inputs = vec![INPUTS.into(), MODEL_INPUTS.into()];
 
-    let mut fe = Table::new("ch4.fe", "FE contraction (§4.3.3)", "HEX8 three-field elements on the main mesh, Table 4.2 B materials, activation and MTJ displacement ramped together over t ∈ [0, 1].", &["quantity", "value"]);
+    let mut fe = Table::new("ch4.fe", "FE contraction (§4.3.3)", "HEX8 three-field elements on the main mesh, Table 4.2 B materials, activation and MTJ displacement ramped together over t ∈ [0, 1]; every accepted step passes the residual criterion. The calibrated rows (when present) are the labelled calibration [fe.calibration] that the contracted states come from.", &["quantity", "value"]);
     fe.row("nodes", vec![Cell::value("ch4.fe.nodes", 0)])
         .row("elements", vec![Cell::value("ch4.fe.elements", 0)])
         .row(
             "last converged time (1 = complete)",
             vec![Cell::value("ch4.fe.reached_time", 4)],
         )
-        .row("converged steps", vec![Cell::value("ch4.fe.steps", 0)])
-        .row(
-            "contracted FL at 50 % (mm)",
-            vec![Cell::graded("ch4.s4_4_1.fl.contracted_mm")],
+        .row("converged steps", vec![Cell::value("ch4.fe.steps", 0)]);
+    if r.calibrated {
+        fe.row(
+            "calibrated run [fe.calibration]: muscle G1 = G2 (MPa)",
+            vec![Cell::value("ch4.fe.calibrated.g_mpa", 3)],
         )
         .row(
-            "contracted PA at 50 % (°)",
-            vec![Cell::graded("ch4.s4_4_1.pa.contracted_deg")],
+            "calibrated run: last converged time",
+            vec![Cell::value("ch4.fe.calibrated.reached_time", 4)],
+        )
+        .row(
+            "calibrated run: converged steps",
+            vec![Cell::value("ch4.fe.calibrated.steps", 0)],
+        )
+        .row(
+            "calibrated run: cut-backs",
+            vec![Cell::value("ch4.fe.calibrated.cutbacks", 0)],
         );
+    }
+    fe.row(
+        "contracted FL at 50 % (mm)",
+        vec![Cell::graded("ch4.s4_4_1.fl.contracted_mm")],
+    )
+    .row(
+        "contracted PA at 50 % (°)",
+        vec![Cell::graded("ch4.s4_4_1.pa.contracted_deg")],
+    );
     fe.command = COMMAND.into();
     fe.inputs = vec![INPUTS.into(), MODEL_INPUTS.into()];
     vec![geo, mesh, tr, t43, fe]
@@ -1333,6 +1390,7 @@ fn run(ctx: &Context) -> Result<ChapterReport, ChapterError> {
         tables: {
             let mut t = tables(&TableContext {
                 published_ids: published.number.iter().map(|n| n.id.clone()).collect(),
+                calibrated: results.model.is_calibrated(),
             });
             t.push(validation::table(&results));
             t.push(stiffness::table(&results.stiffness));

@@ -5,11 +5,15 @@
 //! linearized lengths, over the fascicles in the relaxed FOV followed into the contracted image
 //! (fascicle tracking; §4.4.5 notes no fascicle was ≥ 75 % present in both states there).
 //! The sweep needs the base contraction: when it did not reach the evaluation activation, the
-//! sweep is not run (its FE solves would fail the same way) and says so.
+//! sweep is not run (its FE solves would fail the same way) and says so. When the contracted
+//! states come from the labelled calibration (`[fe.calibration]`), so do the sweep's runs. Each
+//! run stops at the evaluation activation (the strains are read there), so a complete run
+//! reaches t = 0.5.
 
 use crate::chapter::{ChapterError, Context};
 use crate::mg_model::imaging::Placement;
 use crate::mg_model::{cached_contraction, MgModel};
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// One modulus of the sweep.
@@ -74,12 +78,22 @@ pub fn sweep(
             strain_linearized: c,
         }
     };
-    let mut out = vec![point(original, base, model.fe.reached_time)];
-    for &e in moduli {
-        let spec = model.inputs.fe_spec(e);
-        let fe = cached_contraction(ctx, "ch4/fe_stiffness", &spec, &model.relaxed)?;
+    let mut out = vec![point(original, base, model.contraction().reached_time)];
+    // The swept runs are independent: solved two at a time (each is deterministic, and the
+    // results are used in the order of `moduli`).
+    let runs: Vec<Result<_, ChapterError>> = moduli
+        .par_iter()
+        .map(|&e| {
+            // The strains are read at the evaluation activation: the ramp stops there.
+            let mut spec = model.contraction_spec(e);
+            spec.end_time = model.inputs.fe.evaluation_activation_pct / 100.0;
+            cached_contraction(ctx, "ch4/fe_stiffness", &spec, &model.relaxed)
+        })
+        .collect();
+    for (&e, fe) in moduli.iter().zip(runs) {
+        let fe = fe?;
         let reached = fe.reached_time;
-        let swept = model.with_contraction(fe);
+        let swept = model.with_contraction(fe, model.is_calibrated());
         let placed = swept
             .image(&[base.probe], &swept.imaging_options())
             .map_err(|err| ChapterError::compute("ch4/stiffness", err))?;
@@ -142,7 +156,7 @@ pub fn table(sweep: &[SweepPoint]) -> crate::report::Table {
     let mut t = Table::new(
         "ch4.stiffness",
         "Aponeurosis stiffness and mean fascicle strain at [15, 5] (§4.3.7, §4.4.5, Figure 4.11)",
-        "Mean strain ε = (L_contracted − L_relaxed)/L_relaxed over the fascicles in the relaxed FOV, 50 % activation. Not run when the base contraction does not reach 50 % activation (table ch4.fe).",
+        "Mean strain ε = (L_contracted − L_relaxed)/L_relaxed over the fascicles in the relaxed FOV, 50 % activation, on the muscle the contracted states come from (the labelled calibration when table ch4.fe shows one). The original modulus's row is the model's own run (to t = 1); each swept run stops at the evaluation activation, so 0.5 means complete. Not run when the base contraction does not reach 50 % activation.",
         &["Young's modulus (MPa)", "FE time reached", "3D (%)", "2D curved (%)", "linearized (%)"],
     );
     if sweep.is_empty() {

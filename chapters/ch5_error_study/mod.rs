@@ -288,6 +288,7 @@ fn run(ctx: &Context) -> Result<ChapterReport, ChapterError> {
         "probe": model.inputs.probe,
         "filters": model.inputs.filters,
         "fe_reached_time": model.fe.reached_time,
+        "fe_calibrated": model.is_calibrated(),
         "contracted_state": model.contracted.is_some(),
         "statistics": inputs.statistics,
     });

@@ -751,8 +751,15 @@ fn add_inputs(q: &mut Registry, r: &Results) {
         "ch5.fe.reached_time",
         "1",
         r.model.fe.reached_time,
-        "last converged time of the FE ramp (1 = complete)",
+        "last converged time of the FE ramp with Table 4.2 B's materials (1 = complete)",
         SV,
+    );
+    q.add(
+        "ch5.fe.calibrated",
+        "1",
+        f64::from(u8::from(r.model.is_calibrated())),
+        "1 when the contracted state comes from chapter 4's labelled calibration [fe.calibration]",
+        EX,
     );
 }
 

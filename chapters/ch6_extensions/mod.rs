@@ -468,6 +468,13 @@ pub fn quantities(r: &Results) -> Registry {
         "1 when the FE contraction reached the evaluation activation",
         EX,
     );
+    q.add(
+        "ch6.fe.calibrated",
+        "1",
+        if r.model.is_calibrated() { 1.0 } else { 0.0 },
+        "1 when the contracted state comes from chapter 4's labelled calibration [fe.calibration]",
+        EX,
+    );
     for site in &r.alignment {
         let p = format!("ch6.alignment.{}", site.name);
         q.add(
@@ -584,6 +591,7 @@ fn run(ctx: &Context) -> Result<ChapterReport, ChapterError> {
         "curvature": inputs.curvature,
         "bmode": inputs.bmode,
         "contracted_computed": model.contracted.is_some(),
+        "fe_calibrated": model.is_calibrated(),
     });
     let results = compute(ctx, inputs, model)?;
     let mut registry = quantities(&results);

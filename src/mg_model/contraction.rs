@@ -12,6 +12,10 @@
 //!   z; the `DistalEnd` faces (deep aponeurosis + muscle, the MTJ) displaced `(0, −a, p)·t` (p mm
 //!   proximal = +z, a mm anterior = −y) while the activation ramps `α = t`, t ∈ [0, 1]; a
 //!   must-point curve lands steps on t = 0.5 and t = 1.
+//! - Convergence: FEBio's displacement and energy criteria plus the residual criterion
+//!   `|R1|² ≤ rtol |R0|²` of `[fe] residual_tolerance` (FEBio's default rtol = 0 accepts steps
+//!   whose residual has not fallen at all on this model, so without it a "converged" step need
+//!   not be an equilibrium).
 //! - Deformed fascicles: every tract point `X` is located in its reference element (natural
 //!   coordinates ξ) and carried to `X + Σ N_a(ξ) u_a` (`crate::fem::locate`).
 //! - Deformed 3D pennation (definition iii, §4.3.4): at each end `X` of a tract, with the reference
@@ -44,6 +48,9 @@ pub struct FeSpec {
     pub aponeurosis_e_mpa: f64,
     /// Largest time step (t ∈ [0, 1]).
     pub dtmax: f64,
+    /// Where the ramp stops (1 = the whole ramp; a sweep that needs only the evaluation state
+    /// stops there).
+    pub end_time: f64,
 }
 
 /// The result of one FE run.
@@ -317,13 +324,14 @@ pub fn build(spec: &FeSpec) -> Result<Built, RunError> {
     }
     model.node_sets.insert("proximal".into(), proximal);
     model.node_sets.insert("distal".into(), distal);
-    model.control.time_steps = (1.0 / spec.dtmax).round().max(1.0) as usize;
-    model.control.step_size = 1.0 / model.control.time_steps as f64;
+    model.control.time_steps = (spec.end_time / spec.dtmax).round().max(1.0) as usize;
+    model.control.step_size = spec.end_time / model.control.time_steps as f64;
     model.control.dtmax = spec.dtmax;
     model.control.dtmax_curve = Some(1);
     model.control.dtmin = spec.fe.min_time_step;
     model.control.max_retries = spec.fe.max_retries;
     model.control.max_iter = spec.fe.max_iterations;
+    model.control.rtol = spec.fe.residual_tolerance;
     let grid = &mesh.grid;
     let sup = solid.labelled_points(grid, SurfaceLabel::SuperficialInterface);
     let deep = solid.labelled_points(grid, SurfaceLabel::DeepInterface);

@@ -1,7 +1,8 @@
 //! Exports of the shared MG model for other tools (issue 4, "Exports"): the FE model as FEBio
 //! input (`.feb`, solvable by FEBio: `fem::write_feb`), the mesh with fibres, displacements,
 //! stress and `J` as VTK XML unstructured grids (`fem::write_vtu`; relaxed, and contracted at the
-//! evaluation activation when the FE reached it), the complete tracts as a legacy-VTK polyline
+//! evaluation activation when the FE reached it; with the labelled calibration, its `.feb` and
+//! `mg_model_contracted_calibrated.vtu`), the complete tracts as a legacy-VTK polyline
 //! file (relaxed and contracted), the three regions' closed surfaces as binary STL, and one
 //! per-fascicle CSV per probe image (3D and linearized length and pennation, fraction in the FOV,
 //! filters), each as `(file name, bytes)`.
@@ -97,9 +98,21 @@ pub fn model_exports(
             .into_bytes(),
         ),
     ];
-    if let Some(state) = &model.fe.half_state {
+    if model.is_calibrated() {
+        let spec = model.contraction_spec(model.inputs.fe.aponeurosis.youngs_modulus_mpa);
         out.push((
-            "mg_model_contracted.vtu".into(),
+            "mg_model_calibrated.feb".into(),
+            crate::fem::write_feb(&contraction::build(&spec)?.model, &[]).into_bytes(),
+        ));
+    }
+    if let Some(state) = &model.contraction().half_state {
+        let name = if model.is_calibrated() {
+            "mg_model_contracted_calibrated.vtu"
+        } else {
+            "mg_model_contracted.vtu"
+        };
+        out.push((
+            name.into(),
             crate::fem::write_vtu(fe, &Snapshot::to_step(Some(state), fe)).into_bytes(),
         ));
     }

@@ -94,8 +94,28 @@ pub struct Fe {
     pub max_retries: usize,
     /// Newton iterations of one attempt of a step.
     pub max_iterations: usize,
+    /// FEBio's residual criterion `|R1|² ≤ rtol |R0|²` (0 = off, FEBio's default).
+    pub residual_tolerance: f64,
     pub muscle: MuscleMaterial,
     pub aponeurosis: AponeurosisMaterial,
+    /// The labelled calibration used when the Table 4.2 B run stops before the evaluation
+    /// activation (`[fe.calibration]`; absent = none).
+    #[serde(default)]
+    pub calibration: Option<Calibration>,
+}
+
+/// `[fe.calibration]`: beyond the text, labelled. The contraction rerun with the muscle's shear
+/// moduli raised (everything else as Table 4.2 B) and its own solver effort; the contracted
+/// states of chapters 4-6 come from it only when the Table 4.2 B run did not reach the
+/// evaluation activation, and every report says so.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Calibration {
+    pub g1_mpa: f64,
+    pub g2_mpa: f64,
+    pub min_time_step: f64,
+    pub max_retries: usize,
+    pub max_iterations: usize,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -222,26 +242,47 @@ impl Validate for Fe {
                 format!("a step count in [1, 10000], got {}", self.time_steps),
             ));
         }
-        crate::inputs::in_range(p, "min_time_step", self.min_time_step, 1e-8, 0.5)?;
-        if self.max_retries > 50 {
-            return Err(Check::fail(
-                p,
-                "max_retries",
-                format!("at most 50 cut-backs, got {}", self.max_retries),
-            ));
-        }
-        if self.max_iterations == 0 || self.max_iterations > 200 {
-            return Err(Check::fail(
-                p,
-                "max_iterations",
-                format!(
-                    "an iteration count in [1, 200], got {}",
-                    self.max_iterations
-                ),
-            ));
-        }
+        check_effort(p, self.min_time_step, self.max_retries, self.max_iterations)?;
+        in_range(p, "residual_tolerance", self.residual_tolerance, 0.0, 0.5)?;
         self.muscle.validate(&format!("{p}.muscle"))?;
-        self.aponeurosis.validate(&format!("{p}.aponeurosis"))
+        self.aponeurosis.validate(&format!("{p}.aponeurosis"))?;
+        match &self.calibration {
+            Some(c) => c.validate(&format!("{p}.calibration")),
+            None => Ok(()),
+        }
+    }
+}
+
+/// The solver-effort checks shared by `[fe]` and `[fe.calibration]`.
+fn check_effort(
+    p: &str,
+    min_time_step: f64,
+    retries: usize,
+    iterations: usize,
+) -> Result<(), Check> {
+    crate::inputs::in_range(p, "min_time_step", min_time_step, 1e-8, 0.5)?;
+    if retries > 50 {
+        return Err(Check::fail(
+            p,
+            "max_retries",
+            format!("at most 50 cut-backs, got {retries}"),
+        ));
+    }
+    if iterations == 0 || iterations > 200 {
+        return Err(Check::fail(
+            p,
+            "max_iterations",
+            format!("an iteration count in [1, 200], got {iterations}"),
+        ));
+    }
+    Ok(())
+}
+
+impl Validate for Calibration {
+    fn validate(&self, p: &str) -> Result<(), Check> {
+        positive(p, "g1_mpa", self.g1_mpa)?;
+        positive(p, "g2_mpa", self.g2_mpa)?;
+        check_effort(p, self.min_time_step, self.max_retries, self.max_iterations)
     }
 }
 
@@ -351,7 +392,22 @@ impl ModelInputs {
             fe: self.fe.clone(),
             aponeurosis_e_mpa: e_mpa,
             dtmax: 1.0 / self.fe.time_steps as f64,
+            end_time: 1.0,
         }
+    }
+
+    /// The labelled calibrated contraction (`[fe.calibration]`) with aponeurosis modulus
+    /// `e_mpa`: Table 4.2 B with G1, G2 and the solver effort replaced; `None` without one.
+    pub fn calibrated_spec(&self, e_mpa: f64) -> Option<FeSpec> {
+        let c = self.fe.calibration.as_ref()?;
+        let mut spec = self.fe_spec(e_mpa);
+        spec.fe.muscle.g1_mpa = c.g1_mpa;
+        spec.fe.muscle.g2_mpa = c.g2_mpa;
+        spec.fe.min_time_step = c.min_time_step;
+        spec.fe.max_retries = c.max_retries;
+        spec.fe.max_iterations = c.max_iterations;
+        spec.fe.calibration = None;
+        Some(spec)
     }
 
     /// The filters of §4.3.6 in the form the simulated ultrasound takes.

@@ -3,8 +3,10 @@
 //! contraction with the deformed fascicles (`contraction`), the measured geometry (`measure`) and
 //! the simulated ultrasound of both states (`imaging`). Its inputs are one file,
 //! `chapters/mg_model/inputs.toml` (`inputs::ModelInputs`), so every chapter sees the same model;
-//! [`MgModel::build`] builds it through the step cache (steps `mg/relaxed` and `mg/contraction`),
-//! so within a run and across runs each expensive step is computed once.
+//! [`MgModel::build`] builds it through the step cache (steps `mg/relaxed`, `mg/contraction` and,
+//! when Table 4.2 B's contraction stops before the evaluation activation, the labelled
+//! calibration `mg/contraction_calibrated` of `[fe.calibration]`), so within a run and across runs
+//! each expensive step is computed once.
 
 pub mod contraction;
 pub mod export;
@@ -40,7 +42,11 @@ pub struct MgModel {
     pub solid: MgSolid,
     /// The as-described relaxed run (polylines kept).
     pub relaxed: RunResult,
+    /// The FE contraction with Table 4.2 B's materials (as described).
     pub fe: FeResult,
+    /// The labelled calibrated contraction (`[fe.calibration]`), run only when `fe` stopped
+    /// before the evaluation activation; when present, the contracted states come from it.
+    pub calibrated: Option<FeResult>,
     /// The relaxed complete tracts as points, and their 3D pennation (definition iii, degrees;
     /// 90° where no angle was formed).
     pub relaxed_fascicles: Vec<Vec<Vector3<f64>>>,
@@ -51,7 +57,7 @@ pub struct MgModel {
     /// The probe's reference point: the middle of the full mesh's bounding box.
     pub reference: Vector3<f64>,
     /// The contracted state at the evaluation activation, and at full activation, when the FE
-    /// reached them.
+    /// run they come from ([`MgModel::contraction`]) reached them.
     pub contracted: Option<State>,
     pub full: Option<State>,
 }
@@ -131,9 +137,29 @@ fn deformed_states(
 }
 
 impl MgModel {
+    /// The FE run the contracted states come from: the calibrated one when it was run, else
+    /// the Table 4.2 B one.
+    pub fn contraction(&self) -> &FeResult {
+        self.calibrated.as_ref().unwrap_or(&self.fe)
+    }
+
+    /// Whether the contracted states come from the labelled calibration.
+    pub fn is_calibrated(&self) -> bool {
+        self.calibrated.is_some()
+    }
+
+    /// The FE spec of [`MgModel::contraction`] with aponeurosis modulus `e_mpa` (for sweeps
+    /// that vary it, §4.3.7).
+    pub fn contraction_spec(&self, e_mpa: f64) -> contraction::FeSpec {
+        match (&self.calibrated, self.inputs.calibrated_spec(e_mpa)) {
+            (Some(_), Some(spec)) => spec,
+            _ => self.inputs.fe_spec(e_mpa),
+        }
+    }
+
     /// The same model contracted by another FE result of the same relaxed run (e.g. a sweep of
-    /// a material parameter, §4.3.7).
-    pub fn with_contraction(&self, fe: FeResult) -> MgModel {
+    /// a material parameter, §4.3.7); `calibrated` says whether `fe` is a calibrated run.
+    pub fn with_contraction(&self, fe: FeResult, calibrated: bool) -> MgModel {
         let (contracted, full) = deformed_states(
             &fe,
             self.relaxed_fascicles.len(),
@@ -145,7 +171,12 @@ impl MgModel {
             input_hash: self.input_hash.clone(),
             solid: self.solid.clone(),
             relaxed: self.relaxed.clone(),
-            fe,
+            fe: if calibrated {
+                self.fe.clone()
+            } else {
+                fe.clone()
+            },
+            calibrated: calibrated.then_some(fe),
             relaxed_fascicles: self.relaxed_fascicles.clone(),
             relaxed_pa_deg: self.relaxed_pa_deg.clone(),
             superficial: self.superficial.clone(),
@@ -176,6 +207,21 @@ impl MgModel {
         ctx.say("  the MG model: FE contraction (§4.3.3)");
         let fe_spec = inputs.fe_spec(inputs.fe.aponeurosis.youngs_modulus_mpa);
         let fe = cached_contraction(ctx, "mg/contraction", &fe_spec, &relaxed)?;
+        let half = inputs.fe.evaluation_activation_pct / 100.0;
+        let calibrated = match inputs.calibrated_spec(inputs.fe.aponeurosis.youngs_modulus_mpa) {
+            Some(spec) if fe.reached_time < half => {
+                ctx.say(
+                    "  the MG model: Table 4.2 B's contraction stopped early; the labelled calibration [fe.calibration]",
+                );
+                Some(cached_contraction(
+                    ctx,
+                    "mg/contraction_calibrated",
+                    &spec,
+                    &relaxed,
+                )?)
+            }
+            _ => None,
+        };
         let mesh = solid.mesh(
             relaxed::resolution(&spec),
             &[Region::Muscle, Region::SuperficialApo, Region::DeepApo],
@@ -191,14 +237,19 @@ impl MgModel {
             .iter()
             .map(|t| t.pa_mean_deg().unwrap_or(90.0))
             .collect();
-        let (contracted, full) =
-            deformed_states(&fe, relaxed_fascicles.len(), superficial.len(), deep.len());
+        let (contracted, full) = deformed_states(
+            calibrated.as_ref().unwrap_or(&fe),
+            relaxed_fascicles.len(),
+            superficial.len(),
+            deep.len(),
+        );
         Ok(MgModel {
             inputs,
             input_hash,
             solid,
             relaxed,
             fe,
+            calibrated,
             relaxed_fascicles,
             relaxed_pa_deg,
             superficial,
