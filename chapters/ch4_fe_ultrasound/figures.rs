@@ -159,7 +159,7 @@ fn validation_bars(r: &Results, pennation: bool) -> Result<Figure, ChapterError>
     Ok(figure(
         &chart,
         id,
-        "Linearized means over all fascicles in the FOV (50 % activation for the change; absent while the FE contraction has not reached it), against Table 4.1 (mean ± SD).",
+        "Linearized means over all fascicles in the FOV (the change at 50 % activation, from the contracted state of table ch4.fe, the labelled calibration where that table shows one; absent when no FE run reached it), against Table 4.1 (mean ± SD).",
         csv,
         false,
         COMMAND,
@@ -330,7 +330,7 @@ fn scan_map(r: &Results) -> Result<Figure, ChapterError> {
     Ok(figure(
         &chart,
         "ch4_scan_locations",
-        "Each cell is one probe location (offset of the probe centre from the centroid); colour: how many of relaxed FL, relaxed PA, ΔFL, ΔPA (linearized, all fascicles in the FOV) are within 1 SD of Table 4.1 (grey: no image). While the FE contraction is missing only the two relaxed quantities count.",
+        "Each cell is one probe location (offset of the probe centre from the centroid); colour: how many of relaxed FL, relaxed PA, ΔFL, ΔPA (linearized, all fascicles in the FOV) are within 1 SD of Table 4.1 (grey: no image). Without a contracted state only the two relaxed quantities count; the changes come from the contracted state of table ch4.fe (the labelled calibration where that table shows one).",
         csv,
         false,
         COMMAND,

@@ -912,9 +912,10 @@ fn add_contracted(q: &mut Registry, r: &Results) {
         rtol: 1e-6,
         atol: 1e-6,
     };
-    for (name, tracts) in [
-        ("contracted", &r.model.contraction().half),
-        ("contracted_full", &r.model.contraction().full),
+    let fe = r.model.contraction();
+    for (name, tracts, angles) in [
+        ("contracted", &fe.half, &fe.half_pa_deg),
+        ("contracted_full", &fe.full, &fe.full_pa_deg),
     ] {
         if tracts.is_empty() {
             continue;
@@ -941,6 +942,17 @@ fn add_contracted(q: &mut Registry, r: &Results) {
             sv,
         );
         q.add(&format!("ch4.{name}.fl_sd_mm"), "mm", sd, "its SD", sv);
+        // Definition iii over the tracts where both or one end angle formed, as relaxed.
+        let formed: Vec<f64> = angles.iter().flatten().copied().collect();
+        let (m, sd) = model::mean_sd(&formed);
+        q.add(
+            &format!("ch4.{name}.pa_mean_deg"),
+            "deg",
+            m,
+            "mean 3D pennation (definition iii) of the deformed complete tracts",
+            sv,
+        );
+        q.add(&format!("ch4.{name}.pa_sd_deg"), "deg", sd, "its SD", sv);
     }
 }
 
@@ -1024,14 +1036,12 @@ fn add_us(q: &mut Registry, prefix: &str, placements: &[Placement]) {
                 false,
                 "mean 3D length of the ≥ 75 % fascicles",
             );
-            if st == "relaxed" {
-                put(
-                    "pa3d",
-                    &d3.pennation_rad,
-                    true,
-                    "mean 3D pennation (iii) of the ≥ 75 % fascicles",
-                );
-            }
+            put(
+                "pa3d",
+                &d3.pennation_rad,
+                true,
+                "mean 3D pennation (iii) of the ≥ 75 % fascicles",
+            );
             put(
                 "fllin",
                 &lin.length_mm,
