@@ -352,6 +352,16 @@ pub fn figure(
 /// One series of a grouped bar chart: its label, colour and one optional `(mean, SD)` per category.
 pub type BarSeries = (String, Rgb, Vec<Option<(f64, Option<f64>)>>);
 
+/// A CSV field (RFC 4180): quoted, with inner quotes doubled, when it holds a comma, a quote or a
+/// line break; as is otherwise.
+pub fn csv_field(s: &str) -> std::borrow::Cow<'_, str> {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\"")).into()
+    } else {
+        s.into()
+    }
+}
+
 /// A grouped bar chart: one group per category, one bar per series (mean, with an SD whisker
 /// where given), a zero line; returns the chart and its CSV (`category,series,mean,sd`).
 pub fn grouped_bars(
@@ -380,8 +390,9 @@ pub fn grouped_bars(
             let Some((m, sd)) = v else { continue };
             let _ = writeln!(
                 csv,
-                "{},{label},{m},{}",
-                categories[k],
+                "{},{},{m},{}",
+                csv_field(&categories[k]),
+                csv_field(label),
                 sd.map(|s| s.to_string()).unwrap_or_default()
             );
             let x0 = k as f64 - 0.4 + width * j as f64;
@@ -408,4 +419,23 @@ pub fn grouped_bars(
         width: 1,
     });
     (chart, csv)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::csv_field;
+
+    #[test]
+    fn csv_fields_with_commas_or_quotes_are_quoted() {
+        assert_eq!(csv_field("plain"), "plain");
+        assert_eq!(csv_field("a, b"), "\"a, b\"");
+        assert_eq!(csv_field("say \"x\""), "\"say \"\"x\"\"\"");
+        let line = format!("{},1\n", csv_field("DTI (the text, §4.4.2)"));
+        let mut r = csv::ReaderBuilder::new()
+            .has_headers(false)
+            .from_reader(line.as_bytes());
+        let row = r.records().next().unwrap().unwrap();
+        assert_eq!(&row[0], "DTI (the text, §4.4.2)");
+        assert_eq!(row.len(), 2);
+    }
 }

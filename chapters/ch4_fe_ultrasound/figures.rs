@@ -10,6 +10,7 @@ use std::fmt::Write;
 
 const RED: Rgb = (200, 40, 40);
 const BLUE: Rgb = (40, 90, 200);
+const BLACK: Rgb = (0, 0, 0);
 
 pub fn all(r: &Results) -> Result<Vec<Figure>, ChapterError> {
     Ok(vec![
@@ -414,8 +415,9 @@ fn tracts(
     )?)
 }
 
-/// Histograms of the relaxed 3D length (5 mm bins) or pennation iii (2° bins), both boundary
-/// conditions.
+/// Histograms of the 3D length (5 mm bins) or pennation iii (2° bins) of the complete tracts:
+/// relaxed for both boundary conditions, and contracted (50 % activation) for the model when the
+/// FE reached it (Figure 4.6 B).
 fn distribution(r: &Results, pennation: bool) -> Result<Figure, ChapterError> {
     let (bin, top, label, id) = if pennation {
         (2.0, 90.0, "pennation iii (°)", "ch4_fig4_6_pennation")
@@ -424,20 +426,14 @@ fn distribution(r: &Results, pennation: bool) -> Result<Figure, ChapterError> {
     };
     let n = (top / bin) as usize;
     let mut chart = Chart::new(
-        &format!("Figure 4.6 (reproduced): relaxed {label}"),
+        &format!("Figure 4.6 (reproduced): {label}, relaxed and contracted"),
         label,
         "tracts",
         (0.0, top),
         (0.0, 1.0),
     );
-    let mut csv = String::from("boundary,bin_start,bin_end,count\n");
-    let mut ymax: f64 = 1.0;
-    for (name, run, color, offset) in [
-        ("as described", &r.model.relaxed, RED, 0.0),
-        ("zones (beyond the text)", &r.zones, BLUE, 0.5),
-    ] {
-        let values: Vec<f64> = run
-            .complete
+    let relaxed = |run: &RunResult| -> Vec<f64> {
+        run.complete
             .iter()
             .filter_map(|t| {
                 if pennation {
@@ -446,30 +442,66 @@ fn distribution(r: &Results, pennation: bool) -> Result<Figure, ChapterError> {
                     Some(t.length_mm)
                 }
             })
-            .collect();
+            .collect()
+    };
+    let mut series = vec![
+        (
+            "relaxed (as described)".to_string(),
+            relaxed(&r.model.relaxed),
+            RED,
+        ),
+        (
+            "relaxed (zones; beyond the text)".to_string(),
+            relaxed(&r.zones),
+            BLUE,
+        ),
+    ];
+    if let Some(c) = &r.model.contracted {
+        let values = if pennation {
+            // 90° marks a tract whose end angles could not be formed; left out, as relaxed.
+            let fe = r.model.contraction();
+            fe.half_pa_deg.iter().flatten().copied().collect()
+        } else {
+            c.fascicles
+                .iter()
+                .map(|t| t.windows(2).map(|w| (w[1] - w[0]).norm()).sum())
+                .collect()
+        };
+        let name = if r.model.is_calibrated() {
+            "contracted 50 % (as described; calibrated FE)"
+        } else {
+            "contracted 50 % (as described)"
+        };
+        series.push((name.to_string(), values, BLACK));
+    }
+    let width = 1.0 / series.len() as f64;
+    let mut csv = String::from("boundary,bin_start,bin_end,count\n");
+    let mut ymax: f64 = 1.0;
+    for (i, (name, values, color)) in series.iter().enumerate() {
+        let offset = i as f64 * width;
         let mut counts = vec![0usize; n];
-        for v in values {
+        for &v in values {
             let k = ((v / bin).floor().max(0.0) as usize).min(n - 1);
             counts[k] += 1;
         }
         for (k, c) in counts.iter().enumerate() {
             let e = k as f64 * bin;
-            let _ = writeln!(csv, "{name},{e},{},{c}", e + bin);
+            let _ = writeln!(csv, "{},{e},{},{c}", crate::plot::csv_field(name), e + bin);
             ymax = ymax.max(*c as f64);
             chart.marks.push(Mark::Rect {
                 from: (e + offset * bin, 0.0),
-                to: (e + (offset + 0.5) * bin, *c as f64),
-                color,
+                to: (e + (offset + width) * bin, *c as f64),
+                color: *color,
                 filled: true,
             });
         }
-        chart.legend.push((name.to_string(), color));
+        chart.legend.push((name.clone(), *color));
     }
     chart.y_range = (0.0, ymax * 1.1);
     Ok(figure(
         &chart,
         id,
-        &format!("Relaxed {label} of the complete tracts, both boundary conditions."),
+        &format!("{label} of the complete tracts: relaxed for both boundary conditions, and contracted at 50 % activation for the model (from the labelled calibration when table ch4.fe shows one; absent when no FE run reached it)."),
         csv,
         false,
         COMMAND,
