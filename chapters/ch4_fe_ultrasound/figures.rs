@@ -464,7 +464,7 @@ fn distribution(r: &Results, pennation: bool) -> Result<Figure, ChapterError> {
         } else {
             c.fascicles
                 .iter()
-                .map(|t| t.windows(2).map(|w| (w[1] - w[0]).norm()).sum())
+                .map(|t| crate::tract::polyline_length(t))
                 .collect()
         };
         let name = if r.model.is_calibrated() {
