@@ -240,3 +240,57 @@ fn the_scan_scores_and_picks_deterministically() {
     ];
     assert_eq!(best(&scores).unwrap().offset_mm, [5.0, 0.0]);
 }
+
+/// The stiffness sweep's continuation in the aponeurosis modulus (`[stiffness_sweep] path =
+/// "continuation"`) reaches the same state at the evaluation activation as the whole ramp solved
+/// again with that modulus (`path = "ramp"`, as the text ran FEBio), to the solver's tolerance.
+#[test]
+fn the_sweep_by_continuation_matches_the_full_ramp() {
+    use fascicle::mg_model::contraction::ContinuedSpec;
+    use fascicle::mg_model::{cached_continuation, cached_contraction};
+    use fascicle::tract::polyline_length;
+    use nalgebra::Vector3;
+    let ctx = common::context();
+    let model = MgModel::build(&ctx).expect("the shared model builds");
+    if model.contracted.is_none() {
+        return; // no base state to continue (the sweep is then not run either)
+    }
+    let sweep = inputs().stiffness_sweep;
+    let e = 100.0;
+    let original = model.inputs.fe.aponeurosis.youngs_modulus_mpa;
+    let mut ramp_spec = model.contraction_spec(e);
+    ramp_spec.end_time = model.inputs.fe.evaluation_activation_pct / 100.0;
+    let ramp = cached_contraction(&ctx, "ch4/fe_stiffness", &ramp_spec, &model.relaxed).unwrap();
+    let spec = ContinuedSpec {
+        base: model.contraction_spec(original),
+        aponeurosis_e_mpa: e,
+        initial_step: sweep.continuation_step,
+        min_step: sweep.continuation_min_step,
+    };
+    let continued = cached_continuation(
+        &ctx,
+        "ch4/fe_stiffness_continued",
+        &spec,
+        model.contraction(),
+        &model.relaxed,
+    )
+    .unwrap();
+    assert_eq!(continued.failure, None);
+    assert_eq!(ramp.reached_time, continued.reached_time);
+    assert_eq!(ramp.half.len(), continued.half.len());
+    let pts = |t: &[[f64; 3]]| t.iter().map(|p| Vector3::from(*p)).collect::<Vec<_>>();
+    let (mut worst, mut sum_ramp, mut sum_cont) = (0.0f64, 0.0, 0.0);
+    for (a, b) in ramp.half.iter().zip(&continued.half) {
+        for (p, q) in a.iter().zip(b) {
+            worst = worst.max((Vector3::from(*p) - Vector3::from(*q)).norm());
+        }
+        sum_ramp += polyline_length(&pts(a));
+        sum_cont += polyline_length(&pts(b));
+    }
+    let rel = (sum_cont - sum_ramp).abs() / sum_ramp;
+    eprintln!("continuation vs ramp at E = {e} MPa: largest point distance {worst:.4} mm, mean length differs by {rel:.2e}");
+    // The MTJ travels 21.1 mm over the ramp; both states are equilibria to rtol = 1e-3 (measured:
+    // 0.0023 mm and 2.6e-7).
+    assert!(worst < 0.05, "largest point distance {worst} mm");
+    assert!(rel < 1e-5, "mean deformed tract length differs by {rel}");
+}

@@ -62,6 +62,20 @@ pub struct ThinVariant {
 #[serde(deny_unknown_fields)]
 pub struct StiffnessSweep {
     pub youngs_moduli_mpa: Vec<f64>,
+    /// How each modulus's state at the evaluation activation is reached (`stiffness.rs`).
+    pub path: SweepPath,
+    /// First and smallest increment of the continuation's blending parameter, in (0, 1].
+    pub continuation_step: f64,
+    pub continuation_min_step: f64,
+}
+
+/// `"continuation"`: the base run's equilibrium at the evaluation activation continued in the
+/// aponeurosis modulus; `"ramp"`: the whole load ramp solved again per modulus, as the text did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SweepPath {
+    Continuation,
+    Ramp,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -97,7 +111,14 @@ impl Validate for StiffnessSweep {
         for (i, e) in self.youngs_moduli_mpa.iter().enumerate() {
             positive(p, &format!("youngs_moduli_mpa[{i}]"), *e)?;
         }
-        Ok(())
+        in_range(p, "continuation_step", self.continuation_step, 1e-6, 1.0)?;
+        in_range(
+            p,
+            "continuation_min_step",
+            self.continuation_min_step,
+            1e-9,
+            self.continuation_step,
+        )
     }
 }
 

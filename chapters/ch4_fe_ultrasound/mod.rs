@@ -10,8 +10,8 @@
 //!    described, and with one labelled alternative boundary condition (origin/insertion zones);
 //! 4. the FE contraction (§4.3.3) and the simulated ultrasound at the centroid and the optimal
 //!    location (§4.3.5, Table 4.3), both of the shared model (`crate::mg_model`);
-//! 5. not yet reproduced here: the stiffness sweep (§4.3.7) and the location scan; their printed
-//!    numbers grade as missing.
+//! 5. the validation against Table 4.1 and a scan of probe locations (`validation`, `scan`), and
+//!    the aponeurosis stiffness sweep (§4.3.7, `stiffness`).
 //!
 //! The model (geometry, mesh, fibres, tracts, FE, probe) is the shared MG model of chapters 4-6
 //! (`chapters/mg_model/inputs.toml`); this folder's `inputs.toml` holds the chapter's studies.
@@ -173,12 +173,7 @@ pub fn compute(ctx: &Context, inputs: Inputs, model: MgModel) -> Result<Results,
         mi.filters.sd_criterion,
     );
     ctx.say("  aponeurosis stiffness sweep (§4.3.7)");
-    let stiffness = stiffness::sweep(
-        ctx,
-        &model,
-        &us[1],
-        &inputs.stiffness_sweep.youngs_moduli_mpa,
-    )?;
+    let stiffness = stiffness::sweep(ctx, &model, &us[1], &inputs.stiffness_sweep)?;
     Ok(Results {
         inputs,
         model,
@@ -902,7 +897,7 @@ pub fn quantities(r: &Results) -> Registry {
     add_contracted(&mut q, r);
     add_us(&mut q, "ch4.us", &r.us);
     validation::add_quantities(&mut q, r);
-    stiffness::add_quantities(&mut q, &r.stiffness);
+    stiffness::add_quantities(&mut q, &r.stiffness, &r.inputs.stiffness_sweep);
 
     q
 }

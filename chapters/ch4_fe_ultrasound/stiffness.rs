@@ -6,13 +6,24 @@
 //! (fascicle tracking; §4.4.5 notes no fascicle was ≥ 75 % present in both states there).
 //! The sweep needs the base contraction: when it did not reach the evaluation activation, the
 //! sweep is not run (its FE solves would fail the same way) and says so. When the contracted
-//! states come from the labelled calibration (`[fe.calibration]`), so do the sweep's runs. Each
-//! run stops at the evaluation activation (the strains are read there), so a complete run
-//! reaches t = 0.5.
+//! states come from the labelled calibration (`[fe.calibration]`), so do the sweep's runs.
+//!
+//! Each modulus's state at the evaluation activation (where the strains are read) is reached by
+//! `[stiffness_sweep] path`:
+//! - `continuation` (default): the base run's equilibrium at the evaluation activation is
+//!   continued in the aponeurosis modulus with the loads and the activation held
+//!   (`fem::continuation`; the materials are hyperelastic, so the equilibrium at a given load does
+//!   not depend on the path to it);
+//! - `ramp`: the contraction solved again from t = 0 to the evaluation activation per modulus, as
+//!   the text reran FEBio.
+//!
+//! A complete run reaches t = 0.5 either way.
 
+use super::inputs::{StiffnessSweep, SweepPath};
 use crate::chapter::{ChapterError, Context};
+use crate::mg_model::contraction::ContinuedSpec;
 use crate::mg_model::imaging::Placement;
-use crate::mg_model::{cached_contraction, MgModel};
+use crate::mg_model::{cached_continuation, cached_contraction, MgModel};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -62,8 +73,9 @@ pub fn sweep(
     ctx: &Context,
     model: &MgModel,
     base: &Placement,
-    moduli: &[f64],
+    settings: &StiffnessSweep,
 ) -> Result<Vec<SweepPoint>, ChapterError> {
+    let moduli = &settings.youngs_moduli_mpa;
     if model.contracted.is_none() {
         return Ok(Vec::new());
     }
@@ -83,11 +95,28 @@ pub fn sweep(
     // results are used in the order of `moduli`).
     let runs: Vec<Result<_, ChapterError>> = moduli
         .par_iter()
-        .map(|&e| {
-            // The strains are read at the evaluation activation: the ramp stops there.
-            let mut spec = model.contraction_spec(e);
-            spec.end_time = model.inputs.fe.evaluation_activation_pct / 100.0;
-            cached_contraction(ctx, "ch4/fe_stiffness", &spec, &model.relaxed)
+        .map(|&e| match settings.path {
+            SweepPath::Continuation => {
+                let spec = ContinuedSpec {
+                    base: model.contraction_spec(original),
+                    aponeurosis_e_mpa: e,
+                    initial_step: settings.continuation_step,
+                    min_step: settings.continuation_min_step,
+                };
+                cached_continuation(
+                    ctx,
+                    "ch4/fe_stiffness_continued",
+                    &spec,
+                    model.contraction(),
+                    &model.relaxed,
+                )
+            }
+            SweepPath::Ramp => {
+                // The strains are read at the evaluation activation: the ramp stops there.
+                let mut spec = model.contraction_spec(e);
+                spec.end_time = model.inputs.fe.evaluation_activation_pct / 100.0;
+                cached_contraction(ctx, "ch4/fe_stiffness", &spec, &model.relaxed)
+            }
         })
         .collect();
     for (&e, fe) in moduli.iter().zip(runs) {
@@ -114,8 +143,19 @@ pub fn sweep(
 }
 
 /// `ch4.stiffness.*`: per modulus `e<E>` the reached time and the three mean strains (%).
-pub fn add_quantities(q: &mut crate::report::Registry, sweep: &[SweepPoint]) {
+pub fn add_quantities(
+    q: &mut crate::report::Registry,
+    sweep: &[SweepPoint],
+    settings: &StiffnessSweep,
+) {
     use crate::report::Tolerance;
+    q.add(
+        "ch4.stiffness.by_continuation",
+        "1",
+        f64::from(u8::from(settings.path == SweepPath::Continuation)),
+        "1 when the swept states come from the continuation in the modulus, 0 from full ramps",
+        Tolerance::EXACT,
+    );
     q.add(
         "ch4.stiffness.moduli_run",
         "moduli",

@@ -8,7 +8,8 @@
 //! (`element`). The stiffness lives on a fixed sparse pattern with reused symbolic
 //! factorisations, Cholesky first, symmetric indefinite `LBLᵀ` and LU as fallbacks (`sparse`).
 //! `feb` reads FEBio 4.0 input, `logfile` writes FEBio-format logfiles and runs `.feb` files,
-//! `writer` writes `.feb` and VTK `.vtu`, `locate` carries points with the mesh, `block` and
+//! `continuation` moves a converged state to other material parameters at a fixed time (the
+//! stiffness sweep of §4.3.7), `writer` writes `.feb` and VTK `.vtu`, `locate` carries points with the mesh, `block` and
 //! `slab` build verification meshes and the pennate slab.
 //!
 //! Use from code (chapter 4):
@@ -29,6 +30,7 @@
 //! the solution norm that `febio4 -task=test` prints.
 
 pub mod block;
+pub mod continuation;
 pub mod element;
 pub mod feb;
 pub mod invariants;
@@ -44,6 +46,7 @@ pub mod tensor;
 pub mod writer;
 mod xml;
 
+pub use continuation::{continue_materials, ContinuationControl, Continued};
 pub use feb::{parse_feb, read_feb, FebFile, LogRequest, LogTarget};
 pub use logfile::{run_feb_file, FebRun, StepSummary};
 pub use material::{CoupledMaterial, DevMaterial, FiberExpPow, Material};

@@ -124,7 +124,7 @@ struct Elem {
     fibre: Vector3<f64>,
 }
 
-struct Assembled {
+pub(super) struct Assembled {
     values: Vec<f64>,
     /// Diagonal of `K_ff`.
     diag: Vec<f64>,
@@ -135,14 +135,26 @@ struct Assembled {
     j: Vec<f64>,
 }
 
-enum Failure {
+pub(super) enum Failure {
     Inverted(f64),
     Diverged(String),
 }
 
-/// The solver's fixed data: dof map, elements, sparsity pattern.
-struct Problem<'m> {
+impl Failure {
+    /// Why the attempt failed, in words.
+    pub(super) fn reason(self) -> String {
+        match self {
+            Failure::Inverted(j) => format!("inverted element (J = {j:.3e})"),
+            Failure::Diverged(m) => m,
+        }
+    }
+}
+
+/// The solver's fixed data: dof map, elements, sparsity pattern, and the materials the elements
+/// use (the model's, unless a continuation in material parameters replaces them).
+pub(super) struct Problem<'m> {
     model: &'m Model,
+    materials: Vec<Material>,
     dofs: Vec<Dof>,
     n_eq: usize,
     elems: Vec<Elem>,
@@ -166,7 +178,7 @@ fn activation_of(material: &Material, curve_values: &[f64]) -> f64 {
 }
 
 impl<'m> Problem<'m> {
-    fn new(model: &'m Model) -> Result<Self, FemError> {
+    pub(super) fn new(model: &'m Model) -> Result<Self, FemError> {
         let nn = model.nodes.len();
         let bad = |what: &str, i: usize| {
             FemError::Model(format!(
@@ -282,6 +294,7 @@ impl<'m> Problem<'m> {
         }
         let mut p = Problem {
             model,
+            materials: model.materials.clone(),
             dofs,
             n_eq,
             elems,
@@ -330,14 +343,14 @@ impl<'m> Problem<'m> {
     fn assemble(&self, u: &[f64], du_p: Option<&[f64]>, t: f64) -> Result<Assembled, Failure> {
         let model = self.model;
         let cv = model.curve_values(t);
-        let acts: Vec<f64> = model
+        let acts: Vec<f64> = self
             .materials
             .iter()
             .map(|m| activation_of(m, &cv))
             .collect();
         let nd = 3 * model.nodes.len();
         let mut out = Assembled {
-            values: Vec::new(),
+            values: Vec::with_capacity(self.element_entries + self.n_eq),
             diag: vec![0.0; self.n_eq],
             f_int: vec![0.0; nd],
             predictor: vec![0.0; self.n_eq],
@@ -360,7 +373,7 @@ impl<'m> Problem<'m> {
                         .collect();
                     evaluate(
                         e.kind,
-                        &model.materials[e.material],
+                        &self.materials[e.material],
                         &xref,
                         &xcur,
                         &e.fibre,
@@ -422,7 +435,13 @@ impl<'m> Problem<'m> {
         f
     }
 
-    fn prescribed_values(&self, t: f64) -> Vec<f64> {
+    /// Replaces the materials the elements use (same count and order as the model's).
+    pub(super) fn set_materials(&mut self, materials: Vec<Material>) {
+        debug_assert_eq!(materials.len(), self.materials.len());
+        self.materials = materials;
+    }
+
+    pub(super) fn prescribed_values(&self, t: f64) -> Vec<f64> {
         let cv = self.model.curve_values(t);
         let mut u = vec![0.0; 3 * self.model.nodes.len()];
         for (g, d) in self.dofs.iter().enumerate() {
@@ -476,7 +495,7 @@ impl<'m> Problem<'m> {
     /// Newton iterations to reach time `t` from the converged state `u`.
     /// `extrapolation`: the last converged step's increment scaled to this step, used as the
     /// predictor when the linearised one meets an indefinite stiffness.
-    fn newton(
+    pub(super) fn newton(
         &mut self,
         u: &mut [f64],
         t: f64,
@@ -775,7 +794,7 @@ impl<'m> Problem<'m> {
         Err(Failure::Inverted(0.0))
     }
 
-    fn step_result(
+    pub(super) fn step_result(
         &self,
         step: usize,
         time: f64,
@@ -930,10 +949,7 @@ pub fn solve(model: &Model, on_step: &mut impl FnMut(&StepResult)) -> Result<Sol
             }
             Err(fail) => {
                 u = saved;
-                let reason = match fail {
-                    Failure::Inverted(j) => format!("inverted element (J = {j:.3e})"),
-                    Failure::Diverged(m) => m,
-                };
+                let reason = fail.reason();
                 retries += 1;
                 cutbacks += 1;
                 if retries > c.max_retries || h * c.cutback < c.dtmin * (1.0 - 1e-9) {

@@ -3,13 +3,15 @@
 //! The pattern of the free-dof stiffness `K_ff` is built once from the element connectivity
 //! (faer `SymbolicSparseColMat::try_new_from_indices`, which also returns the argsort that sums
 //! duplicate entries); each Newton iteration only refills the values in element order
-//! (`SparseColMat::new_from_argsort`). The symbolic Cholesky factorisation (AMD ordering,
-//! supernodal) is computed once and reused; when `K_ff` is not positive definite (near an
+//! (`SparseColMat::new_from_argsort`; its summation order is kept because the solves near an
+//! instability are sensitive to the last bits of the stiffness). The symbolic Cholesky
+//! factorisation (AMD ordering, supernodal) and the numeric workspace (factor values, scratch
+//! memory) are allocated once and reused; when `K_ff` is not positive definite (near an
 //! instability) the same symbolic structure serves a symmetric indefinite `LBLᵀ` factorisation
 //! (Bunch–Kaufman pivoting within supernodes), and sparse LU is the last resort. Cholesky and
 //! `LBLᵀ` run sequentially so that results are the same bytes for any thread count (on two cores
 //! one thread was as fast as two); the LU fallback uses faer's global parallelism.
-use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::solvers::SolveCore;
 use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, SymbolicCholesky};
 use faer::sparse::linalg::solvers::{Lu, SymbolicLu};
@@ -27,23 +29,32 @@ pub enum Factorisation {
     Lu,
 }
 
-/// A fixed sparsity pattern with its argsort and reusable symbolic factorisations.
+/// Numeric storage of the Cholesky / `LBLᵀ` factors, reused by every factorisation.
+struct Workspace {
+    l_values: Vec<f64>,
+    subdiag: Vec<f64>,
+    perm_fwd: Vec<usize>,
+    perm_inv: Vec<usize>,
+    scratch: MemBuffer,
+}
+
+/// A fixed sparsity pattern with the value slots of its entries and reusable factorisations.
 pub struct SparseSystem {
     n: usize,
     symbolic: SymbolicSparseColMat<usize>,
     argsort: Argsort<usize>,
+    /// Entries of the pattern list (values are supplied in their order).
+    entries: usize,
+    /// The assembled matrix (both triangles), rebuilt by [`SparseSystem::fill`].
+    matrix: SparseColMat<usize, f64>,
     cholesky: Option<SymbolicCholesky<usize>>,
+    work: Option<Workspace>,
     lu: Option<SymbolicLu<usize>>,
 }
 
 impl std::fmt::Debug for SparseSystem {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(
-            f,
-            "SparseSystem(n = {}, nnz = {})",
-            self.n,
-            self.symbolic.compute_nnz()
-        )
+        write!(f, "SparseSystem(n = {}, nnz = {})", self.n, self.nnz())
     }
 }
 
@@ -69,11 +80,17 @@ impl SparseSystem {
             .collect();
         let (symbolic, argsort) = SymbolicSparseColMat::try_new_from_indices(n, n, &pairs)
             .map_err(|e| format!("{e:?}"))?;
+        let zeros = vec![0.0; entries.len()];
+        let matrix = SparseColMat::new_from_argsort(symbolic.clone(), &argsort, &zeros)
+            .map_err(|e| format!("{e:?}"))?;
         Ok(SparseSystem {
             n,
             symbolic,
             argsort,
+            entries: entries.len(),
+            matrix,
             cholesky: None,
+            work: None,
             lu: None,
         })
     }
@@ -85,19 +102,27 @@ impl SparseSystem {
 
     /// Stored nonzeros of the assembled matrix.
     pub fn nnz(&self) -> usize {
-        self.symbolic.compute_nnz()
+        self.matrix.symbolic().compute_nnz()
     }
 
-    /// The matrix for values given in the order of the pattern's entries.
-    pub fn matrix(&self, values: &[f64]) -> Result<SparseColMat<usize, f64>, String> {
-        SparseColMat::new_from_argsort(self.symbolic.clone(), &self.argsort, values)
-            .map_err(|e| format!("{e:?}"))
+    /// Sums the values, given in the order of the pattern's entries, into the matrix.
+    fn fill(&mut self, values: &[f64]) -> Result<(), String> {
+        if values.len() != self.entries {
+            return Err(format!(
+                "{} stiffness values for {} pattern entries",
+                values.len(),
+                self.entries
+            ));
+        }
+        self.matrix = SparseColMat::new_from_argsort(self.symbolic.clone(), &self.argsort, values)
+            .map_err(|e| format!("{e:?}"))?;
+        Ok(())
     }
 
     /// Solves `K x = b` by Cholesky alone: `None` when `K` is not positive definite.
     pub fn solve_spd(&mut self, values: &[f64], rhs: &[f64]) -> Result<Option<Vec<f64>>, String> {
-        let k = self.matrix(values)?;
-        self.solve_llt(&k, rhs)
+        self.fill(values)?;
+        self.solve_llt(rhs)
     }
 
     /// Solves `K x = b` (Cholesky first, LU if `K` is not positive definite).
@@ -106,20 +131,21 @@ impl SparseSystem {
         values: &[f64],
         rhs: &[f64],
     ) -> Result<(Vec<f64>, Factorisation), String> {
-        let k = self.matrix(values)?;
-        let mut x = Mat::from_fn(self.n, 1, |i, _| rhs[i]);
-        if let Some(out) = self.solve_llt(&k, rhs)? {
+        self.fill(values)?;
+        if let Some(out) = self.solve_llt(rhs)? {
             return Ok((out, Factorisation::Llt));
         }
-        if let Some(x) = self.solve_lblt(&k, rhs)? {
+        if let Some(x) = self.solve_lblt(rhs)? {
             return Ok((x, Factorisation::Lblt));
         }
+        let k = &self.matrix;
         if self.lu.is_none() {
             self.lu = Some(SymbolicLu::try_new(k.symbolic()).map_err(|e| format!("{e:?}"))?);
         }
         let sym = self.lu.clone().expect("symbolic LU present");
         let lu = Lu::try_new_with_symbolic(sym, k.as_ref())
             .map_err(|e| format!("singular stiffness: {e:?}"))?;
+        let mut x = Mat::from_fn(self.n, 1, |i, _| rhs[i]);
         lu.solve_in_place_with_conj(Conj::No, x.as_mut());
         let out: Vec<f64> = (0..self.n).map(|i| x[(i, 0)]).collect();
         if out.iter().any(|v| !v.is_finite()) {
@@ -128,93 +154,84 @@ impl SparseSystem {
         Ok((out, Factorisation::Lu))
     }
 
-    /// The symbolic Cholesky structure (AMD ordering), computed on first use.
-    fn symbolic_cholesky(
-        &mut self,
-        k: &SparseColMat<usize, f64>,
-    ) -> Result<&SymbolicCholesky<usize>, String> {
+    /// The symbolic Cholesky structure (AMD ordering) and the numeric workspace, on first use.
+    fn prepare(&mut self) -> Result<(), String> {
         if self.cholesky.is_none() {
-            self.cholesky = Some(
-                factorize_symbolic_cholesky(
-                    k.symbolic(),
-                    Side::Lower,
-                    Default::default(),
-                    Default::default(),
-                )
-                .map_err(|e| format!("{e:?}"))?,
-            );
+            let sym = factorize_symbolic_cholesky(
+                self.matrix.symbolic(),
+                Side::Lower,
+                Default::default(),
+                Default::default(),
+            )
+            .map_err(|e| format!("{e:?}"))?;
+            let par = Par::Seq;
+            let req = StackReq::any_of(&[
+                sym.factorize_numeric_llt_scratch::<f64>(par, Default::default()),
+                sym.factorize_numeric_intranode_lblt_scratch::<f64>(par, Default::default()),
+                sym.solve_in_place_scratch::<f64>(1, par),
+            ]);
+            self.work = Some(Workspace {
+                l_values: vec![0.0; sym.len_val()],
+                subdiag: vec![0.0; self.n],
+                perm_fwd: vec![0; self.n],
+                perm_inv: vec![0; self.n],
+                scratch: MemBuffer::try_new(req).map_err(|e| format!("{e:?}"))?,
+            });
+            self.cholesky = Some(sym);
         }
-        Ok(self.cholesky.as_ref().expect("symbolic Cholesky present"))
+        Ok(())
     }
 
     /// Cholesky solve, sequential (the same bytes for any thread count); `None` if `K` is not
     /// positive definite.
-    fn solve_llt(
-        &mut self,
-        k: &SparseColMat<usize, f64>,
-        rhs: &[f64],
-    ) -> Result<Option<Vec<f64>>, String> {
-        let n = self.n;
-        let sym = self.symbolic_cholesky(k)?;
+    fn solve_llt(&mut self, rhs: &[f64]) -> Result<Option<Vec<f64>>, String> {
+        self.prepare()?;
+        let (sym, work) = match (&self.cholesky, &mut self.work) {
+            (Some(s), Some(w)) => (s, w),
+            _ => unreachable!("prepared above"),
+        };
         let par = Par::Seq;
-        let mut l_values = vec![0.0; sym.len_val()];
-        let mut mem =
-            MemBuffer::try_new(sym.factorize_numeric_llt_scratch::<f64>(par, Default::default()))
-                .map_err(|e| format!("{e:?}"))?;
         let Ok(llt) = sym.factorize_numeric_llt(
-            &mut l_values,
-            k.as_ref(),
+            &mut work.l_values,
+            self.matrix.as_ref(),
             Side::Lower,
             Default::default(),
             par,
-            MemStack::new(&mut mem),
+            MemStack::new(&mut work.scratch),
             Default::default(),
         ) else {
             return Ok(None);
         };
-        let mut x = Mat::from_fn(n, 1, |i, _| rhs[i]);
-        let mut smem = MemBuffer::try_new(sym.solve_in_place_scratch::<f64>(1, par))
-            .map_err(|e| format!("{e:?}"))?;
-        llt.solve_in_place_with_conj(Conj::No, x.as_mut(), par, MemStack::new(&mut smem));
-        Ok(Some((0..n).map(|i| x[(i, 0)]).collect()))
+        let mut x = Mat::from_fn(self.n, 1, |i, _| rhs[i]);
+        llt.solve_in_place_with_conj(Conj::No, x.as_mut(), par, MemStack::new(&mut work.scratch));
+        Ok(Some((0..self.n).map(|i| x[(i, 0)]).collect()))
     }
 
     /// Symmetric indefinite solve; `None` if the factors give a non-finite answer.
-    fn solve_lblt(
-        &mut self,
-        k: &SparseColMat<usize, f64>,
-        rhs: &[f64],
-    ) -> Result<Option<Vec<f64>>, String> {
-        let n = self.n;
-        let sym = self.symbolic_cholesky(k)?;
+    fn solve_lblt(&mut self, rhs: &[f64]) -> Result<Option<Vec<f64>>, String> {
+        self.prepare()?;
+        let (sym, work) = match (&self.cholesky, &mut self.work) {
+            (Some(s), Some(w)) => (s, w),
+            _ => unreachable!("prepared above"),
+        };
         let par = Par::Seq;
-        let mut l_values = vec![0.0; sym.len_val()];
-        let mut subdiag = vec![0.0; n];
-        let mut perm_fwd = vec![0usize; n];
-        let mut perm_inv = vec![0usize; n];
-        let mut mem = MemBuffer::try_new(
-            sym.factorize_numeric_intranode_lblt_scratch::<f64>(par, Default::default()),
-        )
-        .map_err(|e| format!("{e:?}"))?;
         let lblt = sym.factorize_numeric_intranode_lblt(
-            &mut l_values,
-            &mut subdiag,
-            &mut perm_fwd,
-            &mut perm_inv,
-            k.as_ref(),
+            &mut work.l_values,
+            &mut work.subdiag,
+            &mut work.perm_fwd,
+            &mut work.perm_inv,
+            self.matrix.as_ref(),
             Side::Lower,
             par,
-            MemStack::new(&mut mem),
+            MemStack::new(&mut work.scratch),
             Default::default(),
         );
-        let mut x = Mat::from_fn(n, 1, |i, _| rhs[i]);
-        let mut smem = MemBuffer::try_new(sym.solve_in_place_scratch::<f64>(1, par))
-            .map_err(|e| format!("{e:?}"))?;
-        lblt.solve_in_place_with_conj(Conj::No, x.as_mut(), par, MemStack::new(&mut smem));
-        let out: Vec<f64> = (0..n).map(|i| x[(i, 0)]).collect();
+        let mut x = Mat::from_fn(self.n, 1, |i, _| rhs[i]);
+        lblt.solve_in_place_with_conj(Conj::No, x.as_mut(), par, MemStack::new(&mut work.scratch));
+        let out: Vec<f64> = (0..self.n).map(|i| x[(i, 0)]).collect();
         // Pivoting only within supernodes can lose accuracy: accept the answer only if its
         // relative residual is small.
-        let kx = matvec(k, &out);
+        let kx = matvec(&self.matrix, &out);
         let err: f64 = kx
             .iter()
             .zip(rhs)

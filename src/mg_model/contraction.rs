@@ -27,10 +27,11 @@
 
 use super::inputs::Fe;
 use super::relaxed::{fibre_field, resolution, RunError, RunResult, RunSpec};
-use crate::fem::locate::PointLocator;
+use crate::fem::locate::{Location, PointLocator};
 use crate::fem::{
-    solve, DevMaterial, ElementBlock, ElementKind, FemError, FiberExpPow, FixedBc, LoadCurve,
-    Material, Model, MuscleParams, Param, PrescribedBc,
+    continue_materials, solve, ContinuationControl, DevMaterial, ElementBlock, ElementKind,
+    FemError, FiberExpPow, FixedBc, LoadCurve, Material, Model, MuscleParams, Param, PrescribedBc,
+    StepResult,
 };
 use crate::geometry::mg::{Region, SurfaceLabel};
 use crate::ultrasound::{angle_to_plane, end_tangent, FascicleEnd};
@@ -196,6 +197,28 @@ pub struct Built {
     pub fibre_fallbacks: usize,
 }
 
+/// Index of the aponeurosis material in the built model (the muscle is 0).
+const APONEUROSIS_MATERIAL: usize = 1;
+
+/// The aponeuroses' material with Young's modulus `e` MPa (see the module documentation).
+fn aponeurosis_material(a: &super::inputs::AponeurosisMaterial, e: f64) -> Material {
+    let nu = a.poisson_ratio;
+    Material::Uncoupled {
+        k: e / (3.0 * (1.0 - 2.0 * nu)),
+        parts: vec![
+            DevMaterial::MooneyRivlin {
+                c1: e / (4.0 * (1.0 + nu)),
+                c2: 0.0,
+            },
+            DevMaterial::FiberExpPow(FiberExpPow {
+                alpha: a.alpha,
+                beta: a.beta,
+                ksi: a.ksi_mpa,
+            }),
+        ],
+    }
+}
+
 /// Builds the FE model (see the module documentation).
 pub fn build(spec: &FeSpec) -> Result<Built, RunError> {
     let field = fibre_field(&spec.run)?;
@@ -240,22 +263,7 @@ pub fn build(spec: &FeSpec) -> Result<Built, RunError> {
             curve: Some(0),
         },
     };
-    let a = &fe.aponeurosis;
-    let (e, nu) = (spec.aponeurosis_e_mpa, a.poisson_ratio);
-    let apo_material = Material::Uncoupled {
-        k: e / (3.0 * (1.0 - 2.0 * nu)),
-        parts: vec![
-            DevMaterial::MooneyRivlin {
-                c1: e / (4.0 * (1.0 + nu)),
-                c2: 0.0,
-            },
-            DevMaterial::FiberExpPow(FiberExpPow {
-                alpha: a.alpha,
-                beta: a.beta,
-                ksi: a.ksi_mpa,
-            }),
-        ],
-    };
+    let apo_material = aponeurosis_material(&fe.aponeurosis, spec.aponeurosis_e_mpa);
     let half = fe.evaluation_activation_pct / 100.0;
     let mut points = vec![0.0, half, 1.0];
     points.dedup();
@@ -272,7 +280,7 @@ pub fn build(spec: &FeSpec) -> Result<Built, RunError> {
             ElementBlock {
                 name: "aponeuroses".into(),
                 kind: ElementKind::Hex8,
-                material: 1,
+                material: APONEUROSIS_MATERIAL,
                 connectivity: apo.0,
                 fibres: apo.1,
             },
@@ -344,91 +352,117 @@ pub fn build(spec: &FeSpec) -> Result<Built, RunError> {
     })
 }
 
-/// Solves the contraction and carries the complete tracts of `relaxed` (which must hold their
-/// polylines) to the evaluation activation and to t = 1.
-pub fn run(spec: &FeSpec, relaxed: &RunResult) -> Result<FeResult, RunError> {
-    let Built {
-        model,
-        field,
-        superficial: sup,
-        deep,
-        fibre_fallbacks,
-    } = build(spec)?;
-    let locator = PointLocator::new(&model);
-    let locate_all = |pts: &[Vector3<f64>]| {
-        pts.iter()
-            .map(|p| locator.locate(&model, p))
-            .collect::<Vec<_>>()
-    };
-    let tracts: Vec<Vec<Vector3<f64>>> = relaxed
-        .complete
-        .iter()
-        .map(|t| {
-            t.points
-                .iter()
-                .map(|p| Vector3::new(p[0], p[1], p[2]))
-                .collect()
-        })
-        .collect();
-    let tract_locs: Vec<_> = tracts.iter().map(|t| locate_all(t)).collect();
-    // Reference patches at the origin (first point, superficial) and insertion (last point,
-    // deep) ends, `None` where no surface face is found there.
-    let origin = SurfaceLabel::SuperficialInterface.id();
-    let insertion = SurfaceLabel::DeepInterface.id();
-    let end_patch =
-        |x: Vector3<f64>, label: u32| field.field.surface_normal_at(x, label).map(|n| patch(x, n));
-    let patches: Vec<[Option<[Vector3<f64>; 3]>; 2]> = tracts
-        .iter()
-        .map(|t| {
-            [
-                t.first().and_then(|&x| end_patch(x, origin)),
-                t.last().and_then(|&x| end_patch(x, insertion)),
-            ]
-        })
-        .collect();
-    let patch_locs: Vec<[Option<Vec<_>>; 2]> = patches
-        .iter()
-        .map(|[a, b]| [a.map(|p| locate_all(&p)), b.map(|p| locate_all(&p))])
-        .collect();
-    let sup_locs = locate_all(&sup);
-    let deep_locs = locate_all(&deep);
-    let unlocated_points = tract_locs.iter().flatten().filter(|l| l.is_none()).count();
-    let half_t = spec.fe.evaluation_activation_pct / 100.0;
-    let mut out = FeResult {
-        nodes: model.nodes.len(),
-        elements: model.element_count(),
-        reached_time: 0.0,
-        failure: None,
-        steps: 0,
-        cutbacks: 0,
-        fibre_fallbacks,
-        unlocated_points,
-        half: Vec::new(),
-        full: Vec::new(),
-        half_superficial: Vec::new(),
-        half_deep: Vec::new(),
-        half_pa_deg: Vec::new(),
-        full_pa_deg: Vec::new(),
-        half_state: None,
-    };
-    let carry = |pts: &[Vector3<f64>],
-                 locs: &[Option<crate::fem::locate::Location>],
-                 step: &crate::fem::StepResult| {
+/// The relaxed model's complete tracts, their end patches and the muscle-interface vertices,
+/// located in the FE mesh once, so that any solved state carries them (§4.3.4).
+struct Carrier<'a> {
+    model: &'a Model,
+    locator: PointLocator,
+    tracts: Vec<Vec<Vector3<f64>>>,
+    tract_locs: Vec<Vec<Option<Location>>>,
+    /// Reference patches at the origin (first point, superficial) and insertion (last point,
+    /// deep) ends, `None` where no surface face is found there.
+    patches: Vec<[Option<[Vector3<f64>; 3]>; 2]>,
+    patch_locs: Vec<[Option<Vec<Option<Location>>>; 2]>,
+    superficial: Vec<Vector3<f64>>,
+    superficial_locs: Vec<Option<Location>>,
+    deep: Vec<Vector3<f64>>,
+    deep_locs: Vec<Option<Location>>,
+}
+
+impl<'a> Carrier<'a> {
+    fn new(built: &'a Built, relaxed: &RunResult) -> Self {
+        let model = &built.model;
+        let locator = PointLocator::new(model);
+        let locate_all = |pts: &[Vector3<f64>]| {
+            pts.iter()
+                .map(|p| locator.locate(model, p))
+                .collect::<Vec<_>>()
+        };
+        let tracts: Vec<Vec<Vector3<f64>>> = relaxed
+            .complete
+            .iter()
+            .map(|t| {
+                t.points
+                    .iter()
+                    .map(|p| Vector3::new(p[0], p[1], p[2]))
+                    .collect()
+            })
+            .collect();
+        let tract_locs: Vec<_> = tracts.iter().map(|t| locate_all(t)).collect();
+        let origin = SurfaceLabel::SuperficialInterface.id();
+        let insertion = SurfaceLabel::DeepInterface.id();
+        let field = &built.field.field;
+        let end_patch =
+            |x: Vector3<f64>, label: u32| field.surface_normal_at(x, label).map(|n| patch(x, n));
+        let patches: Vec<[Option<[Vector3<f64>; 3]>; 2]> = tracts
+            .iter()
+            .map(|t| {
+                [
+                    t.first().and_then(|&x| end_patch(x, origin)),
+                    t.last().and_then(|&x| end_patch(x, insertion)),
+                ]
+            })
+            .collect();
+        let patch_locs = patches
+            .iter()
+            .map(|[a, b]| [a.map(|p| locate_all(&p)), b.map(|p| locate_all(&p))])
+            .collect();
+        let superficial_locs = locate_all(&built.superficial);
+        let deep_locs = locate_all(&built.deep);
+        Carrier {
+            model,
+            locator,
+            tracts,
+            tract_locs,
+            patches,
+            patch_locs,
+            superficial: built.superficial.clone(),
+            superficial_locs,
+            deep: built.deep.clone(),
+            deep_locs,
+        }
+    }
+
+    fn unlocated_points(&self) -> usize {
+        self.tract_locs
+            .iter()
+            .flatten()
+            .filter(|l| l.is_none())
+            .count()
+    }
+
+    /// The points carried by `step` (an unlocated point moves with its located predecessor).
+    fn carry(
+        &self,
+        pts: &[Vector3<f64>],
+        locs: &[Option<Location>],
+        step: &StepResult,
+    ) -> Vec<[f64; 3]> {
         let mut last = Vector3::zeros();
         pts.iter()
             .zip(locs)
             .map(|(p, l)| {
                 if let Some(l) = l {
-                    last = locator.displacement(l, step);
+                    last = self.locator.displacement(l, step);
                 }
                 v3(&(p + last))
             })
-            .collect::<Vec<[f64; 3]>>()
-    };
-    let pennation = |deformed: &[Vec<[f64; 3]>], step: &crate::fem::StepResult| {
+            .collect()
+    }
+
+    fn deformed_tracts(&self, step: &StepResult) -> Vec<Vec<[f64; 3]>> {
+        self.tracts
+            .iter()
+            .zip(&self.tract_locs)
+            .map(|(t, l)| self.carry(t, l, step))
+            .collect()
+    }
+
+    /// Definition iii of each deformed tract (see the module documentation).
+    fn pennation(&self, deformed: &[Vec<[f64; 3]>], step: &StepResult) -> Vec<Option<f64>> {
         deformed
             .iter()
-            .zip(patches.iter().zip(&patch_locs))
+            .zip(self.patches.iter().zip(&self.patch_locs))
             .map(|(t, (p, l))| {
                 let t: Vec<Vector3<f64>> =
                     t.iter().map(|q| Vector3::new(q[0], q[1], q[2])).collect();
@@ -437,7 +471,8 @@ pub fn run(spec: &FeSpec, relaxed: &RunResult) -> Result<FeResult, RunError> {
                     if l.iter().any(|l| l.is_none()) {
                         return None;
                     }
-                    let carried: Vec<Vector3<f64>> = carry(p, l, step)
+                    let carried: Vec<Vector3<f64>> = self
+                        .carry(p, l, step)
                         .iter()
                         .map(|q| Vector3::new(q[0], q[1], q[2]))
                         .collect();
@@ -445,37 +480,76 @@ pub fn run(spec: &FeSpec, relaxed: &RunResult) -> Result<FeResult, RunError> {
                 };
                 mean_angle(angle(1, FascicleEnd::Last), angle(0, FascicleEnd::First))
             })
-            .collect::<Vec<_>>()
-    };
-    let mut half = Vec::new();
-    let mut full = Vec::new();
-    let mut half_pa = Vec::new();
-    let mut half_state = None;
-    let mut full_pa = Vec::new();
-    let mut half_sup = Vec::new();
-    let mut half_deep = Vec::new();
+            .collect()
+    }
+
+    /// Records the state at the evaluation activation in `out`.
+    fn record_evaluation(&self, step: &StepResult, out: &mut FeResult) {
+        out.half = self.deformed_tracts(step);
+        out.half_superficial = self.carry(&self.superficial, &self.superficial_locs, step);
+        out.half_deep = self.carry(&self.deep, &self.deep_locs, step);
+        out.half_pa_deg = self.pennation(&out.half, step);
+        out.half_state = Some(Snapshot::of(step));
+    }
+
+    /// Records the state at the end of the ramp (t = 1) in `out`.
+    fn record_end(&self, step: &StepResult, out: &mut FeResult) {
+        out.full = self.deformed_tracts(step);
+        out.full_pa_deg = self.pennation(&out.full, step);
+    }
+
+    /// An empty result for this model.
+    fn result(&self, fibre_fallbacks: usize) -> FeResult {
+        FeResult {
+            nodes: self.model.nodes.len(),
+            elements: self.model.element_count(),
+            reached_time: 0.0,
+            failure: None,
+            steps: 0,
+            cutbacks: 0,
+            fibre_fallbacks,
+            unlocated_points: self.unlocated_points(),
+            half: Vec::new(),
+            full: Vec::new(),
+            half_superficial: Vec::new(),
+            half_deep: Vec::new(),
+            half_pa_deg: Vec::new(),
+            full_pa_deg: Vec::new(),
+            half_state: None,
+        }
+    }
+}
+
+/// The solver's error in one line.
+fn failure_text(e: FemError) -> String {
+    match e {
+        FemError::NoConvergence {
+            step,
+            time,
+            dt,
+            reason,
+            ..
+        } => format!("no convergence at step {step}, time {time} (dt {dt}): {reason}"),
+        other => other.to_string(),
+    }
+}
+
+/// Solves the contraction and carries the complete tracts of `relaxed` (which must hold their
+/// polylines) to the evaluation activation and to t = 1.
+pub fn run(spec: &FeSpec, relaxed: &RunResult) -> Result<FeResult, RunError> {
+    let built = build(spec)?;
+    let carrier = Carrier::new(&built, relaxed);
+    let mut out = carrier.result(built.fibre_fallbacks);
+    let half_t = spec.fe.evaluation_activation_pct / 100.0;
     let mut reached = 0.0;
-    let result = solve(&model, &mut |step: &crate::fem::StepResult| {
+    let result = solve(&built.model, &mut |step: &StepResult| {
         reached = step.time;
         let at = |t: f64| (step.time - t).abs() < 1e-9;
         if at(half_t) {
-            half = tracts
-                .iter()
-                .zip(&tract_locs)
-                .map(|(t, l)| carry(t, l, step))
-                .collect();
-            half_sup = carry(&sup, &sup_locs, step);
-            half_deep = carry(&deep, &deep_locs, step);
-            half_pa = pennation(&half, step);
-            half_state = Some(Snapshot::of(step));
+            carrier.record_evaluation(step, &mut out);
         }
         if at(1.0) {
-            full = tracts
-                .iter()
-                .zip(&tract_locs)
-                .map(|(t, l)| carry(t, l, step))
-                .collect();
-            full_pa = pennation(&full, step);
+            carrier.record_end(step, &mut out);
         }
     });
     out.reached_time = reached;
@@ -484,27 +558,62 @@ pub fn run(spec: &FeSpec, relaxed: &RunResult) -> Result<FeResult, RunError> {
             out.steps = sol.steps;
             out.cutbacks = sol.cutbacks;
         }
-        Err(e) => {
-            out.failure = Some(match e {
-                FemError::NoConvergence {
-                    step,
-                    time,
-                    dt,
-                    reason,
-                    ..
-                } => {
-                    format!("no convergence at step {step}, time {time} (dt {dt}): {reason}")
-                }
-                other => other.to_string(),
-            })
-        }
+        Err(e) => out.failure = Some(failure_text(e)),
     }
-    out.half = half;
-    out.full = full;
-    out.half_superficial = half_sup;
-    out.half_deep = half_deep;
-    out.half_pa_deg = half_pa;
-    out.full_pa_deg = full_pa;
-    out.half_state = half_state;
+    Ok(out)
+}
+
+/// Everything a continued run depends on (the cache key): the run whose state at the
+/// evaluation activation is continued, and the aponeurosis modulus it is continued to.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ContinuedSpec {
+    pub base: FeSpec,
+    pub aponeurosis_e_mpa: f64,
+    /// First and smallest increment of the blending parameter (`fem::ContinuationControl`).
+    pub initial_step: f64,
+    pub min_step: f64,
+}
+
+/// The state at the evaluation activation with the aponeurosis modulus of `spec`, continued in
+/// the modulus (`fem::continuation`) from `base`, the result of the run `spec.base` (which must
+/// have reached the evaluation activation): the loads and the activation are held there, so the
+/// result holds the evaluation state only (`reached_time` is the evaluation activation when the
+/// continuation converged, 0 otherwise; `steps` and `cutbacks` count its increments).
+pub fn continue_modulus(
+    spec: &ContinuedSpec,
+    base: &FeResult,
+    relaxed: &RunResult,
+) -> Result<FeResult, RunError> {
+    let built = build(&spec.base)?;
+    let carrier = Carrier::new(&built, relaxed);
+    let mut out = carrier.result(built.fibre_fallbacks);
+    let half_t = spec.base.fe.evaluation_activation_pct / 100.0;
+    let Some(start) = base.half_state.as_ref() else {
+        out.failure = Some("the base run did not reach the evaluation activation".into());
+        return Ok(out);
+    };
+    let start: Vec<Vector3<f64>> = start
+        .displacements
+        .iter()
+        .map(|u| Vector3::new(u[0], u[1], u[2]))
+        .collect();
+    let mut target = built.model.materials.clone();
+    target[APONEUROSIS_MATERIAL] =
+        aponeurosis_material(&spec.base.fe.aponeurosis, spec.aponeurosis_e_mpa);
+    let control = ContinuationControl {
+        initial_step: spec.initial_step,
+        min_step: spec.min_step,
+    };
+    match continue_materials(&built.model, half_t, &start, &target, &control) {
+        Ok(done) => {
+            let mut state = done.state;
+            state.time = half_t;
+            carrier.record_evaluation(&state, &mut out);
+            out.reached_time = half_t;
+            out.steps = done.steps;
+            out.cutbacks = done.cutbacks;
+        }
+        Err(e) => out.failure = Some(failure_text(e)),
+    }
     Ok(out)
 }

@@ -108,6 +108,22 @@ pub fn cached_contraction(
         .map_err(|e| ChapterError::compute(step, e))
 }
 
+/// The continuation of `base` (the result of the run `spec.base`) to another aponeurosis
+/// modulus (`contraction::continue_modulus`), computed or taken from the cache under `step`.
+pub fn cached_continuation(
+    ctx: &Context,
+    step: &str,
+    spec: &contraction::ContinuedSpec,
+    base: &FeResult,
+    relaxed: &RunResult,
+) -> Result<FeResult, ChapterError> {
+    ctx.cache
+        .get_or_compute(step, spec, || {
+            contraction::continue_modulus(spec, base, relaxed)
+        })
+        .map_err(|e| ChapterError::compute(step, e))
+}
+
 /// The deformed states of `fe` at the evaluation activation and at t = 1, when it reached them
 /// with every one of the `n` fascicles and the interface vertex counts given.
 fn deformed_states(
