@@ -279,17 +279,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     // Tracts (optional): the relaxed complete tracts, located in the reference mesh.
     let want_tracts = arg(&args, "tracts", 0) == 1;
     let tracts: Vec<Vec<Vector3<f64>>> = if want_tracts {
-        let relaxed = model::run(&spec.run)?;
-        relaxed
-            .complete
-            .iter()
-            .map(|t| {
-                t.points
-                    .iter()
-                    .map(|p| Vector3::new(p[0], p[1], p[2]))
-                    .collect()
-            })
-            .collect()
+        model::run(&spec.run)?.complete_polylines()
     } else {
         Vec::new()
     };

@@ -4,8 +4,11 @@
 //! source hash covers every Rust source of the crate (build.rs), so a result is reused only when
 //! both its inputs and the code that computes it are unchanged. When a step is rerun the cache says
 //! why: no earlier result, the code changed, or which input keys changed since the last run.
-//! Results are stored as JSON (serde_json writes f64 in shortest round-trip form, so a cached value
-//! is bit-identical to the computed one). Every result is also kept in memory for the rest of the
+//! Results are stored as JSON: serde_json writes f64 in shortest round-trip form and, with its
+//! `float_roundtrip` feature, reads it back exactly, so a cached value is bit-identical to the
+//! computed one (without the feature its faster parser can be one ulp off, and the FE solves near
+//! an instability amplify such ulps: a build that read a step from the cache differed from one
+//! that computed it). Every result is also kept in memory for the rest of the
 //! build, so a step shared by several chapters (the MG model of chapters 4-6) is computed once per
 //! run even with the disk cache disabled (`--no-cache`). Within one process, two threads that
 //! ask for the same step and inputs at once (tests of one binary sharing a cache folder) compute
@@ -22,6 +25,25 @@ fn key_lock(hash: &str) -> Arc<Mutex<()>> {
     let locks = LOCKS.get_or_init(Default::default);
     let mut map = locks.lock().unwrap_or_else(|e| e.into_inner());
     map.entry(hash.to_string()).or_default().clone()
+}
+
+/// The inputs of `step` as JSON and the key hash `SHA-256(step, source hash, inputs)`.
+fn key<K: Serialize>(step: &str, inputs: &K) -> (serde_json::Value, String) {
+    let key_json = serde_json::to_value(inputs).expect("step inputs are serialisable");
+    let source = env!("FASCICLE_SOURCE_HASH");
+    let key_text = format!("{step}\n{source}\n{key_json}");
+    let hash = crate::chapter::sha256_hex(key_text.as_bytes());
+    (key_json, hash)
+}
+
+/// The folder of `step`'s results under the cache folder `dir`.
+fn step_dir(dir: &std::path::Path, step: &str) -> PathBuf {
+    dir.join(step.replace(['/', '\\'], "_"))
+}
+
+/// The file of the result with key hash `hash` in a step folder.
+fn entry_path(step_dir: &std::path::Path, hash: &str) -> PathBuf {
+    step_dir.join(format!("{}.json", &hash[..24]))
 }
 
 /// The step cache of a build; `Cache::disabled()` computes everything.
@@ -61,6 +83,18 @@ impl Cache {
         }
     }
 
+    /// Whether a result of `step` for `inputs` is at hand (in this build's memory or on disk), so
+    /// that [`Cache::get_or_compute`] would not compute it.
+    pub fn contains<K: Serialize>(&self, step: &str, inputs: &K) -> bool {
+        let (_, hash) = key(step, inputs);
+        if self.memory.lock().is_ok_and(|m| m.contains_key(&hash)) {
+            return true;
+        }
+        self.dir
+            .as_ref()
+            .is_some_and(|dir| entry_path(&step_dir(dir, step), &hash).is_file())
+    }
+
     /// Returns the cached result of `step` for `inputs`, or computes, stores and returns it.
     pub fn get_or_compute<K, T, E>(
         &self,
@@ -72,10 +106,8 @@ impl Cache {
         K: Serialize,
         T: Serialize + DeserializeOwned,
     {
-        let key_json = serde_json::to_value(inputs).expect("step inputs are serialisable");
+        let (key_json, hash) = key(step, inputs);
         let source = env!("FASCICLE_SOURCE_HASH");
-        let key_text = format!("{step}\n{source}\n{key_json}");
-        let hash = crate::chapter::sha256_hex(key_text.as_bytes());
         let remembered = self
             .memory
             .lock()
@@ -114,8 +146,8 @@ impl Cache {
             self.note(format!("{step}: computed (cache disabled)"));
             return Ok(value);
         };
-        let step_dir = dir.join(step.replace(['/', '\\'], "_"));
-        let path = step_dir.join(format!("{}.json", &hash[..24]));
+        let step_dir = step_dir(dir, step);
+        let path = entry_path(&step_dir, hash);
         if let Some(value) = std::fs::read(&path)
             .ok()
             .and_then(|b| serde_json::from_slice::<T>(&b).ok())
@@ -237,7 +269,55 @@ mod tests {
             .unwrap();
         assert_eq!(v, 9);
         assert_eq!(later.log()[0], "square: reused the cached result");
+        // `contains` sees what is on disk (and in memory), for these inputs only.
+        let fresh = Cache::new(dir.clone());
+        assert!(fresh.contains("square", &serde_json::json!({"n": 4, "m": 1})));
+        assert!(!fresh.contains("square", &serde_json::json!({"n": 5, "m": 1})));
+        assert!(!fresh.contains("cube", &serde_json::json!({"n": 4, "m": 1})));
+        let memory_only = Cache::disabled();
+        assert!(!memory_only.contains("step", &1));
+        memory_only
+            .get_or_compute("step", &1, || Ok::<_, ()>(1))
+            .unwrap();
+        assert!(memory_only.contains("step", &1));
         let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn cached_floats_read_back_bit_for_bit() {
+        let dir =
+            std::env::temp_dir().join(format!("fascicle-cache-floats-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        // Deterministic doubles over many magnitudes (an LCG's bits turned into values).
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let values: Vec<f64> = (0..20_000)
+            .map(|i| {
+                state = state
+                    .wrapping_mul(6_364_136_223_846_793_005)
+                    .wrapping_add(1_442_695_040_888_963_407);
+                let unit = (state >> 11) as f64 / (1u64 << 53) as f64;
+                (unit - 0.5) * 10f64.powi(i % 40 - 20)
+            })
+            .collect();
+        let first = Cache::new(dir.clone());
+        let computed = first
+            .get_or_compute("floats", &1, || Ok::<_, ()>(values.clone()))
+            .unwrap();
+        let read: Vec<f64> = Cache::new(dir.clone())
+            .get_or_compute("floats", &1, || Err::<Vec<f64>, ()>(()))
+            .unwrap();
+        let _ = std::fs::remove_dir_all(&dir);
+        let differing = computed
+            .iter()
+            .zip(&read)
+            .filter(|(a, b)| a.to_bits() != b.to_bits())
+            .count();
+        assert_eq!(
+            differing,
+            0,
+            "{differing} of {} values changed",
+            values.len()
+        );
     }
 
     #[test]

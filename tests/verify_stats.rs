@@ -119,7 +119,7 @@ fn wilcoxon_large_n_uses_the_normal_approximation_and_matches_exact_closely() {
         &zeros,
         &WilcoxonOptions {
             exact_max_n: 10,
-            continuity_correction: true,
+            ..WilcoxonOptions::default()
         },
     )
     .unwrap();
@@ -222,4 +222,31 @@ fn percentage_errors_of_equation_7_and_table_5() {
         percent_error_abs(1.0, 0.0),
         Err(StatsError::ZeroReference { .. })
     ));
+}
+
+#[test]
+fn wilcoxon_can_count_round_off_differences_as_zeros() {
+    // Two pairs agree up to round-off: exact zeros only keeps them (n = 5), a relative tolerance
+    // of 1e-9 drops them with the exact zero (n = 3).
+    let x = [10.0, 20.0 + 1e-14, 30.0, 4.0, -7.0 * (1.0 + 1e-15), 5.0];
+    let y = [12.0, 20.0, 31.5, 3.0, -7.0, 5.0];
+    let exact = wilcoxon_signed_rank(&x, &y).unwrap();
+    assert_eq!(exact.n_nonzero, 5);
+    let tolerant = WilcoxonOptions {
+        zero_rtol: 1e-9,
+        ..WilcoxonOptions::default()
+    };
+    let w = wilcoxon_signed_rank_with(&x, &y, &tolerant).unwrap();
+    assert_eq!(w.n_nonzero, 3);
+    let plain = wilcoxon_signed_rank(&[10.0, 30.0, 4.0], &[12.0, 31.5, 3.0]).unwrap();
+    assert_eq!(
+        (w.statistic, w.p_two_sided),
+        (plain.statistic, plain.p_two_sided)
+    );
+    let bad = WilcoxonOptions {
+        zero_rtol: -1.0,
+        ..WilcoxonOptions::default()
+    };
+    let err = wilcoxon_signed_rank_with(&x, &y, &bad).unwrap_err();
+    assert!(err.to_string().contains("zero_rtol"), "{err}");
 }

@@ -918,14 +918,9 @@ fn add_contracted(q: &mut Registry, r: &Results) {
         let lengths: Vec<f64> = tracts
             .iter()
             .map(|t| {
-                t.windows(2)
-                    .map(|w| {
-                        ((w[1][0] - w[0][0]).powi(2)
-                            + (w[1][1] - w[0][1]).powi(2)
-                            + (w[1][2] - w[0][2]).powi(2))
-                        .sqrt()
-                    })
-                    .sum()
+                let points: Vec<nalgebra::Vector3<f64>> =
+                    t.iter().map(|p| nalgebra::Vector3::from(*p)).collect();
+                crate::arch::polyline_length(&points)
             })
             .collect();
         let (m, sd) = model::mean_sd(&lengths);

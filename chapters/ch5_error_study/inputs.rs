@@ -42,6 +42,8 @@ pub struct Aponeurosis {
 pub struct Statistics {
     pub exact_max_n: usize,
     pub continuity_correction: bool,
+    /// Differences within this fraction of the larger value count as zero (round-off).
+    pub zero_difference_rtol: f64,
 }
 
 impl Location {
@@ -84,7 +86,13 @@ impl Validate for Statistics {
                 format!("an n between 1 and 100, got {}", self.exact_max_n),
             ));
         }
-        Ok(())
+        in_range(
+            p,
+            "zero_difference_rtol",
+            self.zero_difference_rtol,
+            0.0,
+            1e-3,
+        )
     }
 }
 

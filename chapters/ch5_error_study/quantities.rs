@@ -542,6 +542,7 @@ fn add_comparisons(q: &mut Registry, r: &Results) {
     let opts = WilcoxonOptions {
         exact_max_n: r.inputs.statistics.exact_max_n,
         continuity_correction: r.inputs.statistics.continuity_correction,
+        zero_rtol: r.inputs.statistics.zero_difference_rtol,
     };
     for (aponeurosis, group, a_name, b_name) in [
         (false, "tracking", "window", "fascicle"),

@@ -378,16 +378,7 @@ impl<'a> Carrier<'a> {
                 .map(|p| locator.locate(model, p))
                 .collect::<Vec<_>>()
         };
-        let tracts: Vec<Vec<Vector3<f64>>> = relaxed
-            .complete
-            .iter()
-            .map(|t| {
-                t.points
-                    .iter()
-                    .map(|p| Vector3::new(p[0], p[1], p[2]))
-                    .collect()
-            })
-            .collect();
+        let tracts = relaxed.complete_polylines();
         let tract_locs: Vec<_> = tracts.iter().map(|t| locate_all(t)).collect();
         let origin = SurfaceLabel::SuperficialInterface.id();
         let insertion = SurfaceLabel::DeepInterface.id();

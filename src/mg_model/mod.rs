@@ -44,8 +44,9 @@ pub struct MgModel {
     pub relaxed: RunResult,
     /// The FE contraction with Table 4.2 B's materials (as described).
     pub fe: FeResult,
-    /// The labelled calibrated contraction (`[fe.calibration]`), run only when `fe` stopped
-    /// before the evaluation activation; when present, the contracted states come from it.
+    /// The labelled calibrated contraction (`[fe.calibration]`), present only when `fe` stopped
+    /// before the evaluation activation (it is solved beside `fe` when `fe` is not cached yet, and
+    /// used only then); when present, the contracted states come from it.
     pub calibrated: Option<FeResult>,
     /// The relaxed complete tracts as points, and their 3D pennation (definition iii, degrees;
     /// 90° where no angle was formed).
@@ -221,20 +222,38 @@ impl MgModel {
         let spec = inputs.described();
         let relaxed = cached_run(ctx, "mg/relaxed", &spec)?;
         ctx.say("  the MG model: FE contraction (§4.3.3)");
-        let fe_spec = inputs.fe_spec(inputs.fe.aponeurosis.youngs_modulus_mpa);
-        let fe = cached_contraction(ctx, "mg/contraction", &fe_spec, &relaxed)?;
+        let e = inputs.fe.aponeurosis.youngs_modulus_mpa;
+        let fe_spec = inputs.fe_spec(e);
+        let calibrated_spec = inputs.calibrated_spec(e);
+        let calibrate = |spec: &contraction::FeSpec| {
+            cached_contraction(ctx, "mg/contraction_calibrated", spec, &relaxed)
+        };
+        // When Table 4.2 B's run is still to be solved, the calibrated run (needed only if it
+        // stops early) is solved beside it: the two share the cores (each solve's factorisation
+        // is sequential), and each is deterministic on its own.
+        let (fe, speculative) = match &calibrated_spec {
+            Some(spec) if !ctx.cache.contains("mg/contraction", &fe_spec) => {
+                let (fe, calibrated) = rayon::join(
+                    || cached_contraction(ctx, "mg/contraction", &fe_spec, &relaxed),
+                    || calibrate(spec),
+                );
+                (fe?, Some(calibrated))
+            }
+            _ => (
+                cached_contraction(ctx, "mg/contraction", &fe_spec, &relaxed)?,
+                None,
+            ),
+        };
         let half = inputs.fe.evaluation_activation_pct / 100.0;
-        let calibrated = match inputs.calibrated_spec(inputs.fe.aponeurosis.youngs_modulus_mpa) {
+        let calibrated = match calibrated_spec {
             Some(spec) if fe.reached_time < half => {
                 ctx.say(
                     "  the MG model: Table 4.2 B's contraction stopped early; the labelled calibration [fe.calibration]",
                 );
-                Some(cached_contraction(
-                    ctx,
-                    "mg/contraction_calibrated",
-                    &spec,
-                    &relaxed,
-                )?)
+                Some(match speculative {
+                    Some(done) => done?,
+                    None => calibrate(&spec)?,
+                })
             }
             _ => None,
         };
@@ -246,8 +265,7 @@ impl MgModel {
         let deep = solid.labelled_points(&mesh.grid, SurfaceLabel::DeepInterface);
         let reference = crate::ultrasound::reference_point(&mesh.hex.nodes)
             .ok_or_else(|| ChapterError::compute("mg/reference", "an empty or non-finite mesh"))?;
-        let relaxed_fascicles: Vec<Vec<Vector3<f64>>> =
-            relaxed.complete.iter().map(|t| points(&t.points)).collect();
+        let relaxed_fascicles = relaxed.complete_polylines();
         let relaxed_pa_deg = relaxed
             .complete
             .iter()

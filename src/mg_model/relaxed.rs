@@ -121,6 +121,16 @@ pub struct RunResult {
     pub insertion_area_mm2: f64,
 }
 
+impl RunResult {
+    /// The complete tracts' polylines (origin → insertion; empty where not kept).
+    pub fn complete_polylines(&self) -> Vec<Vec<Vector3<f64>>> {
+        self.complete
+            .iter()
+            .map(|t| t.points.iter().map(|p| Vector3::from(*p)).collect())
+            .collect()
+    }
+}
+
 /// Why a run failed.
 #[derive(Debug, thiserror::Error)]
 pub enum RunError {

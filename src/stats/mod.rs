@@ -51,6 +51,8 @@ pub enum StatsError {
     ConstantX { what: &'static str },
     #[error("{what}: expected a non-zero reference (3D) value, got {value}")]
     ZeroReference { what: &'static str, value: f64 },
+    #[error("{what}: {why}")]
+    Invalid { what: &'static str, why: String },
 }
 
 /// Checks that every value is finite, naming the first that is not.

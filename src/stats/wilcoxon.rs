@@ -3,7 +3,9 @@
 //!
 //! For pairs `(x_i, y_i)` the differences `d_i = x_i − y_i` are formed and the zero differences
 //! dropped (Wilcoxon's original treatment, scipy's `zero_method="wilcox"`), leaving `n` non-zero
-//! differences. Their absolute values are ranked `1 … n`, tied values getting the mean of the ranks
+//! differences. With `zero_rtol > 0` a difference counts as zero when
+//! `|d_i| ≤ zero_rtol · max(|x_i|, |y_i|)`: two computed measurements of the same thing differ by
+//! round-off, not by zero (default 0, exact zeros only, as scipy). Their absolute values are ranked `1 … n`, tied values getting the mean of the ranks
 //! they span. Then
 //!
 //! ```text
@@ -44,12 +46,14 @@ pub enum WilcoxonMethod {
 
 /// Options of the test; [`Default`] gives exact p for n ≤ 50 without ties and a continuity
 /// correction otherwise.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WilcoxonOptions {
     /// Largest n for which the exact distribution is used (capped at 100).
     pub exact_max_n: usize,
     /// Apply the continuity correction in the normal approximation.
     pub continuity_correction: bool,
+    /// Differences within this fraction of the larger value count as zero (0: exact zeros only).
+    pub zero_rtol: f64,
 }
 
 impl Default for WilcoxonOptions {
@@ -57,6 +61,7 @@ impl Default for WilcoxonOptions {
         WilcoxonOptions {
             exact_max_n: 50,
             continuity_correction: true,
+            zero_rtol: 0.0,
         }
     }
 }
@@ -98,9 +103,19 @@ pub fn wilcoxon_signed_rank_with(
     }
     check_finite(WHAT, x)?;
     check_finite(WHAT, y)?;
+    if !(options.zero_rtol.is_finite() && options.zero_rtol >= 0.0) {
+        return Err(StatsError::Invalid {
+            what: WHAT,
+            why: format!(
+                "zero_rtol must be finite and ≥ 0, got {}",
+                options.zero_rtol
+            ),
+        });
+    }
     let d: Vec<f64> = x
         .iter()
         .zip(y)
+        .filter(|(a, b)| (*a - *b).abs() > options.zero_rtol * a.abs().max(b.abs()))
         .map(|(a, b)| a - b)
         .filter(|d| *d != 0.0)
         .collect();

@@ -109,10 +109,8 @@ impl Tract {
     }
 }
 
-/// Sum of segment lengths (in order).
-pub fn polyline_length(points: &[Vector3<f64>]) -> f64 {
-    points.windows(2).map(|w| (w[1] - w[0]).norm()).sum()
-}
+/// Arc length of a polyline (the one definition, `crate::arch`).
+pub use crate::arch::polyline_length;
 
 /// Trace from `seed` both ways: up the potential (along +∇φ, to the origin surface) and down it
 /// (along −∇φ), with the adaptive Dormand-Prince RK5(4) scheme (error per step ≤ tolerance_mm),

@@ -36,10 +36,8 @@ pub struct FovClip {
     pub fraction_in_fov: f64,
 }
 
-/// Arc length of a polyline.
-pub fn polyline_length(points: &[Vector3<f64>]) -> f64 {
-    points.windows(2).map(|w| (w[1] - w[0]).norm()).sum()
-}
+/// Arc length of a polyline (the one definition, `crate::arch`).
+pub use crate::arch::polyline_length;
 
 /// Checks a fascicle polyline: at least two points, finite, positive length.
 pub(crate) fn check_fascicle(id: usize, points: &[Vector3<f64>]) -> Result<f64, UltrasoundError> {
