@@ -1171,7 +1171,15 @@ fn tables(r: &TableContext) -> Vec<Table> {
     let cols = ["ch4.zones", "ch4.fine", "ch4.thin", "ch4.thin_zones"];
     let row = |t: &mut Table, label: &str, graded: Cell, key: &str, dec: usize| {
         let mut cells = vec![graded];
-        cells.extend(cols.iter().map(|c| Cell::value(format!("{c}.{key}"), dec)));
+        // A variant without tracts ≤ 75 mm has no physiological subset to average.
+        cells.extend(cols.iter().map(|c| {
+            let q = format!("{c}.{key}");
+            if key.starts_with("physiological.") {
+                Cell::value_or(q, dec, "— (no tract ≤ 75 mm)")
+            } else {
+                Cell::value(q, dec)
+            }
+        }));
         t.row(label, cells);
     };
     row(

@@ -16,10 +16,13 @@ pub enum Cell {
     Graded {
         id: String,
     },
-    /// A reproduced quantity with no printed counterpart (shown with `decimals`).
+    /// A reproduced quantity with no printed counterpart (shown with `decimals`); `absent` is
+    /// shown when the run legitimately emits no such quantity (an empty subset), otherwise a
+    /// missing quantity is flagged as one.
     Value {
         quantity: String,
         decimals: usize,
+        absent: Option<String>,
     },
 }
 
@@ -34,6 +37,15 @@ impl Cell {
         Cell::Value {
             quantity: quantity.into(),
             decimals,
+            absent: None,
+        }
+    }
+    /// [`Cell::value`], showing `absent` where the quantity is not emitted.
+    pub fn value_or(quantity: impl Into<String>, decimals: usize, absent: &str) -> Cell {
+        Cell::Value {
+            quantity: quantity.into(),
+            decimals,
+            absent: Some(absent.into()),
         }
     }
 }
@@ -137,10 +149,15 @@ pub fn render_cell(cell: &Cell, registry: &Registry, published: &Published) -> R
             grade_label: None,
             why: None,
         },
-        Cell::Value { quantity, decimals } => RenderedCell {
+        Cell::Value {
+            quantity,
+            decimals,
+            absent,
+        } => RenderedCell {
             text: registry
                 .value(quantity)
                 .map(|v| fixed(v, *decimals))
+                .or_else(|| absent.clone())
                 .unwrap_or_else(|| format!("missing quantity {quantity}")),
             published: None,
             deviation: None,
@@ -224,5 +241,23 @@ pub fn render_table(table: &Table, registry: &Registry, published: &Published) -
             .collect(),
         command: table.command.clone(),
         inputs: table.inputs.clone(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::report::Tolerance;
+
+    #[test]
+    fn a_value_cell_flags_a_missing_quantity_unless_its_absence_is_expected() {
+        let mut registry = Registry::new();
+        registry.add("a.b", "mm", 1.23456, "", Tolerance::EXACT);
+        let published = Published::default();
+        let text = |cell: Cell| render_cell(&cell, &registry, &published).text;
+        assert_eq!(text(Cell::value("a.b", 2)), "1.23");
+        assert_eq!(text(Cell::value("a.c", 2)), "missing quantity a.c");
+        assert_eq!(text(Cell::value_or("a.c", 2, "none")), "none");
+        assert_eq!(text(Cell::value_or("a.b", 1, "none")), "1.2");
     }
 }
