@@ -200,6 +200,7 @@ pub fn continue_materials(
             control.initial_step, control.min_step
         )));
     }
+    // Materials that cannot be blended are an input error: report it before any solve.
     blend_all(&model.materials, target, 0.5)?;
     let c = &model.control;
     let mut p = Problem::new(model)?;

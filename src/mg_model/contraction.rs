@@ -597,9 +597,7 @@ pub fn continue_modulus(
     };
     match continue_materials(&built.model, half_t, &start, &target, &control) {
         Ok(done) => {
-            let mut state = done.state;
-            state.time = half_t;
-            carrier.record_evaluation(&state, &mut out);
+            carrier.record_evaluation(&done.state, &mut out);
             out.reached_time = half_t;
             out.steps = done.steps;
             out.cutbacks = done.cutbacks;
