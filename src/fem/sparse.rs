@@ -38,7 +38,8 @@ struct Workspace {
     scratch: MemBuffer,
 }
 
-/// A fixed sparsity pattern with the value slots of its entries and reusable factorisations.
+/// A fixed sparsity pattern with its argsort, the matrix refilled on it, and reusable
+/// factorisations with their numeric workspace.
 pub struct SparseSystem {
     n: usize,
     symbolic: SymbolicSparseColMat<usize>,
