@@ -242,12 +242,13 @@ fn the_scan_scores_and_picks_deterministically() {
 }
 
 /// The stiffness sweep's continuation in the aponeurosis modulus (`[stiffness_sweep] path =
-/// "continuation"`) reaches the same state at the evaluation activation as the whole ramp solved
-/// again with that modulus (`path = "ramp"`, as the text ran FEBio), to the solver's tolerance.
+/// "continuation"`, along the chain 1000 → 100 → 50 MPa) reaches the same state at the evaluation
+/// activation as the whole ramp solved again with that modulus (`path = "ramp"`, as the text ran
+/// FEBio), to the solver's tolerance.
 #[test]
 fn the_sweep_by_continuation_matches_the_full_ramp() {
-    use fascicle::mg_model::contraction::ContinuedSpec;
-    use fascicle::mg_model::{cached_continuation, cached_contraction};
+    use fascicle::chapters::ch4_fe_ultrasound::stiffness::{chains, continue_chain};
+    use fascicle::mg_model::cached_contraction;
     use fascicle::tract::polyline_length;
     use nalgebra::Vector3;
     let ctx = common::context();
@@ -256,25 +257,18 @@ fn the_sweep_by_continuation_matches_the_full_ramp() {
         return; // no base state to continue (the sweep is then not run either)
     }
     let sweep = inputs().stiffness_sweep;
-    let e = 100.0;
     let original = model.inputs.fe.aponeurosis.youngs_modulus_mpa;
+    assert_eq!(
+        chains(original, &sweep.youngs_moduli_mpa),
+        vec![vec![100.0, 50.0], vec![10000.0, 100000.0]]
+    );
+    let e = 50.0;
     let mut ramp_spec = model.contraction_spec(e);
     ramp_spec.end_time = model.inputs.fe.evaluation_activation_pct / 100.0;
     let ramp = cached_contraction(&ctx, "ch4/fe_stiffness", &ramp_spec, &model.relaxed).unwrap();
-    let spec = ContinuedSpec {
-        base: model.contraction_spec(original),
-        aponeurosis_e_mpa: e,
-        initial_step: sweep.continuation_step,
-        min_step: sweep.continuation_min_step,
-    };
-    let continued = cached_continuation(
-        &ctx,
-        "ch4/fe_stiffness_continued",
-        &spec,
-        model.contraction(),
-        &model.relaxed,
-    )
-    .unwrap();
+    let chain = continue_chain(&ctx, &model, &[100.0, e], &sweep).unwrap();
+    assert_eq!(chain[0].1.failure, None);
+    let continued = &chain[1].1;
     assert_eq!(continued.failure, None);
     assert_eq!(ramp.reached_time, continued.reached_time);
     assert_eq!(ramp.half.len(), continued.half.len());
@@ -290,7 +284,7 @@ fn the_sweep_by_continuation_matches_the_full_ramp() {
     let rel = (sum_cont - sum_ramp).abs() / sum_ramp;
     eprintln!("continuation vs ramp at E = {e} MPa: largest point distance {worst:.4} mm, mean length differs by {rel:.2e}");
     // The MTJ travels 21.1 mm over the ramp; both states are equilibria to rtol = 1e-3 (measured:
-    // 0.0023 mm and 2.6e-7).
+    // 0.0032 mm and 6.4e-7 for the chain 1000 → 100 → 50; 0.0023 mm and 2.6e-7 for 100 directly).
     assert!(worst < 0.05, "largest point distance {worst} mm");
     assert!(rel < 1e-5, "mean deformed tract length differs by {rel}");
 }

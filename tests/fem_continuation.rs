@@ -126,6 +126,30 @@ fn continuation_reaches_the_analytic_equilibrium_of_the_target_materials() {
     }
 }
 
+/// A chain of continuations (the stiffness sweep's 1000 → 100 → 50 pattern: each target reached
+/// from its neighbour's equilibrium, the model carrying the neighbour's materials) reaches the
+/// same analytic equilibrium as one continuation over the whole distance.
+#[test]
+fn chained_continuations_reach_the_analytic_equilibrium() {
+    let (homogeneous, mesh) = bar(1.0, 1.0);
+    let start = final_displacements(&homogeneous);
+    let mut from = homogeneous.clone();
+    let mut state = start;
+    for e_second in [0.2, 0.05] {
+        let (target, _) = bar(1.0, e_second);
+        let done = continue_materials(&from, 1.0, &state, &target.materials, &CONTROL)
+            .expect("the link converges");
+        state = done.state.displacements;
+        from = target;
+    }
+    let exact = analytic_first_stretch(1.0, 0.05) - 1.0;
+    let got = interface_displacement(&mesh, &state);
+    assert!(
+        (got - exact).abs() < 1e-8,
+        "interface displacement {got}, analytic {exact}"
+    );
+}
+
 #[test]
 fn continuation_with_unchanged_materials_keeps_the_start_state() {
     let (model, _) = bar(1.0, 3.0);

@@ -13,7 +13,9 @@
 //! - `continuation` (default): the base run's equilibrium at the evaluation activation is
 //!   continued in the aponeurosis modulus with the loads and the activation held
 //!   (`fem::continuation`; the materials are hyperelastic, so the equilibrium at a given load does
-//!   not depend on the path to it);
+//!   not depend on the path to it), outward along two chains ([`chains`]: 1000 → 100 → 50 and
+//!   1000 → 10⁴ → 10⁵ MPa for the text's moduli), each modulus from the converged state of its
+//!   neighbour nearer the original;
 //! - `ramp`: the contraction solved again from t = 0 to the evaluation activation per modulus, as
 //!   the text reran FEBio.
 //!
@@ -22,7 +24,9 @@
 use super::inputs::{StiffnessSweep, SweepPath};
 use crate::chapter::{ChapterError, Context};
 use crate::mg_model::contraction::ContinuedSpec;
+use crate::mg_model::contraction::{FeResult, FeSpec};
 use crate::mg_model::imaging::Placement;
+use crate::mg_model::relaxed::RunResult;
 use crate::mg_model::{cached_continuation, cached_contraction, MgModel};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -68,6 +72,98 @@ pub fn strains(p: &Placement) -> [Option<(f64, usize)>; 3] {
     [mean(&three_d), mean(&curved), mean(&linear)]
 }
 
+/// The continuation chains of the sweep: outward from the original modulus, the moduli below it
+/// in descending order and those above (or equal) in ascending order, so that each is continued
+/// from its neighbour nearer the original (at most the gap between neighbours, instead of the
+/// whole distance from the original).
+pub fn chains(original: f64, moduli: &[f64]) -> Vec<Vec<f64>> {
+    let mut below: Vec<f64> = moduli.iter().copied().filter(|&e| e < original).collect();
+    let mut above: Vec<f64> = moduli.iter().copied().filter(|&e| e >= original).collect();
+    below.sort_by(|a, b| b.total_cmp(a));
+    above.sort_by(|a, b| a.total_cmp(b));
+    below.dedup();
+    above.dedup();
+    [below, above]
+        .into_iter()
+        .filter(|c| !c.is_empty())
+        .collect()
+}
+
+/// Continues the contraction's evaluation state along one chain of moduli: each from the last
+/// modulus of the chain that converged (the contraction itself at first).
+pub fn continue_chain(
+    ctx: &Context,
+    model: &MgModel,
+    chain: &[f64],
+    settings: &StiffnessSweep,
+) -> Result<Vec<(f64, FeResult)>, ChapterError> {
+    let original = model.inputs.fe.aponeurosis.youngs_modulus_mpa;
+    continue_chain_from(
+        ctx,
+        &model.contraction_spec(original),
+        model.contraction(),
+        &model.relaxed,
+        chain,
+        settings,
+    )
+}
+
+/// [`continue_chain`] from the run `base` (its result `start`, which needs only its evaluation
+/// state) of the relaxed run `relaxed`.
+fn continue_chain_from(
+    ctx: &Context,
+    base: &FeSpec,
+    start: &FeResult,
+    relaxed: &RunResult,
+    chain: &[f64],
+    settings: &StiffnessSweep,
+) -> Result<Vec<(f64, FeResult)>, ChapterError> {
+    let half = base.fe.evaluation_activation_pct / 100.0;
+    let mut from = start.clone();
+    let mut path = Vec::new();
+    let mut out = Vec::new();
+    for &e in chain {
+        path.push(e);
+        let spec = ContinuedSpec {
+            base: base.clone(),
+            path_e_mpa: path.clone(),
+            initial_step: settings.continuation_step,
+            min_step: settings.continuation_min_step,
+        };
+        let fe = cached_continuation(ctx, "ch4/fe_stiffness_continued", &spec, &from, relaxed)?;
+        if fe.failure.is_none() && (fe.reached_time - half).abs() < 1e-9 {
+            from = fe.clone();
+        } else {
+            path.pop();
+        }
+        out.push((e, fe));
+    }
+    Ok(out)
+}
+
+/// The sweep's continuations started from a contraction's evaluation state while the rest of
+/// its ramp is still being solved (`mg_model::EvaluationWork`): the same cached steps that
+/// [`sweep`] reads back afterwards (errors are left for it to report). Only for `path =
+/// "continuation"`, and only for the run at the original modulus.
+pub fn prefetch(
+    ctx: &Context,
+    settings: &StiffnessSweep,
+    base: &FeSpec,
+    so_far: &FeResult,
+    relaxed: &RunResult,
+) {
+    if settings.path != SweepPath::Continuation
+        || base.aponeurosis_e_mpa != base.fe.aponeurosis.youngs_modulus_mpa
+    {
+        return;
+    }
+    chains(base.aponeurosis_e_mpa, &settings.youngs_moduli_mpa)
+        .par_iter()
+        .for_each(|chain| {
+            let _ = continue_chain_from(ctx, base, so_far, relaxed, chain, settings);
+        });
+}
+
 /// Runs the sweep (the original modulus first) when the base model contracted.
 pub fn sweep(
     ctx: &Context,
@@ -91,34 +187,44 @@ pub fn sweep(
         }
     };
     let mut out = vec![point(original, base, model.contraction().reached_time)];
-    // The swept runs are independent: solved two at a time (each is deterministic, and the
-    // results are used in the order of `moduli`).
-    let runs: Vec<Result<_, ChapterError>> = moduli
-        .par_iter()
-        .map(|&e| match settings.path {
-            SweepPath::Continuation => {
-                let spec = ContinuedSpec {
-                    base: model.contraction_spec(original),
-                    aponeurosis_e_mpa: e,
-                    initial_step: settings.continuation_step,
-                    min_step: settings.continuation_min_step,
-                };
-                cached_continuation(
-                    ctx,
-                    "ch4/fe_stiffness_continued",
-                    &spec,
-                    model.contraction(),
-                    &model.relaxed,
-                )
+    let runs: Vec<Result<FeResult, ChapterError>> = match settings.path {
+        SweepPath::Continuation => {
+            // The two chains (below and above the original modulus) are independent: solved
+            // side by side (each is deterministic), the results used in the order of `moduli`.
+            let chains = chains(original, moduli);
+            let solved: Vec<Result<Vec<(f64, FeResult)>, ChapterError>> = chains
+                .par_iter()
+                .map(|chain| continue_chain(ctx, model, chain, settings))
+                .collect();
+            let mut by_modulus = Vec::new();
+            for chain in solved {
+                by_modulus.extend(chain?);
             }
-            SweepPath::Ramp => {
+            moduli
+                .iter()
+                .map(|&e| {
+                    by_modulus
+                        .iter()
+                        .find(|(m, _)| *m == e)
+                        .map(|(_, fe)| fe.clone())
+                        .ok_or_else(|| {
+                            ChapterError::compute("ch4/stiffness", "a modulus not swept")
+                        })
+                })
+                .collect()
+        }
+        // The swept runs are independent: solved two at a time (each is deterministic, and the
+        // results are used in the order of `moduli`).
+        SweepPath::Ramp => moduli
+            .par_iter()
+            .map(|&e| {
                 // The strains are read at the evaluation activation: the ramp stops there.
                 let mut spec = model.contraction_spec(e);
                 spec.end_time = model.inputs.fe.evaluation_activation_pct / 100.0;
                 cached_contraction(ctx, "ch4/fe_stiffness", &spec, &model.relaxed)
-            }
-        })
-        .collect();
+            })
+            .collect(),
+    };
     for (&e, fe) in moduli.iter().zip(runs) {
         let fe = fe?;
         let reached = fe.reached_time;

@@ -163,6 +163,8 @@ pub(super) struct Problem<'m> {
     element_entries: usize,
     /// Smallest shift tried by the damped Newton direction (adapted between iterations).
     damping: f64,
+    /// The shift of the last damped Newton direction (where its search starts next time).
+    last_shift: Option<f64>,
     last_factorisation: Factorisation,
 }
 
@@ -301,6 +303,7 @@ impl<'m> Problem<'m> {
             system: None,
             element_entries: 0,
             damping: 1e-4,
+            last_shift: None,
             last_factorisation: Factorisation::Llt,
         };
         if n_eq > 0 {
@@ -646,26 +649,61 @@ impl<'m> Problem<'m> {
     }
 
     /// The damped Newton direction `(K + μ D) Δu = R`, `D = diag(|K_ii|)`, with the smallest
-    /// `μ = 10⁻⁶, 10⁻⁵, …, 10³` for which the shifted stiffness is positive definite (Cholesky
-    /// succeeds): a descent direction of the potential energy. `None` if no shift works.
+    /// shift of the ladder `μ_k = μ_min·10^k` (`μ_min` the adapted [`Problem::damping`],
+    /// `μ_k ≤ 10⁴`) for which the shifted stiffness is positive definite (Cholesky succeeds): a
+    /// descent direction of the potential energy. `None` if no shift works.
+    ///
+    /// Positive definiteness is monotone in μ (`D` is positive), so the smallest such shift is
+    /// found by a walk on the ladder from the shift that worked last time (down while the next
+    /// lower one still factorises, up while the current one does not): the same shift, and the
+    /// same direction, as a scan upward from `μ_min`, with fewer failed factorisations when the
+    /// needed shift stays put between iterations.
     fn damped_direction(&mut self, a: &Assembled, rhs: &[f64]) -> Option<Vec<f64>> {
         let found = self.last_factorisation;
         let big = a.diag.iter().fold(0.0f64, |m, d| m.max(d.abs()));
-        let mut values = a.values.clone();
+        let mut ladder = Vec::new();
         let mut mu = self.damping;
         while mu <= 1e4 * (1.0 + 1e-9) {
+            ladder.push(mu);
+            mu *= 10.0;
+        }
+        let mut values = a.values.clone();
+        let mut attempt = |mu: f64| -> Option<Vec<f64>> {
             for (q, d) in a.diag.iter().enumerate() {
                 values[self.element_entries + q] = mu * d.abs().max(1e-12 * big);
             }
-            let solved = self.system.as_mut().map(|s| s.solve_spd(&values, rhs));
-            if let Some(Ok(Some(du))) = solved {
-                self.last_factorisation = found;
-                return Some(du);
+            match self.system.as_mut().map(|s| s.solve_spd(&values, rhs)) {
+                Some(Ok(Some(du))) => Some(du),
+                _ => None,
             }
-            mu *= 10.0;
+        };
+        // Start at the rung of the last shift that worked (the lowest rung without one).
+        let mut k = self
+            .last_shift
+            .and_then(|m| ladder.iter().position(|&l| l >= m * (1.0 - 1e-9)))
+            .unwrap_or(0);
+        let mut best: Option<(usize, Vec<f64>)> = None;
+        let mut climbing = false;
+        while k < ladder.len() {
+            match attempt(ladder[k]) {
+                Some(du) => {
+                    best = Some((k, du));
+                    if k == 0 || climbing {
+                        break;
+                    }
+                    k -= 1;
+                }
+                None if best.is_some() => break,
+                None => {
+                    climbing = true;
+                    k += 1;
+                }
+            }
         }
         self.last_factorisation = found;
-        None
+        let (k, du) = best?;
+        self.last_shift = Some(ladder[k]);
+        Some(du)
     }
 
     /// Line search for a descent direction (`r(0) > 0`): the full step if `r(1) ≥ 0` (the energy

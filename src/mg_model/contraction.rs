@@ -528,6 +528,17 @@ fn failure_text(e: FemError) -> String {
 /// Solves the contraction and carries the complete tracts of `relaxed` (which must hold their
 /// polylines) to the evaluation activation and to t = 1.
 pub fn run(spec: &FeSpec, relaxed: &RunResult) -> Result<FeResult, RunError> {
+    run_with(spec, relaxed, &|_| {})
+}
+
+/// [`run`], calling `on_evaluation` with the result so far as soon as the state at the
+/// evaluation activation is recorded (the rest of the ramp still to solve), so that work which
+/// needs only that state can start beside it.
+pub fn run_with(
+    spec: &FeSpec,
+    relaxed: &RunResult,
+    on_evaluation: &(dyn Fn(&FeResult) + Sync),
+) -> Result<FeResult, RunError> {
     let built = build(spec)?;
     let carrier = Carrier::new(&built, relaxed);
     let mut out = carrier.result(built.fibre_fallbacks);
@@ -538,6 +549,8 @@ pub fn run(spec: &FeSpec, relaxed: &RunResult) -> Result<FeResult, RunError> {
         let at = |t: f64| (step.time - t).abs() < 1e-9;
         if at(half_t) {
             carrier.record_evaluation(step, &mut out);
+            out.reached_time = step.time;
+            on_evaluation(&out);
         }
         if at(1.0) {
             carrier.record_end(step, &mut out);
@@ -555,32 +568,58 @@ pub fn run(spec: &FeSpec, relaxed: &RunResult) -> Result<FeResult, RunError> {
 }
 
 /// Everything a continued run depends on (the cache key): the run whose state at the
-/// evaluation activation is continued, and the aponeurosis modulus it is continued to.
+/// evaluation activation is continued, and the aponeurosis moduli it is continued through.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ContinuedSpec {
     pub base: FeSpec,
-    pub aponeurosis_e_mpa: f64,
+    /// The aponeurosis moduli of the chain, MPa, after the base run's own: the last is the
+    /// target; the state is continued from the equilibrium at the one before it (the base run's
+    /// when the chain has one modulus).
+    pub path_e_mpa: Vec<f64>,
     /// First and smallest increment of the blending parameter (`fem::ContinuationControl`).
     pub initial_step: f64,
     pub min_step: f64,
 }
 
-/// The state at the evaluation activation with the aponeurosis modulus of `spec`, continued in
-/// the modulus (`fem::continuation`) from `base`, the result of the run `spec.base` (which must
-/// have reached the evaluation activation): the loads and the activation are held there, so the
-/// result holds the evaluation state only (`reached_time` is the evaluation activation when the
-/// continuation converged, 0 otherwise; `steps` and `cutbacks` count its increments).
+impl ContinuedSpec {
+    /// The modulus this link of the chain continues to, MPa.
+    pub fn target_e_mpa(&self) -> f64 {
+        self.path_e_mpa
+            .last()
+            .copied()
+            .unwrap_or(self.base.aponeurosis_e_mpa)
+    }
+
+    /// The modulus this link continues from: the previous one of the chain, or the base run's.
+    pub fn from_e_mpa(&self) -> f64 {
+        match self.path_e_mpa.len() {
+            0 | 1 => self.base.aponeurosis_e_mpa,
+            n => self.path_e_mpa[n - 2],
+        }
+    }
+}
+
+/// The state at the evaluation activation with the aponeurosis modulus `spec.target_e_mpa()`,
+/// continued in the modulus (`fem::continuation`) from `from`: the result of the run
+/// `spec.base` for a chain of one modulus, otherwise the continued state of the chain without
+/// its last modulus (`spec.from_e_mpa()`); it must hold the evaluation state. The loads and the
+/// activation are held there, so the result holds the evaluation state only (`reached_time` is
+/// the evaluation activation when the continuation converged, 0 otherwise; `steps` and
+/// `cutbacks` count its increments).
 pub fn continue_modulus(
     spec: &ContinuedSpec,
-    base: &FeResult,
+    from: &FeResult,
     relaxed: &RunResult,
 ) -> Result<FeResult, RunError> {
     let built = build(&spec.base)?;
     let carrier = Carrier::new(&built, relaxed);
     let mut out = carrier.result(built.fibre_fallbacks);
     let half_t = spec.base.fe.evaluation_activation_pct / 100.0;
-    let Some(start) = base.half_state.as_ref() else {
-        out.failure = Some("the base run did not reach the evaluation activation".into());
+    let Some(start) = from.half_state.as_ref() else {
+        out.failure = Some(format!(
+            "the state at E = {} MPa it continues from did not reach the evaluation activation",
+            spec.from_e_mpa()
+        ));
         return Ok(out);
     };
     let start: Vec<Vector3<f64>> = start
@@ -588,14 +627,17 @@ pub fn continue_modulus(
         .iter()
         .map(|u| Vector3::new(u[0], u[1], u[2]))
         .collect();
-    let mut target = built.model.materials.clone();
-    target[APONEUROSIS_MATERIAL] =
-        aponeurosis_material(&spec.base.fe.aponeurosis, spec.aponeurosis_e_mpa);
+    let aponeurosis = |e: f64| aponeurosis_material(&spec.base.fe.aponeurosis, e);
+    // The model with the modulus this link starts from (the base run's for the first link).
+    let mut model = built.model.clone();
+    model.materials[APONEUROSIS_MATERIAL] = aponeurosis(spec.from_e_mpa());
+    let mut target = model.materials.clone();
+    target[APONEUROSIS_MATERIAL] = aponeurosis(spec.target_e_mpa());
     let control = ContinuationControl {
         initial_step: spec.initial_step,
         min_step: spec.min_step,
     };
-    match continue_materials(&built.model, half_t, &start, &target, &control) {
+    match continue_materials(&model, half_t, &start, &target, &control) {
         Ok(done) => {
             carrier.record_evaluation(&done.state, &mut out);
             out.reached_time = half_t;
