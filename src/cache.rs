@@ -17,7 +17,7 @@
 use serde::{de::DeserializeOwned, Serialize};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
-use std::sync::{Arc, Mutex, OnceLock};
+use std::sync::{Arc, Mutex, OnceLock, TryLockError};
 
 /// One lock per step key hash, shared by every cache of the process.
 fn key_lock(hash: &str) -> Arc<Mutex<()>> {
@@ -108,20 +108,41 @@ impl Cache {
     {
         let (key_json, hash) = key(step, inputs);
         let source = env!("FASCICLE_SOURCE_HASH");
-        let remembered = self
-            .memory
-            .lock()
-            .ok()
-            .and_then(|m| m.get(&hash).cloned())
-            .and_then(|b| serde_json::from_slice::<T>(&b).ok());
-        if let Some(value) = remembered {
+        let remembered = || {
+            self.memory
+                .lock()
+                .ok()
+                .and_then(|m| m.get(&hash).cloned())
+                .and_then(|b| serde_json::from_slice::<T>(&b).ok())
+        };
+        let reused = |value: T| {
             self.note(format!(
                 "{step}: reused the result computed earlier in this build"
             ));
-            return Ok(value);
+            Ok(value)
+        };
+        if let Some(value) = remembered() {
+            return reused(value);
         }
+        // The step's lock keeps two requests from computing it twice. Only a thread outside the
+        // rayon pool waits for it: a pool thread that waits (in a join or a parallel loop of a
+        // computation that holds a step's lock) runs other queued jobs meanwhile, which may
+        // request that same step, or one whose holder waits for a step this thread holds; such
+        // a request computes the step itself (the same deterministic result) instead of waiting.
         let lock = key_lock(&hash);
-        let _guard = lock.lock().unwrap_or_else(|e| e.into_inner());
+        let _guard = if rayon::current_thread_index().is_some() {
+            match lock.try_lock() {
+                Ok(guard) => Some(guard),
+                Err(TryLockError::Poisoned(e)) => Some(e.into_inner()),
+                Err(TryLockError::WouldBlock) => None,
+            }
+        } else {
+            Some(lock.lock().unwrap_or_else(|e| e.into_inner()))
+        };
+        // Computed by the holder of the lock while this request waited.
+        if let Some(value) = remembered() {
+            return reused(value);
+        }
         let value = self.disk(step, source, &hash, &key_json, compute)?;
         if let (Ok(bytes), Ok(mut m)) = (serde_json::to_vec(&value), self.memory.lock()) {
             m.insert(hash, bytes);
@@ -281,6 +302,52 @@ mod tests {
             .unwrap();
         assert!(memory_only.contains("step", &1));
         let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    /// A pool thread that, while computing a step, is handed a request for the same step (as
+    /// work stealing can do) computes it instead of waiting for its own lock; a thread outside
+    /// the pool still waits, so two outside requests compute once.
+    #[test]
+    fn a_pool_thread_never_waits_for_a_step_lock() {
+        let cache = Cache::disabled();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            let nested = pool.install(|| {
+                cache.get_or_compute("outer", &1, || {
+                    cache.get_or_compute("outer", &1, || Ok::<_, ()>(7))
+                })
+            });
+            let _ = tx.send(nested);
+        });
+        let got = rx
+            .recv_timeout(std::time::Duration::from_secs(20))
+            .expect("the nested request does not deadlock");
+        assert_eq!(got, Ok(7));
+
+        let shared = Arc::new(Cache::disabled());
+        let calls = Arc::new(std::sync::atomic::AtomicUsize::new(0));
+        let handles: Vec<_> = (0..2)
+            .map(|_| {
+                let (cache, calls) = (shared.clone(), calls.clone());
+                std::thread::spawn(move || {
+                    cache
+                        .get_or_compute("slow", &2, || {
+                            calls.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+                            std::thread::sleep(std::time::Duration::from_millis(200));
+                            Ok::<_, ()>(4)
+                        })
+                        .unwrap()
+                })
+            })
+            .collect();
+        for h in handles {
+            assert_eq!(h.join().unwrap(), 4);
+        }
+        assert_eq!(calls.load(std::sync::atomic::Ordering::SeqCst), 1);
     }
 
     #[test]

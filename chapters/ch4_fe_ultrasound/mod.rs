@@ -1371,7 +1371,11 @@ fn run(ctx: &Context) -> Result<ChapterReport, ChapterError> {
         narrative,
         mut hashes,
     } = ChapterFiles::<Inputs>::load(ctx, ENTRY.folder)?;
-    let model = MgModel::build(ctx)?;
+    // The stiffness sweep's continuations start from the contracted state at 50 % activation as
+    // soon as it is solved, beside the rest of the ramp (when the contraction is not cached).
+    let model = MgModel::build_with(ctx, &|base, so_far, relaxed| {
+        stiffness::prefetch(ctx, &inputs.stiffness_sweep, base, so_far, relaxed)
+    })?;
     hashes.push(model.input_hash.clone());
     let mi = &model.inputs;
     let mut settings = serde_json::json!({

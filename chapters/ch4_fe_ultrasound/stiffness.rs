@@ -141,6 +141,29 @@ fn continue_chain_from(
     Ok(out)
 }
 
+/// The sweep's continuations started from a contraction's evaluation state while the rest of
+/// its ramp is still being solved (`mg_model::EvaluationWork`): the same cached steps that
+/// [`sweep`] reads back afterwards (errors are left for it to report). Only for `path =
+/// "continuation"`, and only for the run at the original modulus.
+pub fn prefetch(
+    ctx: &Context,
+    settings: &StiffnessSweep,
+    base: &FeSpec,
+    so_far: &FeResult,
+    relaxed: &RunResult,
+) {
+    if settings.path != SweepPath::Continuation
+        || base.aponeurosis_e_mpa != base.fe.aponeurosis.youngs_modulus_mpa
+    {
+        return;
+    }
+    chains(base.aponeurosis_e_mpa, &settings.youngs_moduli_mpa)
+        .par_iter()
+        .for_each(|chain| {
+            let _ = continue_chain_from(ctx, base, so_far, relaxed, chain, settings);
+        });
+}
+
 /// Runs the sweep (the original modulus first) when the base model contracted.
 pub fn sweep(
     ctx: &Context,

@@ -528,6 +528,17 @@ fn failure_text(e: FemError) -> String {
 /// Solves the contraction and carries the complete tracts of `relaxed` (which must hold their
 /// polylines) to the evaluation activation and to t = 1.
 pub fn run(spec: &FeSpec, relaxed: &RunResult) -> Result<FeResult, RunError> {
+    run_with(spec, relaxed, &|_| {})
+}
+
+/// [`run`], calling `on_evaluation` with the result so far as soon as the state at the
+/// evaluation activation is recorded (the rest of the ramp still to solve), so that work which
+/// needs only that state can start beside it.
+pub fn run_with(
+    spec: &FeSpec,
+    relaxed: &RunResult,
+    on_evaluation: &(dyn Fn(&FeResult) + Sync),
+) -> Result<FeResult, RunError> {
     let built = build(spec)?;
     let carrier = Carrier::new(&built, relaxed);
     let mut out = carrier.result(built.fibre_fallbacks);
@@ -538,6 +549,8 @@ pub fn run(spec: &FeSpec, relaxed: &RunResult) -> Result<FeResult, RunError> {
         let at = |t: f64| (step.time - t).abs() < 1e-9;
         if at(half_t) {
             carrier.record_evaluation(step, &mut out);
+            out.reached_time = step.time;
+            on_evaluation(&out);
         }
         if at(1.0) {
             carrier.record_end(step, &mut out);

@@ -109,6 +109,36 @@ pub fn cached_contraction(
         .map_err(|e| ChapterError::compute(step, e))
 }
 
+/// Work that needs only a contraction's state at the evaluation activation (a sweep continued
+/// from it, §4.3.7), given the run's spec, its result so far and the relaxed run. When a
+/// contraction is solved in this build, the work starts as soon as that state is solved, beside
+/// the rest of the ramp (`contraction::run_with`), and the build waits for it; it is a prefetch
+/// whose results go through the step cache, so the chapter that asked for it reads them back
+/// (and computes them itself when the contraction came from the cache). Speculative: it also
+/// runs for a contraction that the model ends up not using.
+pub type EvaluationWork<'a> = dyn Fn(&contraction::FeSpec, &FeResult, &RunResult) + Sync + 'a;
+
+/// [`cached_contraction`], starting `early` beside the solve when the contraction is computed.
+fn cached_contraction_with(
+    ctx: &Context,
+    step: &str,
+    spec: &contraction::FeSpec,
+    relaxed: &RunResult,
+    early: &EvaluationWork,
+) -> Result<FeResult, ChapterError> {
+    rayon::scope(|scope| {
+        let on_evaluation = |so_far: &FeResult| {
+            let so_far = so_far.clone();
+            scope.spawn(move |_| early(spec, &so_far, relaxed));
+        };
+        ctx.cache
+            .get_or_compute(step, spec, || {
+                contraction::run_with(spec, relaxed, &on_evaluation)
+            })
+            .map_err(|e| ChapterError::compute(step, e))
+    })
+}
+
 /// The continuation of `base` (the state `spec` continues from: the result of the run
 /// `spec.base`, or of the previous link of its chain) to the next aponeurosis modulus of
 /// `spec.path_e_mpa` (`contraction::continue_modulus`), computed or taken from the cache under
@@ -208,8 +238,14 @@ impl MgModel {
 
     /// Loads `chapters/mg_model/inputs.toml` and builds the model (cached steps).
     pub fn build(ctx: &Context) -> Result<MgModel, ChapterError> {
+        MgModel::build_with(ctx, &|_, _, _| {})
+    }
+
+    /// [`MgModel::build`], starting `early` as soon as a contraction solved in this build
+    /// reaches the evaluation activation ([`EvaluationWork`]).
+    pub fn build_with(ctx: &Context, early: &EvaluationWork) -> Result<MgModel, ChapterError> {
         let (inputs, input_hash) = ModelInputs::load(ctx)?;
-        MgModel::from_inputs(ctx, inputs, input_hash)
+        MgModel::from_inputs_with(ctx, inputs, input_hash, early)
     }
 
     /// Builds the model of `inputs` (cached steps).
@@ -217,6 +253,16 @@ impl MgModel {
         ctx: &Context,
         inputs: ModelInputs,
         input_hash: (String, String),
+    ) -> Result<MgModel, ChapterError> {
+        MgModel::from_inputs_with(ctx, inputs, input_hash, &|_, _, _| {})
+    }
+
+    /// [`MgModel::from_inputs`] with work started early ([`EvaluationWork`]).
+    pub fn from_inputs_with(
+        ctx: &Context,
+        inputs: ModelInputs,
+        input_hash: (String, String),
+        early: &EvaluationWork,
     ) -> Result<MgModel, ChapterError> {
         let solid = MgSolid::new(&inputs.geometry)
             .map_err(|e| input_error(ctx, "geometry", format!("a buildable solid: {e}")))?;
@@ -228,7 +274,7 @@ impl MgModel {
         let fe_spec = inputs.fe_spec(e);
         let calibrated_spec = inputs.calibrated_spec(e);
         let calibrate = |spec: &contraction::FeSpec| {
-            cached_contraction(ctx, "mg/contraction_calibrated", spec, &relaxed)
+            cached_contraction_with(ctx, "mg/contraction_calibrated", spec, &relaxed, early)
         };
         // When Table 4.2 B's run is still to be solved, the calibrated run (needed only if it
         // stops early) is solved beside it: the two share the cores (each solve's factorisation
@@ -236,13 +282,13 @@ impl MgModel {
         let (fe, speculative) = match &calibrated_spec {
             Some(spec) if !ctx.cache.contains("mg/contraction", &fe_spec) => {
                 let (fe, calibrated) = rayon::join(
-                    || cached_contraction(ctx, "mg/contraction", &fe_spec, &relaxed),
+                    || cached_contraction_with(ctx, "mg/contraction", &fe_spec, &relaxed, early),
                     || calibrate(spec),
                 );
                 (fe?, Some(calibrated))
             }
             _ => (
-                cached_contraction(ctx, "mg/contraction", &fe_spec, &relaxed)?,
+                cached_contraction_with(ctx, "mg/contraction", &fe_spec, &relaxed, early)?,
                 None,
             ),
         };
