@@ -126,17 +126,19 @@ fn cached_contraction_with(
     relaxed: &RunResult,
     early: &EvaluationWork,
 ) -> Result<FeResult, ChapterError> {
-    rayon::scope(|scope| {
-        let on_evaluation = |so_far: &FeResult| {
-            let so_far = so_far.clone();
-            scope.spawn(move |_| early(spec, &so_far, relaxed));
-        };
-        ctx.cache
-            .get_or_compute(step, spec, || {
+    // The step is looked up (and its lock waited for) on the calling thread; only the solve,
+    // with the work it starts, runs in the scope.
+    ctx.cache
+        .get_or_compute(step, spec, || {
+            rayon::scope(|scope| {
+                let on_evaluation = |so_far: &FeResult| {
+                    let so_far = so_far.clone();
+                    scope.spawn(move |_| early(spec, &so_far, relaxed));
+                };
                 contraction::run_with(spec, relaxed, &on_evaluation)
             })
-            .map_err(|e| ChapterError::compute(step, e))
-    })
+        })
+        .map_err(|e| ChapterError::compute(step, e))
 }
 
 /// The continuation of `base` (the state `spec` continues from: the result of the run
@@ -278,13 +280,21 @@ impl MgModel {
         };
         // When Table 4.2 B's run is still to be solved, the calibrated run (needed only if it
         // stops early) is solved beside it: the two share the cores (each solve's factorisation
-        // is sequential), and each is deterministic on its own.
+        // is sequential), and each is deterministic on its own. They run on threads of their
+        // own, not as rayon jobs, so that a request that finds a step being computed by another
+        // caller waits for it (see `Cache::get_or_compute`).
         let (fe, speculative) = match &calibrated_spec {
             Some(spec) if !ctx.cache.contains("mg/contraction", &fe_spec) => {
-                let (fe, calibrated) = rayon::join(
-                    || cached_contraction_with(ctx, "mg/contraction", &fe_spec, &relaxed, early),
-                    || calibrate(spec),
-                );
+                let (fe, calibrated) = std::thread::scope(|threads| {
+                    let table_b = threads.spawn(|| {
+                        cached_contraction_with(ctx, "mg/contraction", &fe_spec, &relaxed, early)
+                    });
+                    let calibrated = calibrate(spec);
+                    (table_b.join(), calibrated)
+                });
+                let fe = fe.map_err(|_| {
+                    ChapterError::compute("mg/contraction", "the FE solve's thread panicked")
+                })?;
                 (fe?, Some(calibrated))
             }
             _ => (
