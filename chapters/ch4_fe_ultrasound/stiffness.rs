@@ -23,8 +23,7 @@
 
 use super::inputs::{StiffnessSweep, SweepPath};
 use crate::chapter::{ChapterError, Context};
-use crate::mg_model::contraction::ContinuedSpec;
-use crate::mg_model::contraction::{FeResult, FeSpec};
+use crate::mg_model::contraction::{ContinuedSpec, FeResult, FeSpec};
 use crate::mg_model::imaging::Placement;
 use crate::mg_model::relaxed::RunResult;
 use crate::mg_model::{cached_continuation, cached_contraction, MgModel};

@@ -104,9 +104,7 @@ pub fn cached_contraction(
     spec: &contraction::FeSpec,
     relaxed: &RunResult,
 ) -> Result<FeResult, ChapterError> {
-    ctx.cache
-        .get_or_compute(step, spec, || contraction::run(spec, relaxed))
-        .map_err(|e| ChapterError::compute(step, e))
+    cached_contraction_with(ctx, step, spec, relaxed, &|_, _, _| {})
 }
 
 /// Work that needs only a contraction's state at the evaluation activation (a sweep continued
@@ -247,20 +245,11 @@ impl MgModel {
     /// reaches the evaluation activation ([`EvaluationWork`]).
     pub fn build_with(ctx: &Context, early: &EvaluationWork) -> Result<MgModel, ChapterError> {
         let (inputs, input_hash) = ModelInputs::load(ctx)?;
-        MgModel::from_inputs_with(ctx, inputs, input_hash, early)
+        MgModel::from_inputs(ctx, inputs, input_hash, early)
     }
 
-    /// Builds the model of `inputs` (cached steps).
+    /// Builds the model of `inputs` (cached steps), starting `early` as [`MgModel::build_with`].
     pub fn from_inputs(
-        ctx: &Context,
-        inputs: ModelInputs,
-        input_hash: (String, String),
-    ) -> Result<MgModel, ChapterError> {
-        MgModel::from_inputs_with(ctx, inputs, input_hash, &|_, _, _| {})
-    }
-
-    /// [`MgModel::from_inputs`] with work started early ([`EvaluationWork`]).
-    pub fn from_inputs_with(
         ctx: &Context,
         inputs: ModelInputs,
         input_hash: (String, String),
