@@ -1,6 +1,6 @@
 //! Bad input is an error naming line and tag, with nothing written; a solve without an
 //! equilibrium path stops with the step, time and residual history and complete logfiles.
-use fascicle::fem::{parse_feb, run_feb_file, FemError};
+use fascicle::fem::{parse_feb, run_feb_file, Extend, FemError, Interpolation};
 use std::path::{Path, PathBuf};
 
 fn case_text() -> String {
@@ -151,4 +151,33 @@ fn a_solve_without_equilibrium_stops_with_history_and_complete_logfiles() {
         .to_string_lossy()
         .ends_with("~")));
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn load_curve_interpolation_and_extension_are_read_and_unknown_ones_named() {
+    let text = case_text()
+        .replacen(
+            "<interpolate>LINEAR</interpolate>",
+            "<interpolate>smooth</interpolate>",
+            1,
+        )
+        .replacen(
+            "<extend>CONSTANT</extend>",
+            "<extend>REPEAT OFFSET</extend>",
+            1,
+        );
+    let model = parse_feb(&text, "x").unwrap().model;
+    assert_eq!(model.curves[0].interpolation, Interpolation::Smooth);
+    assert_eq!(model.curves[0].extend, Extend::RepeatOffset);
+    let text = case_text().replacen(
+        "<interpolate>LINEAR</interpolate>",
+        "<interpolate>CUBIC SPLINE</interpolate>",
+        1,
+    );
+    expect_input_error(
+        &text,
+        "interpolate",
+        line_of(&text, "CUBIC SPLINE"),
+        "expected LINEAR, STEP, SMOOTH or SMOOTH STEP",
+    );
 }

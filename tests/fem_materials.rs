@@ -1,5 +1,7 @@
 //! Material checks: consistent tangents and stresses against finite differences, closed forms.
-use fascicle::fem::material::{CoupledMaterial, DevMaterial, FiberExpPow, Material};
+use fascicle::fem::material::{
+    CoupledMaterial, DevMaterial, FiberExpLinear, FiberExpPow, Material,
+};
 use fascicle::fem::tensor::{contract, dev, VOIGT_PAIRS};
 use fascicle::fem::{MuscleParams, Param};
 use nalgebra::{Matrix3, Vector3};
@@ -89,7 +91,58 @@ fn materials() -> Vec<(&'static str, Material)> {
                 ],
             },
         ),
+        // Exponential-linear fibre: λ1 = 1.6 keeps the trials on the exponential part, 1.05 puts
+        // most on the linear part, c3 = 0 is the slope-continuous variant.
+        (
+            "trans iso Mooney-Rivlin (exponential part)",
+            Material::Uncoupled {
+                k: 50.0,
+                parts: vec![
+                    DevMaterial::MooneyRivlin { c1: 1.0, c2: 0.3 },
+                    DevMaterial::FiberExpLinear(exp_linear(0.4, 6.0, 20.0, 1.6)),
+                ],
+            },
+        ),
+        (
+            "uncoupled fiber-exp-linear (linear part)",
+            Material::Uncoupled {
+                k: 50.0,
+                parts: vec![
+                    DevMaterial::MooneyRivlin { c1: 1.0, c2: 0.0 },
+                    DevMaterial::FiberExpLinear(exp_linear(0.0, 12.0, 30.0, 1.05)),
+                ],
+            },
+        ),
+        (
+            "trans iso Veronda-Westmann",
+            Material::Uncoupled {
+                k: 50.0,
+                parts: vec![
+                    DevMaterial::VerondaWestmann { c1: 1.0, c2: 0.8 },
+                    DevMaterial::FiberExpLinear(exp_linear(0.4, 6.0, 20.0, 1.3)),
+                ],
+            },
+        ),
+        (
+            "st venant-kirchhoff",
+            Material::Coupled {
+                parts: vec![CoupledMaterial::st_venant_kirchhoff(100.0, 0.3)],
+            },
+        ),
+        (
+            "coupled fiber-exp-linear mixture",
+            Material::Coupled {
+                parts: vec![
+                    CoupledMaterial::neo_hookean(10.0, 0.2),
+                    CoupledMaterial::FiberExpLinear(exp_linear(0.5, 8.0, 40.0, 1.15)),
+                ],
+            },
+        ),
     ]
+}
+
+fn exp_linear(c3: f64, c4: f64, c5: f64, lam1: f64) -> FiberExpLinear {
+    FiberExpLinear { c3, c4, c5, lam1 }
 }
 
 /// Kirchhoff stress τ = Jσ.
@@ -257,6 +310,53 @@ fn uniaxial_stretch_matches_closed_forms() {
     // In compression along the fibre it carries nothing.
     let fc = Matrix3::from_diagonal(&Vector3::new(0.9, 1.05, 1.05));
     assert_eq!(cf.response(&fc, &a0, 0.0).stress, Matrix3::zeros());
+
+    // St Venant–Kirchhoff: S = λ tr E I + 2μ E, σ = F S Fᵀ / J, E = diag(l² − 1, lt² − 1, ..)/2.
+    let svk = Material::Coupled {
+        parts: vec![CoupledMaterial::st_venant_kirchhoff(e, nu)],
+    };
+    let green = (f.transpose() * f - Matrix3::identity()) * 0.5;
+    let pk2 = Matrix3::identity() * (lam * green.trace()) + green * (2.0 * mu);
+    let expect = f * pk2 * f.transpose() / j;
+    assert!((svk.response(&f, &a0, 0.0).stress - expect).norm() < 1e-10 * expect.norm());
+
+    // Coupled fiber-exp-linear along x: σ = (λW_λ / J) e_x⊗e_x with λW_λ = c3 (e^{c4(λ−1)} − 1)
+    // below λ1 and the continuous line c5 λ + c6 above.
+    for (lam1, expect_sn) in [
+        (1.5, 0.5 * ((8.0 * (l - 1.0)).exp() - 1.0)),
+        (
+            1.05,
+            40.0 * l + 0.5 * ((8.0f64 * 0.05).exp() - 1.0) - 40.0 * 1.05,
+        ),
+    ] {
+        let fl = Material::Coupled {
+            parts: vec![CoupledMaterial::FiberExpLinear(exp_linear(
+                0.5, 8.0, 40.0, lam1,
+            ))],
+        };
+        let expect = a0 * a0.transpose() * (expect_sn / j);
+        let got = fl.response(&f, &a0, 0.0).stress;
+        assert!((got - expect).norm() < 1e-12 * expect.norm(), "λ1 = {lam1}");
+    }
+}
+
+#[test]
+fn exponential_linear_fibre_is_continuous_at_its_breakpoint() {
+    for fib in [
+        exp_linear(0.5, 8.0, 40.0, 1.1),
+        exp_linear(0.0, 8.0, 40.0, 1.1),
+    ] {
+        let i1 = 1.1f64 * 1.1;
+        let (a, b) = (fib.curve(i1 * (1.0 - 1e-10)), fib.curve(i1 * (1.0 + 1e-10)));
+        assert!((a.0 - b.0).abs() < 1e-8, "energy");
+        assert!((a.1 - b.1).abs() < 1e-7 * a.1.abs(), "stress");
+        // The slope is continuous too when c3 = 0 stands for c5/c4 e^{−c4(λ1−1)}.
+        if fib.c3 == 0.0 {
+            assert!((a.2 - b.2).abs() < 1e-6 * a.2.abs(), "slope");
+        }
+    }
+    // Nothing below λ = 1.
+    assert_eq!(exp_linear(0.5, 8.0, 40.0, 1.1).curve(0.99), (0.0, 0.0, 0.0));
 }
 
 #[test]

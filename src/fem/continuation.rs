@@ -18,7 +18,7 @@
 //! the smallest increment, the continuation stops with [`FemError::NoConvergence`].
 //! Where the equilibrium is not unique (past an instability) the path followed decides which
 //! branch is found, as it does for the time stepping.
-use super::material::{CoupledMaterial, DevMaterial, FiberExpPow, Material};
+use super::material::{CoupledMaterial, DevMaterial, FiberExpLinear, FiberExpPow, Material};
 use super::model::Model;
 use super::muscle::MuscleParams;
 use super::solver::{Problem, StepResult};
@@ -82,6 +82,15 @@ fn mix_muscle(a: &MuscleParams, b: &MuscleParams, s: f64) -> Result<MuscleParams
     })
 }
 
+fn mix_exp_linear(a: &FiberExpLinear, b: &FiberExpLinear, s: f64) -> FiberExpLinear {
+    FiberExpLinear {
+        c3: mix(a.c3, b.c3, s),
+        c4: mix(a.c4, b.c4, s),
+        c5: mix(a.c5, b.c5, s),
+        lam1: mix(a.lam1, b.lam1, s),
+    }
+}
+
 fn mix_dev(a: &DevMaterial, b: &DevMaterial, s: f64) -> Result<DevMaterial, String> {
     Ok(match (a, b) {
         (DevMaterial::Muscle(x), DevMaterial::Muscle(y)) => {
@@ -96,6 +105,16 @@ fn mix_dev(a: &DevMaterial, b: &DevMaterial, s: f64) -> Result<DevMaterial, Stri
         (DevMaterial::FiberExpPow(x), DevMaterial::FiberExpPow(y)) => {
             DevMaterial::FiberExpPow(mix_fibre(x, y, s))
         }
+        (DevMaterial::FiberExpLinear(x), DevMaterial::FiberExpLinear(y)) => {
+            DevMaterial::FiberExpLinear(mix_exp_linear(x, y, s))
+        }
+        (
+            DevMaterial::VerondaWestmann { c1, c2 },
+            DevMaterial::VerondaWestmann { c1: d1, c2: d2 },
+        ) => DevMaterial::VerondaWestmann {
+            c1: mix(*c1, *d1, s),
+            c2: mix(*c2, *d2, s),
+        },
         _ => return Err("constituents of different kinds".into()),
     })
 }
@@ -123,6 +142,16 @@ fn mix_coupled(
             fiber: mix_fibre(fiber, f2, s),
             lam0: mix(*lam0, *l2, s),
         },
+        (
+            CoupledMaterial::StVenantKirchhoff { mu, lambda },
+            CoupledMaterial::StVenantKirchhoff { mu: m2, lambda: l2 },
+        ) => CoupledMaterial::StVenantKirchhoff {
+            mu: mix(*mu, *m2, s),
+            lambda: mix(*lambda, *l2, s),
+        },
+        (CoupledMaterial::FiberExpLinear(x), CoupledMaterial::FiberExpLinear(y)) => {
+            CoupledMaterial::FiberExpLinear(mix_exp_linear(x, y, s))
+        }
         _ => return Err("constituents of different kinds".into()),
     })
 }

@@ -1,19 +1,24 @@
-//! Reader for the subset of FEBio 4.0 `.feb` input that the dissertation's models use (§4.3.3).
+//! Reader for the subset of FEBio 4.0 `.feb` input that the dissertation's models use (§4.3.3),
+//! and the common solid-mechanics input around it.
 //!
 //! Sections: `Module` (solid), `Control` (time stepping and Newton tolerances; settings that only
-//! change FEBio's path to the same converged answer, such as BFGS options, are accepted and
-//! ignored), `Globals` (ignored), `Material` (muscle material, Mooney-Rivlin, neo-Hookean,
-//! fiber-exp-pow(-uncoupled), (uncoupled) solid mixture), `Mesh` (Nodes, Elements tet4/hex8 in
-//! several parts, NodeSet, ElementSet), `MeshDomains` (SolidDomain), `MeshData` (ElementData
-//! `vec3` fibre maps used by `<fiber type="map">`), `Boundary` (zero and prescribed
-//! displacement), `Loads` (nodal_load), `LoadData` (linear/step load curves, constant extension)
-//! and `Output` (logfile node_data / element_data; plotfile ignored). Anything else, an unknown
-//! attribute, a malformed number or a reference to a missing node is an error naming the file,
-//! line and tag. Node ids must be 1..n in order, element ids 1..m in order over the parts.
-use super::material::{CoupledMaterial, DevMaterial, FiberExpPow, Material};
+//! change FEBio's path to the same converged answer, such as BFGS options, or only its output,
+//! are accepted and ignored), `Globals` (ignored), `Material` (muscle material, Mooney-Rivlin,
+//! neo-Hookean, fiber-exp-pow(-uncoupled), isotropic elastic, (uncoupled) fiber-exp-linear,
+//! Veronda-Westmann, trans iso Mooney-Rivlin / Veronda-Westmann without active contraction,
+//! (uncoupled) solid mixture; fibres `vector`, `map` or `local`), `Mesh` (Nodes, Elements
+//! tet4/hex8 in several parts, NodeSet, ElementSet, Surface and Edge facets, which conditions
+//! reference as `@surface:NAME`, `@edge:NAME`, like `@elem_set:NAME`), `MeshDomains`
+//! (SolidDomain), `MeshData` (ElementData `vec3` fibre maps used by `<fiber type="map">`),
+//! `Boundary` (zero and prescribed displacement), `Loads` (nodal_load), `LoadData` (load curves:
+//! linear, step, smooth, smooth step; constant, extrapolated, repeated or offset-repeated
+//! extension) and `Output` (logfile node_data / element_data; plotfile ignored). Anything else, an
+//! unknown attribute, a malformed number or a reference to a missing node is an error naming the
+//! file, line and tag. Node ids must be 1..n in order, element ids 1..m in order over the parts.
+use super::material::{CoupledMaterial, DevMaterial, FiberExpLinear, FiberExpPow, Material};
 use super::model::{
-    Control, ElementBlock, ElementKind, FixedBc, Interpolation, LoadCurve, Model, NodalLoad, Param,
-    PrescribedBc,
+    Control, ElementBlock, ElementKind, Extend, FixedBc, Interpolation, LoadCurve, Model,
+    NodalLoad, Param, PrescribedBc,
 };
 use super::muscle::MuscleParams;
 use super::xml::{parse, XmlNode};
@@ -183,6 +188,8 @@ struct MaterialDef {
 enum FibreSource {
     Vector(Vector3<f64>),
     Map(String, usize),
+    /// FEBio's `local`: from the element's `a`-th node to its `b`-th (1-based), and the line.
+    Local(usize, usize, usize),
 }
 
 /// Parses `.feb` text; `file` names it in errors.
@@ -208,6 +215,7 @@ pub fn parse_feb(text: &str, file: &str) -> Result<FebFile, FemError> {
         );
     }
     let mut model = Model::default();
+    let mut facet_sets = FacetSets::new();
     let mut mats: Vec<MaterialDef> = Vec::new();
     let mut curve_ids: BTreeMap<usize, usize> = BTreeMap::new();
     let mut fibre_maps: BTreeMap<String, FibreMap> = BTreeMap::new();
@@ -238,19 +246,34 @@ pub fn parse_feb(text: &str, file: &str) -> Result<FebFile, FemError> {
                         curve.interpolation = match ch.text.trim().to_ascii_uppercase().as_str() {
                             "LINEAR" => Interpolation::Linear,
                             "STEP" => Interpolation::Step,
+                            "SMOOTH" => Interpolation::Smooth,
+                            "SMOOTH STEP" => Interpolation::SmoothStep,
                             o => {
                                 return cx.err(
                                     ch,
                                     format!(
-                                        "unsupported interpolation {o}, expected LINEAR or STEP"
+                                        "unsupported interpolation {o}, expected LINEAR, STEP, \
+                                         SMOOTH or SMOOTH STEP"
                                     ),
                                 )
                             }
                         }
                     }
                     "extend" => {
-                        if !ch.text.trim().eq_ignore_ascii_case("CONSTANT") {
-                            return cx.err(ch, "unsupported extend mode, expected CONSTANT");
+                        curve.extend = match ch.text.trim().to_ascii_uppercase().as_str() {
+                            "CONSTANT" => Extend::Constant,
+                            "EXTRAPOLATE" => Extend::Extrapolate,
+                            "REPEAT" => Extend::Repeat,
+                            "REPEAT OFFSET" => Extend::RepeatOffset,
+                            o => {
+                                return cx.err(
+                                    ch,
+                                    format!(
+                                        "unsupported extend mode {o}, expected CONSTANT, \
+                                         EXTRAPOLATE, REPEAT or REPEAT OFFSET"
+                                    ),
+                                )
+                            }
                         }
                     }
                     "points" => {
@@ -326,7 +349,7 @@ pub fn parse_feb(text: &str, file: &str) -> Result<FebFile, FemError> {
                     });
                 }
             }
-            "Mesh" => read_mesh(&cx, sec, &mut model)?,
+            "Mesh" => read_mesh(&cx, sec, &mut model, &mut facet_sets)?,
             "MeshDomains" => {
                 cx.allow_attrs(sec, &[])?;
                 for d in &sec.children {
@@ -392,7 +415,7 @@ pub fn parse_feb(text: &str, file: &str) -> Result<FebFile, FemError> {
                         return cx.err(bc, "expected <bc>");
                     }
                     cx.allow_attrs(bc, &["name", "node_set", "type"])?;
-                    let nodes = node_set(&cx, bc, &model, cx.attr(bc, "node_set")?)?;
+                    let nodes = node_set(&cx, bc, &model, &facet_sets, cx.attr(bc, "node_set")?)?;
                     match cx.attr(bc, "type")? {
                         "zero displacement" => {
                             let mut dofs = [false; 3];
@@ -470,7 +493,7 @@ pub fn parse_feb(text: &str, file: &str) -> Result<FebFile, FemError> {
                     if cx.attr(l, "type")? != "nodal_force" {
                         return cx.err(l, "unsupported nodal load type, expected \"nodal_force\"");
                     }
-                    let nodes = node_set(&cx, l, &model, cx.attr(l, "node_set")?)?;
+                    let nodes = node_set(&cx, l, &model, &facet_sets, cx.attr(l, "node_set")?)?;
                     let mut load = NodalLoad {
                         nodes,
                         force: Vector3::zeros(),
@@ -505,7 +528,7 @@ pub fn parse_feb(text: &str, file: &str) -> Result<FebFile, FemError> {
                         "logfile" => {
                             cx.allow_attrs(o, &[])?;
                             for d in &o.children {
-                                logs.push(read_log(&cx, d, &model)?);
+                                logs.push(read_log(&cx, d, &model, &facet_sets)?);
                             }
                         }
                         _ => return cx.err(o, "unsupported output, expected plotfile or logfile"),
@@ -532,6 +555,33 @@ pub fn parse_feb(text: &str, file: &str) -> Result<FebFile, FemError> {
         b.fibres = match &def.fibre {
             FibreSource::Vector(v) => vec![*v; n],
             FibreSource::Map(..) => vec![Vector3::zeros(); n],
+            &FibreSource::Local(from, to, line) => {
+                let bad = |message: String| FemError::Input {
+                    file: file.into(),
+                    line,
+                    tag: "fiber".into(),
+                    message,
+                };
+                if from.max(to) > b.kind.nodes() {
+                    return Err(bad(format!(
+                        "local fibre nodes {from},{to}: part '{}' has {} nodes per element",
+                        b.name,
+                        b.kind.nodes()
+                    )));
+                }
+                let mut fibres = Vec::with_capacity(n);
+                for (e, c) in b.connectivity.iter().enumerate() {
+                    let d = model.nodes[c[to - 1]] - model.nodes[c[from - 1]];
+                    if d.norm() == 0.0 {
+                        return Err(bad(format!(
+                            "local fibre nodes {from},{to} of element {} coincide",
+                            e + 1
+                        )));
+                    }
+                    fibres.push(d.normalize());
+                }
+                fibres
+            }
         };
     }
     let mut offset = 0;
@@ -580,14 +630,49 @@ fn block_elements(model: &Model, name: &str) -> Option<Vec<usize>> {
     None
 }
 
-fn node_set(cx: &Ctx, node: &XmlNode, model: &Model, name: &str) -> Result<Vec<usize>, FemError> {
+/// The nodes of the `<Surface>` and `<Edge>` sets, by FEBio's references `@surface:NAME` and
+/// `@edge:NAME` (sorted, each node once).
+type FacetSets = BTreeMap<String, Vec<usize>>;
+
+/// The nodes a `node_set` attribute names: a `<NodeSet>`, or FEBio 4's `@surface:NAME`,
+/// `@edge:NAME` and `@elem_set:NAME` (the nodes of those facets or elements).
+fn node_set(
+    cx: &Ctx,
+    node: &XmlNode,
+    model: &Model,
+    facet_sets: &FacetSets,
+    name: &str,
+) -> Result<Vec<usize>, FemError> {
+    if let Some(set) = name.strip_prefix("@elem_set:") {
+        let Some(elems) = model.element_sets.get(set) else {
+            return cx.err(node, format!("element set '{set}' is not defined in Mesh"));
+        };
+        let connectivity: Vec<&Vec<usize>> =
+            model.blocks.iter().flat_map(|b| &b.connectivity).collect();
+        let mut nodes: Vec<usize> = elems
+            .iter()
+            .flat_map(|&e| connectivity[e].iter().copied())
+            .collect();
+        nodes.sort_unstable();
+        nodes.dedup();
+        return Ok(nodes);
+    }
+    if name.starts_with("@surface:") || name.starts_with("@edge:") {
+        return match facet_sets.get(name) {
+            Some(s) => Ok(s.clone()),
+            None => cx.err(
+                node,
+                format!("'{name}' is not a Surface or Edge defined in Mesh"),
+            ),
+        };
+    }
     match model.node_sets.get(name) {
         Some(s) => Ok(s.clone()),
         None => cx.err(node, format!("node set '{name}' is not defined in Mesh")),
     }
 }
 
-const IGNORED_CONTROL: [&str; 7] = [
+const IGNORED_CONTROL: &[&str] = &[
     "analysis",
     "plot_zero_state",
     "plot_range",
@@ -596,7 +681,7 @@ const IGNORED_CONTROL: [&str; 7] = [
     "plot_stride",
     "adaptor_re_solve",
 ];
-const IGNORED_SOLVER: [&str; 22] = [
+const IGNORED_SOLVER: &[&str] = &[
     "symmetric_stiffness",
     "equation_scheme",
     "equation_order",
@@ -619,6 +704,7 @@ const IGNORED_SOLVER: [&str; 22] = [
     "arc_length",
     "arc_length_scale",
     "qn_method",
+    "ls_check_jacobians",
 ];
 
 fn read_control(
@@ -638,6 +724,12 @@ fn read_control(
                 }
             }
             t if IGNORED_CONTROL.contains(&t) => {}
+            // Logfile data at every step is what the writer does: only stride 1 is that.
+            "output_stride" => {
+                if cx.int(ch, &ch.text)? != 1 {
+                    return cx.err(ch, "unsupported output_stride, expected 1 (every step)");
+                }
+            }
             "time_stepper" => {
                 cx.allow_attrs(ch, &["type"])?;
                 for s in &ch.children {
@@ -695,9 +787,24 @@ fn read_fibre(cx: &Ctx, node: &XmlNode) -> Result<FibreSource, FemError> {
             cx.no_children(node)?;
             Ok(FibreSource::Map(node.text.trim().to_string(), node.line))
         }
+        "local" => {
+            let ids = match node.children.first() {
+                Some(l) if l.tag == "local" && node.children.len() == 1 => cx.ints(l, &l.text)?,
+                _ => cx.ints(node, &node.text)?,
+            };
+            match ids[..] {
+                // FEBio's default: the first two nodes.
+                [0, 0] => Ok(FibreSource::Local(1, 2, node.line)),
+                [a, b] if a > 0 && b > 0 && a != b => Ok(FibreSource::Local(a, b, node.line)),
+                _ => cx.err(
+                    node,
+                    "local fibre needs two different element node numbers (1-based)",
+                ),
+            }
+        }
         o => cx.err(
             node,
-            format!("unsupported fiber type '{o}', expected vector or map"),
+            format!("unsupported fiber type '{o}', expected vector, map or local"),
         ),
     }
 }
@@ -722,6 +829,12 @@ fn read_material(
         "neo-Hookean" => &["E", "v"],
         "fiber-exp-pow-uncoupled" => &["alpha", "beta", "ksi", "mu"],
         "fiber-exp-pow" => &["alpha", "beta", "ksi", "lam0"],
+        "isotropic elastic" => &["E", "v"],
+        "fiber-exp-linear" | "uncoupled fiber-exp-linear" => &["c3", "c4", "c5", "lambda"],
+        "trans iso Mooney-Rivlin" | "trans iso Veronda-Westmann" => {
+            &["c1", "c2", "c3", "c4", "c5", "lam_max"]
+        }
+        "Veronda-Westmann" => &["c1", "c2"],
         "uncoupled solid mixture" | "solid mixture" => &[],
         o => return cx.err(m, format!("unsupported material type '{o}'")),
     };
@@ -769,6 +882,25 @@ fn read_material(
     if ty.contains("fiber-exp-pow") && g("beta", 2.0) < 2.0 {
         return cx.err(m, "fiber-exp-pow needs beta >= 2");
     }
+    let trans_iso = ty.starts_with("trans iso");
+    let lam1_key = if trans_iso { "lam_max" } else { "lambda" };
+    let fel = FiberExpLinear {
+        c3: g("c3", 0.0),
+        c4: g("c4", 0.0),
+        c5: g("c5", 0.0),
+        lam1: g(lam1_key, 1.0),
+    };
+    if ty.contains("Veronda-Westmann") && (g("c1", 0.0) <= 0.0 || g("c2", 0.0) <= 0.0) {
+        return cx.err(m, format!("{ty} needs c1 > 0 and c2 > 0"));
+    }
+    if ty.contains("fiber-exp-linear") || trans_iso {
+        if fel.c3 < 0.0 || fel.c4 < 0.0 || fel.c5 < 0.0 || fel.lam1 < 1.0 {
+            return cx.err(m, format!("{ty} needs c3, c4, c5 >= 0 and {lam1_key} >= 1"));
+        }
+        if fel.c3 == 0.0 && fel.c4 == 0.0 {
+            return cx.err(m, format!("{ty} with c3 = 0 needs c4 > 0"));
+        }
+    }
     let mat = match ty {
         "muscle material" => Material::Uncoupled {
             k: k.unwrap_or(0.0),
@@ -809,6 +941,38 @@ fn read_material(
                 lam0: g("lam0", 1.0),
             }],
         },
+        "isotropic elastic" => Material::Coupled {
+            parts: vec![CoupledMaterial::st_venant_kirchhoff(
+                g("E", 0.0),
+                g("v", 0.0),
+            )],
+        },
+        "fiber-exp-linear" => Material::Coupled {
+            parts: vec![CoupledMaterial::FiberExpLinear(fel)],
+        },
+        "uncoupled fiber-exp-linear" => Material::Uncoupled {
+            k: k.unwrap_or(0.0),
+            parts: vec![DevMaterial::FiberExpLinear(fel)],
+        },
+        "Veronda-Westmann" => Material::Uncoupled {
+            k: k.unwrap_or(0.0),
+            parts: vec![DevMaterial::VerondaWestmann {
+                c1: g("c1", 0.0),
+                c2: g("c2", 0.0),
+            }],
+        },
+        "trans iso Mooney-Rivlin" | "trans iso Veronda-Westmann" => {
+            let (c1, c2) = (g("c1", 0.0), g("c2", 0.0));
+            let matrix = if ty == "trans iso Mooney-Rivlin" {
+                DevMaterial::MooneyRivlin { c1, c2 }
+            } else {
+                DevMaterial::VerondaWestmann { c1, c2 }
+            };
+            Material::Uncoupled {
+                k: k.unwrap_or(0.0),
+                parts: vec![matrix, DevMaterial::FiberExpLinear(fel)],
+            }
+        }
         "uncoupled solid mixture" => {
             let mut parts = Vec::new();
             for (node, s) in solids {
@@ -844,7 +1008,12 @@ fn read_material(
     Ok((mat, fibre))
 }
 
-fn read_mesh(cx: &Ctx, sec: &XmlNode, model: &mut Model) -> Result<(), FemError> {
+fn read_mesh(
+    cx: &Ctx,
+    sec: &XmlNode,
+    model: &mut Model,
+    facet_sets: &mut FacetSets,
+) -> Result<(), FemError> {
     cx.allow_attrs(sec, &[])?;
     let mut next_elem = 1;
     for ch in &sec.children {
@@ -969,13 +1138,69 @@ fn read_mesh(cx: &Ctx, sec: &XmlNode, model: &mut Model) -> Result<(), FemError>
                     .element_sets
                     .insert(cx.attr(ch, "name")?.to_string(), set);
             }
+            "Surface" | "Edge" => {
+                cx.allow_attrs(ch, &["name"])?;
+                let (facets, prefix): (&[(&str, usize)], &str) = if ch.tag == "Surface" {
+                    (
+                        &[
+                            ("tri3", 3),
+                            ("quad4", 4),
+                            ("tri6", 6),
+                            ("tri7", 7),
+                            ("quad8", 8),
+                            ("quad9", 9),
+                        ],
+                        "surface",
+                    )
+                } else {
+                    (&[("line2", 2), ("line3", 3)], "edge")
+                };
+                let mut set = Vec::new();
+                for f in &ch.children {
+                    let Some(&(_, count)) = facets.iter().find(|(t, _)| *t == f.tag) else {
+                        let names: Vec<&str> = facets.iter().map(|(t, _)| *t).collect();
+                        return cx.err(
+                            f,
+                            format!("unsupported facet, expected one of {}", names.join(", ")),
+                        );
+                    };
+                    cx.allow_attrs(f, &["id"])?;
+                    let nodes = cx.ints(f, &f.text)?;
+                    if nodes.len() != count {
+                        return cx.err(
+                            f,
+                            format!("{} nodes given, {} expects {count}", nodes.len(), f.tag),
+                        );
+                    }
+                    for n in nodes {
+                        if n == 0 || n > model.nodes.len() {
+                            return cx.err(
+                                f,
+                                format!(
+                                    "node {n} does not exist (the mesh has {} nodes)",
+                                    model.nodes.len()
+                                ),
+                            );
+                        }
+                        set.push(n - 1);
+                    }
+                }
+                set.sort_unstable();
+                set.dedup();
+                facet_sets.insert(format!("@{prefix}:{}", cx.attr(ch, "name")?), set);
+            }
             _ => return cx.err(ch, "unsupported Mesh element"),
         }
     }
     Ok(())
 }
 
-fn read_log(cx: &Ctx, d: &XmlNode, model: &Model) -> Result<LogRequest, FemError> {
+fn read_log(
+    cx: &Ctx,
+    d: &XmlNode,
+    model: &Model,
+    facet_sets: &FacetSets,
+) -> Result<LogRequest, FemError> {
     let (target, vars, set_attr): (LogTarget, &[&str], &str) = match d.tag.as_str() {
         "node_data" => (LogTarget::Node, &NODE_VARS, "node_set"),
         "element_data" => (LogTarget::Element, &ELEMENT_VARS, "elem_set"),
@@ -1006,7 +1231,7 @@ fn read_log(cx: &Ctx, d: &XmlNode, model: &Model) -> Result<LogRequest, FemError
     let items = match (&set, target) {
         (None, LogTarget::Node) => (0..model.nodes.len()).collect(),
         (None, LogTarget::Element) => (0..model.element_count()).collect(),
-        (Some(s), LogTarget::Node) => node_set(cx, d, model, s)?,
+        (Some(s), LogTarget::Node) => node_set(cx, d, model, facet_sets, s)?,
         (Some(s), LogTarget::Element) => match model.element_sets.get(s) {
             Some(e) => e.clone(),
             None => return cx.err(d, format!("element set '{s}' is not defined in Mesh")),

@@ -4,18 +4,29 @@
 //! - **uncoupled** (FEUncoupledMaterial): `σ = p I + σ̃`, `p = U'(J)`, `U(J) = (K/2)(ln J)²`,
 //!   `U'' = K(1 − ln J)/J²`, tangent `c = c̃ + p(I⊗I − 2𝕀) + J U'' I⊗I`, where `σ̃, c̃` are the
 //!   sums of the isochoric parts (`DevMaterial`: Blemker muscle, Mooney–Rivlin,
-//!   fiber-exp-pow-uncoupled). A mixture of several parts is FEBio's "uncoupled solid mixture".
+//!   fiber-exp-pow-uncoupled, uncoupled fiber-exp-linear, Veronda–Westmann). A mixture of several
+//!   parts is FEBio's "uncoupled solid mixture" (FEBio's "trans iso Mooney-Rivlin" and "trans iso
+//!   Veronda-Westmann" without active contraction are their matrix plus the exponential-linear
+//!   fibre).
 //! - **coupled** (`CoupledMaterial`, summed as FEBio's "solid mixture"): neo-Hookean
 //!   `σ = (μ/J)(b − I) + (λ ln J/J) I`, `c = (λ/J) I⊗I + 2(μ − λ ln J)/J 𝕀`, and fiber-exp-pow
 //!   `σ = (2/J) W'(I_n) N⊗N`, `c = (4/J) W''(I_n) N⊗N⊗N⊗N`, `N = F a0`, `I_n = a0·C a0`, active
-//!   in tension (`I_n > λ0²`) only.
+//!   in tension (`I_n > λ0²`) only; St Venant–Kirchhoff (FEBio "isotropic elastic")
+//!   `σ = (1/J)(λ tr E b + μ(b² − b))`, `c = (λ/J) b⊗b + (2μ/J) b⊙b`; fiber-exp-linear.
+//!
+//! Exponential-linear fibre (FEBio `FEFiberExpLinear`, the fibre of Weiss's transversely isotropic
+//! Mooney–Rivlin), in the fibre stretch `λ` (uncoupled: `λ̃`): the fibre stress `λ W_λ` is
+//! `c3 (e^{c4(λ−1)} − 1)` for `1 ≤ λ < λ1` and `c5 λ + c6` beyond (`c6` makes it continuous;
+//! `c3 = 0` stands for `c5/c4 e^{−c4(λ1−1)}`, continuous slope), zero for `λ < 1`; as a function
+//! of `I = λ²`: `W_I = λW_λ / (2I)`, `W_II = (λ(λW_λ)' − 2λW_λ) / (4I²)`; energy
+//! `c3 e^{−c4}(Ei(c4 λ) − Ei(c4)) − c3 ln λ`, continued linearly in `λ W_λ` beyond `λ1`.
 //!
 //! Fiber-exp-pow energy with `x = I_n − 1` (uncoupled: `Ĩ4 − 1`): `W = ξ/(αβ)(e^{αx^β} − 1)`,
 //! or `(ξ/β) x^β` when `α = 0`; `W' = ξ x^{β−1} e^{αx^β}`,
 //! `W'' = ξ x^{β−2}((αx^β + 1)β − 1) e^{αx^β}`.
 use super::invariants::{deviatoric_response, InvariantDerivatives, Invariants};
 use super::muscle::MuscleParams;
-use super::tensor::{dyad, identity4, identity_outer, outer};
+use super::tensor::{dyad, identity4, identity_outer, odot, outer};
 use nalgebra::{Matrix3, Matrix6, Vector3};
 
 /// An isochoric (deviatoric) constituent of an uncoupled material.
@@ -32,6 +43,85 @@ pub enum DevMaterial {
     },
     /// fiber-exp-pow-uncoupled in `Ĩ4`.
     FiberExpPow(FiberExpPow),
+    /// Uncoupled fiber-exp-linear in `λ̃ = √Ĩ4`.
+    FiberExpLinear(FiberExpLinear),
+    /// Uncoupled Veronda–Westmann `W̃ = c1 (e^{c2(Ĩ1 − 3)} − 1) − (c1 c2 / 2)(Ĩ2 − 3)`.
+    VerondaWestmann {
+        /// c1, MPa.
+        c1: f64,
+        /// c2.
+        c2: f64,
+    },
+}
+
+/// Parameters of the exponential-linear fibre (see the module documentation).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FiberExpLinear {
+    /// c3 (MPa): scale of the exponential part; 0 for slope continuity at λ1.
+    pub c3: f64,
+    /// c4: rate of the exponential part.
+    pub c4: f64,
+    /// c5 (MPa): modulus of the linear part.
+    pub c5: f64,
+    /// λ1 ≥ 1: stretch where the linear part starts (FEBio's `lambda` / `lam_max`).
+    pub lam1: f64,
+}
+
+/// The exponential integral `Ei(x)` for `x > 0`: `γ + ln x + Σ xᵏ/(k·k!)` (all terms positive).
+fn exponential_integral(x: f64) -> f64 {
+    const EULER_GAMMA: f64 = 0.577_215_664_901_532_9;
+    let (mut term, mut sum) = (1.0, 0.0);
+    for k in 1..2000 {
+        term *= x / k as f64;
+        let add = term / k as f64;
+        sum += add;
+        if add < 1e-17 * sum {
+            break;
+        }
+    }
+    EULER_GAMMA + x.ln() + sum
+}
+
+impl FiberExpLinear {
+    fn c3(&self) -> f64 {
+        if self.c3 == 0.0 {
+            self.c5 / self.c4 * (-self.c4 * (self.lam1 - 1.0)).exp()
+        } else {
+            self.c3
+        }
+    }
+
+    /// `c6`, the offset of the linear part.
+    fn c6(&self) -> f64 {
+        self.c3() * ((self.c4 * (self.lam1 - 1.0)).exp() - 1.0) - self.c5 * self.lam1
+    }
+
+    /// `(W, W_I, W_II)` at `I = λ²` (zero for `λ < 1`).
+    pub fn curve(&self, i: f64) -> (f64, f64, f64) {
+        let lam = i.sqrt();
+        if lam < 1.0 {
+            return (0.0, 0.0, 0.0);
+        }
+        let c3 = self.c3();
+        let exp_part = |l: f64| {
+            c3 * (-self.c4).exp()
+                * (exponential_integral(self.c4 * l) - exponential_integral(self.c4))
+                - c3 * l.ln()
+        };
+        let (w, sn, cn) = if lam < self.lam1 {
+            let e = (self.c4 * (lam - 1.0)).exp();
+            (
+                exp_part(lam),
+                c3 * (e - 1.0),
+                c3 * (2.0 + e * (self.c4 * lam - 2.0)),
+            )
+        } else {
+            let c6 = self.c6();
+            let w = self.c5 * (lam - self.lam1) + c6 * (lam / self.lam1).ln() + exp_part(self.lam1);
+            (w, self.c5 * lam + c6, -self.c5 * lam - 2.0 * c6)
+        };
+        (w, sn / (2.0 * i), cn / (4.0 * i * i))
+    }
 }
 
 /// Parameters of the exponential-power-law fibre.
@@ -82,15 +172,36 @@ pub enum CoupledMaterial {
         /// λ0 ≥ 1.
         lam0: f64,
     },
+    /// St Venant–Kirchhoff, `W = (λ/2)(tr E)² + μ E:E` (FEBio "isotropic elastic").
+    StVenantKirchhoff {
+        /// Shear modulus μ, MPa.
+        mu: f64,
+        /// Lamé λ, MPa.
+        lambda: f64,
+    },
+    /// Coupled fiber-exp-linear in the fibre stretch `λ = |F a0|`.
+    FiberExpLinear(FiberExpLinear),
+}
+
+/// Lamé constants `(μ, λ)` from Young's modulus and Poisson's ratio.
+pub fn lame(e: f64, nu: f64) -> (f64, f64) {
+    (
+        e / (2.0 * (1.0 + nu)),
+        e * nu / ((1.0 + nu) * (1.0 - 2.0 * nu)),
+    )
 }
 
 impl CoupledMaterial {
     /// Neo-Hookean from Young's modulus and Poisson's ratio.
     pub fn neo_hookean(e: f64, nu: f64) -> Self {
-        CoupledMaterial::NeoHookean {
-            mu: e / (2.0 * (1.0 + nu)),
-            lambda: e * nu / ((1.0 + nu) * (1.0 - 2.0 * nu)),
-        }
+        let (mu, lambda) = lame(e, nu);
+        CoupledMaterial::NeoHookean { mu, lambda }
+    }
+
+    /// St Venant–Kirchhoff from Young's modulus and Poisson's ratio.
+    pub fn st_venant_kirchhoff(e: f64, nu: f64) -> Self {
+        let (mu, lambda) = lame(e, nu);
+        CoupledMaterial::StVenantKirchhoff { mu, lambda }
     }
 }
 
@@ -146,6 +257,16 @@ impl DevMaterial {
                 w.d[2] = w1;
                 w.dd[2][2] = w2;
             }
+            DevMaterial::FiberExpLinear(fl) => {
+                let (_, w1, w2) = fl.curve(inv.i4);
+                w.d[2] = w1;
+                w.dd[2][2] = w2;
+            }
+            DevMaterial::VerondaWestmann { c1, c2 } => {
+                w.d[0] = c1 * c2 * (c2 * (inv.i1 - 3.0)).exp();
+                w.d[1] = -0.5 * c1 * c2;
+                w.dd[0][0] = c2 * w.d[0];
+            }
         }
         w
     }
@@ -156,6 +277,10 @@ impl DevMaterial {
             DevMaterial::Muscle(_) => None,
             DevMaterial::MooneyRivlin { c1, c2 } => Some(c1 * (inv.i1 - 3.0) + c2 * (inv.i2 - 3.0)),
             DevMaterial::FiberExpPow(fp) => Some(fp.curve(inv.i4 - 1.0).0),
+            DevMaterial::FiberExpLinear(fl) => Some(fl.curve(inv.i4).0),
+            DevMaterial::VerondaWestmann { c1, c2 } => {
+                Some(c1 * ((c2 * (inv.i1 - 3.0)).exp() - 1.0) - 0.5 * c1 * c2 * (inv.i2 - 3.0))
+            }
         }
     }
 }
@@ -242,6 +367,11 @@ impl Material {
                         CoupledMaterial::FiberExpPow { fiber, lam0 } => {
                             fiber.curve(a0.dot(&(c * a0)) - lam0 * lam0).0
                         }
+                        CoupledMaterial::StVenantKirchhoff { mu, lambda } => {
+                            let e = (c - Matrix3::identity()) * 0.5;
+                            0.5 * lambda * e.trace().powi(2) + mu * e.norm_squared()
+                        }
+                        CoupledMaterial::FiberExpLinear(fl) => fl.curve(a0.dot(&(c * a0))).0,
                     };
                 }
                 Some(w)
@@ -272,6 +402,19 @@ fn coupled_response(
         CoupledMaterial::FiberExpPow { fiber, lam0 } => {
             let n = f * a0;
             let (_, w1, w2) = fiber.curve(n.norm_squared() - lam0 * lam0);
+            let nn = dyad(&n, &n);
+            (nn * (2.0 * w1 / j), outer(&nn, &nn) * (4.0 * w2 / j))
+        }
+        CoupledMaterial::StVenantKirchhoff { mu, lambda } => {
+            let b = f * f.transpose();
+            let tr_e = 0.5 * (b.trace() - 3.0);
+            let s = (b * (lambda * tr_e - mu) + b * b * *mu) / j;
+            let c = (outer(&b, &b) * *lambda + odot(&b, &b) * (2.0 * mu)) / j;
+            (s, c)
+        }
+        CoupledMaterial::FiberExpLinear(fl) => {
+            let n = f * a0;
+            let (_, w1, w2) = fl.curve(n.norm_squared());
             let nn = dyad(&n, &n);
             (nn * (2.0 * w1 / j), outer(&nn, &nn) * (4.0 * w2 / j))
         }

@@ -49,10 +49,10 @@ mod xml;
 pub use continuation::{continue_materials, ContinuationControl, Continued};
 pub use feb::{parse_feb, read_feb, FebFile, LogRequest, LogTarget};
 pub use logfile::{run_feb_file, FebRun, StepSummary};
-pub use material::{CoupledMaterial, DevMaterial, FiberExpPow, Material};
+pub use material::{CoupledMaterial, DevMaterial, FiberExpLinear, FiberExpPow, Material};
 pub use model::{
-    Control, ElementBlock, ElementKind, FixedBc, Interpolation, LoadCurve, Model, NodalLoad, Param,
-    PrescribedBc,
+    Control, ElementBlock, ElementKind, Extend, FixedBc, Interpolation, LoadCurve, Model,
+    NodalLoad, Param, PrescribedBc,
 };
 pub use muscle::MuscleParams;
 pub use solver::{linearize, solve, IterationRecord, Linearization, Solution, StepResult};

@@ -2,8 +2,9 @@
 //! load curves and solver control (§4.3.3). Buildable from code (chapter 4) or read from an FEBio
 //! 4.0 `.feb` file (`feb::read_feb`).
 //!
-//! Time-dependent values are `value · lc(t)` with piecewise-linear (or step) load curves extended
-//! constantly beyond their ends, as FEBio's `<load_controller type="loadcurve">`.
+//! Time-dependent values are `value · lc(t)` with load curves interpolated and extended as
+//! FEBio's `<load_controller type="loadcurve">` (linear, step, smooth, smooth step; constant,
+//! extrapolated, repeated, repeated with offset).
 use super::material::Material;
 use nalgebra::Vector3;
 use std::collections::BTreeMap;
@@ -32,48 +33,161 @@ impl Param {
     }
 }
 
-/// Interpolation of a load curve.
+/// Interpolation of a load curve between its points, as FEBio's `PointCurve` (FEBio 4,
+/// `FECore/PointCurve.cpp`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Interpolation {
     /// Piecewise linear.
     Linear,
-    /// Piecewise constant: the value of the last point at or before t.
+    /// Piecewise constant, FEBio's convention: strictly between two points (and at an interior
+    /// point) the value of the next point, the first point's value at the first time.
     Step,
+    /// FEBio's `SMOOTH`: with two points linear, with three the parabola through them; with more,
+    /// on each interval the linear blend of the parabolas through its points and the neighbour on
+    /// either side (the parabola of the first or last three points on the end intervals).
+    Smooth,
+    /// FEBio's `SMOOTH_STEP`: `f0 + (f1 − f0) w³ (10 − 15 w + 6 w²)`, `w` the fraction of the
+    /// interval (a quintic with zero first and second derivatives at both points).
+    SmoothStep,
 }
 
-/// A load curve: points `(t, value)` sorted by t, extended constantly.
+/// How a load curve continues beyond its first and last points (FEBio's `extend`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Extend {
+    /// The end values.
+    Constant,
+    /// Linear from the end (the end interval's line; for `SMOOTH` the chord to the value
+    /// 0.1 % of the curve's span inside the end; step curves stay constant).
+    Extrapolate,
+    /// The curve repeated with period `t_last − t_first`.
+    Repeat,
+    /// Repeated, each period offset by `f_last − f_first`.
+    RepeatOffset,
+}
+
+/// A load curve: points `(t, value)` sorted by t, with its interpolation and extension.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LoadCurve {
     /// The points, sorted by time.
     pub points: Vec<(f64, f64)>,
     /// Interpolation between points.
     pub interpolation: Interpolation,
+    /// Extension beyond the ends.
+    pub extend: Extend,
+}
+
+fn lerp(t: f64, (t0, f0): (f64, f64), (t1, f1): (f64, f64)) -> f64 {
+    f0 + (f1 - f0) * (t - t0) / (t1 - t0)
+}
+
+/// The parabola through three points, evaluated at `t` (Lagrange form, as FEBio's `qerp`).
+fn qerp(t: f64, (t0, f0): (f64, f64), (t1, f1): (f64, f64), (t2, f2): (f64, f64)) -> f64 {
+    let q0 = ((t2 - t) * (t1 - t)) / ((t2 - t0) * (t1 - t0));
+    let q1 = ((t2 - t) * (t - t0)) / ((t2 - t1) * (t1 - t0));
+    let q2 = ((t - t1) * (t - t0)) / ((t2 - t1) * (t2 - t0));
+    f0 * q0 + f1 * q1 + f2 * q2
 }
 
 impl LoadCurve {
-    /// Piecewise-linear curve.
+    /// Piecewise-linear curve, extended constantly.
     pub fn linear(points: Vec<(f64, f64)>) -> Self {
         LoadCurve {
             points,
             interpolation: Interpolation::Linear,
+            extend: Extend::Constant,
         }
     }
 
     /// Value at time `t`.
     pub fn value(&self, t: f64) -> f64 {
         let p = &self.points;
-        match p.len() {
-            0 => 0.0,
-            _ if t <= p[0].0 => p[0].1,
-            _ if t >= p[p.len() - 1].0 => p[p.len() - 1].1,
-            _ => {
-                let k = p.partition_point(|q| q.0 <= t);
-                let (t0, v0) = p[k - 1];
-                let (t1, v1) = p[k];
-                match self.interpolation {
-                    Interpolation::Step => v0,
-                    Interpolation::Linear => v0 + (v1 - v0) * (t - t0) / (t1 - t0),
+        let n = p.len();
+        if n == 0 {
+            return 0.0;
+        }
+        if n == 1 {
+            return p[0].1;
+        }
+        let last = n - 1;
+        if t == p[0].0 {
+            return p[0].1;
+        }
+        if t == p[last].0 {
+            return p[last].1;
+        }
+        if t < p[0].0 || t > p[last].0 {
+            return self.extended(t);
+        }
+        // The first point later than t (1..=last).
+        let k = p.partition_point(|q| q.0 <= t);
+        match self.interpolation {
+            Interpolation::Linear => lerp(t, p[k - 1], p[k]),
+            Interpolation::Step => p[k].1,
+            Interpolation::SmoothStep => {
+                let ((t0, f0), (t1, f1)) = (p[k - 1], p[k]);
+                let w = (t - t0) / (t1 - t0);
+                let (w2, w3) = (w * w, w * w * w);
+                f0 + (f1 - f0) * w3 * (10.0 - 15.0 * w + 6.0 * w2)
+            }
+            Interpolation::Smooth => match n {
+                2 => lerp(t, p[0], p[1]),
+                3 => qerp(t, p[0], p[1], p[2]),
+                _ if k == 1 => qerp(t, p[0], p[1], p[2]),
+                _ if k == last => qerp(t, p[k - 2], p[k - 1], p[k]),
+                _ => {
+                    let q1 = qerp(t, p[k - 2], p[k - 1], p[k]);
+                    let q2 = qerp(t, p[k - 1], p[k], p[k + 1]);
+                    lerp(t, (p[k - 1].0, q1), (p[k].0, q2))
                 }
+            },
+        }
+    }
+
+    /// Value beyond the ends (at least two points, `t` outside `[t_first, t_last]`).
+    fn extended(&self, t: f64) -> f64 {
+        let p = &self.points;
+        let last = p.len() - 1;
+        let (first, end) = (p[0], p[last]);
+        let span = end.0 - first.0;
+        let before = t < first.0;
+        let constant = if before { first.1 } else { end.1 };
+        if !t.is_finite() || span <= 0.0 {
+            return constant;
+        }
+        match self.extend {
+            Extend::Constant => constant,
+            Extend::Extrapolate => match self.interpolation {
+                Interpolation::Step | Interpolation::SmoothStep => constant,
+                Interpolation::Linear if before => lerp(t, p[0], p[1]),
+                Interpolation::Linear => lerp(t, p[last - 1], end),
+                Interpolation::Smooth => {
+                    let dt = 0.001 * span;
+                    if before {
+                        lerp(t, first, (first.0 + dt, self.value(first.0 + dt)))
+                    } else {
+                        lerp(t, (end.0 - dt, self.value(end.0 - dt)), end)
+                    }
+                }
+            },
+            Extend::Repeat | Extend::RepeatOffset => {
+                let (mut t, mut periods) = (t, 0.0);
+                if before {
+                    while t < first.0 {
+                        t += span;
+                        periods -= 1.0;
+                    }
+                } else {
+                    while t > end.0 {
+                        t -= span;
+                        periods += 1.0;
+                    }
+                }
+                let offset = if self.extend == Extend::RepeatOffset {
+                    periods * (end.1 - first.1)
+                } else {
+                    0.0
+                };
+                self.value(t) + offset
             }
         }
     }
@@ -253,5 +367,100 @@ impl Model {
     /// End time `time_steps · step_size`.
     pub fn end_time(&self) -> f64 {
         self.control.time_steps as f64 * self.control.step_size
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn curve(points: &[(f64, f64)], interpolation: Interpolation, extend: Extend) -> LoadCurve {
+        LoadCurve {
+            points: points.to_vec(),
+            interpolation,
+            extend,
+        }
+    }
+
+    #[test]
+    fn smooth_curves_reproduce_lines_and_parabolas_exactly() {
+        let line = curve(
+            &[(0.0, 1.0), (2.0, 5.0)],
+            Interpolation::Smooth,
+            Extend::Constant,
+        );
+        assert!((line.value(0.5) - 2.0).abs() < 1e-14);
+        // Any parabola sampled at 3, 4 or 6 unevenly spaced points is reproduced everywhere
+        // between them (both parabolas of an interval are the parabola itself).
+        let f = |t: f64| 0.5 - 1.5 * t + 2.0 * t * t;
+        for times in [
+            &[0.0, 0.4, 1.0][..],
+            &[0.0, 0.3, 0.7, 1.0],
+            &[0.0, 0.1, 0.35, 0.5, 0.8, 1.0],
+        ] {
+            let pts: Vec<(f64, f64)> = times.iter().map(|&t| (t, f(t))).collect();
+            let c = curve(&pts, Interpolation::Smooth, Extend::Constant);
+            for k in 0..=40 {
+                let t = k as f64 / 40.0;
+                assert!((c.value(t) - f(t)).abs() < 1e-12, "t = {t}");
+            }
+        }
+        // A non-polynomial curve still passes through its points and blends between them.
+        let c = curve(
+            &[(0.0, 0.0), (1.0, 1.0), (2.0, 0.0), (3.0, 1.0)],
+            Interpolation::Smooth,
+            Extend::Constant,
+        );
+        for (t, v) in &c.points {
+            assert!((c.value(*t) - v).abs() < 1e-14);
+        }
+        // Middle interval: at its midpoint the mean of the parabolas through its points and the
+        // left neighbour (0.75) and the right neighbour (0.25).
+        assert!((c.value(1.5) - 0.5).abs() < 1e-14);
+    }
+
+    #[test]
+    fn step_and_smooth_step_follow_febio() {
+        let pts = [(0.0, 0.0), (1.0, 2.0), (2.0, 3.0)];
+        let step = curve(&pts, Interpolation::Step, Extend::Constant);
+        // FEBio's STEP: the value of the next point, inside an interval and at an interior point.
+        assert_eq!(step.value(0.0), 0.0);
+        assert_eq!(step.value(0.5), 2.0);
+        assert_eq!(step.value(1.0), 3.0);
+        assert_eq!(step.value(2.0), 3.0);
+        let smooth = curve(&pts, Interpolation::SmoothStep, Extend::Constant);
+        assert!((smooth.value(0.5) - 1.0).abs() < 1e-14);
+        assert!((smooth.value(1.5) - 2.5).abs() < 1e-14);
+        // Zero slope at the points: a small step away changes the value by O(h³).
+        let h = 1e-3;
+        assert!((smooth.value(1.0 + h) - 2.0).abs() < 20.0 * h * h * h);
+        assert!((smooth.value(1.0 - h) - 2.0).abs() < 20.0 * h * h * h);
+    }
+
+    #[test]
+    fn curves_extend_as_febio() {
+        let pts = [(1.0, 1.0), (2.0, 3.0)];
+        let c = curve(&pts, Interpolation::Linear, Extend::Constant);
+        assert_eq!((c.value(0.0), c.value(5.0)), (1.0, 3.0));
+        let c = curve(&pts, Interpolation::Linear, Extend::Extrapolate);
+        assert!((c.value(0.0) + 1.0).abs() < 1e-14);
+        assert!((c.value(3.5) - 6.0).abs() < 1e-14);
+        let c = curve(&pts, Interpolation::Step, Extend::Extrapolate);
+        assert_eq!((c.value(0.0), c.value(5.0)), (1.0, 3.0));
+        let c = curve(&pts, Interpolation::Linear, Extend::Repeat);
+        assert!((c.value(2.5) - 2.0).abs() < 1e-14);
+        assert!((c.value(0.25) - 1.5).abs() < 1e-14);
+        let c = curve(&pts, Interpolation::Linear, Extend::RepeatOffset);
+        assert!((c.value(2.5) - 4.0).abs() < 1e-14);
+        assert!((c.value(3.5) - 6.0).abs() < 1e-14);
+        assert!(c.value(0.5).abs() < 1e-14);
+        // SMOOTH extrapolates along the chord to the value 0.1 % of the span inside the end:
+        // for a parabola that is (nearly) its end tangent.
+        let f = |t: f64| t * t;
+        let pts: Vec<(f64, f64)> = [0.0, 0.5, 1.0].iter().map(|&t| (t, f(t))).collect();
+        let c = curve(&pts, Interpolation::Smooth, Extend::Extrapolate);
+        let slope = (1.0 - f(1.0 - 1e-3)) / 1e-3;
+        assert!((c.value(2.0) - (1.0 + slope)).abs() < 1e-12);
+        assert!((slope - 2.0).abs() < 2e-3);
     }
 }

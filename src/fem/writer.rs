@@ -8,8 +8,8 @@
 //! round-trip form, so reading the file back reproduces every value exactly. `max_iter` and
 //! `polish_iter` are fascicle settings with no FEBio equivalent and are not written.
 use super::feb::{LogRequest, LogTarget};
-use super::material::{CoupledMaterial, DevMaterial, Material};
-use super::model::{ElementKind, Interpolation, Model, Param};
+use super::material::{CoupledMaterial, DevMaterial, FiberExpLinear, Material};
+use super::model::{ElementKind, Extend, Interpolation, Model, Param};
 use super::solver::StepResult;
 use std::fmt::Write;
 
@@ -26,12 +26,18 @@ fn param_tag(tag: &str, p: &Param) -> String {
 
 fn has_fibre(m: &Material) -> bool {
     match m {
-        Material::Uncoupled { parts, .. } => parts
-            .iter()
-            .any(|p| !matches!(p, DevMaterial::MooneyRivlin { .. })),
-        Material::Coupled { parts } => parts
-            .iter()
-            .any(|p| matches!(p, CoupledMaterial::FiberExpPow { .. })),
+        Material::Uncoupled { parts, .. } => parts.iter().any(|p| {
+            !matches!(
+                p,
+                DevMaterial::MooneyRivlin { .. } | DevMaterial::VerondaWestmann { .. }
+            )
+        }),
+        Material::Coupled { parts } => parts.iter().any(|p| {
+            matches!(
+                p,
+                CoupledMaterial::FiberExpPow { .. } | CoupledMaterial::FiberExpLinear(_)
+            )
+        }),
     }
 }
 
@@ -73,16 +79,56 @@ fn dev_part(s: &mut String, p: &DevMaterial, fibre: &str, indent: &str) -> &'sta
             );
             "fiber-exp-pow-uncoupled"
         }
+        DevMaterial::FiberExpLinear(f) => {
+            fiber_exp_linear(s, f, fibre, indent);
+            "uncoupled fiber-exp-linear"
+        }
+        DevMaterial::VerondaWestmann { c1, c2 } => {
+            let _ = writeln!(
+                s,
+                "{indent}<c1>{}</c1>\n{indent}<c2>{}</c2>",
+                num(*c1),
+                num(*c2)
+            );
+            "Veronda-Westmann"
+        }
     }
+}
+
+fn fiber_exp_linear(s: &mut String, f: &FiberExpLinear, fibre: &str, indent: &str) {
+    let _ = writeln!(
+        s,
+        "{indent}<c3>{}</c3>\n{indent}<c4>{}</c4>\n{indent}<c5>{}</c5>\n{indent}<lambda>{}</lambda>\n{indent}{fibre}",
+        num(f.c3),
+        num(f.c4),
+        num(f.c5),
+        num(f.lam1)
+    );
+}
+
+/// Young's modulus and Poisson's ratio of the Lamé constants.
+fn young_poisson(mu: f64, lambda: f64) -> (f64, f64) {
+    (
+        mu * (3.0 * lambda + 2.0 * mu) / (lambda + mu),
+        lambda / (2.0 * (lambda + mu)),
+    )
 }
 
 fn coupled_part(s: &mut String, p: &CoupledMaterial, fibre: &str, indent: &str) -> &'static str {
     match p {
         CoupledMaterial::NeoHookean { mu, lambda } => {
-            let e = mu * (3.0 * lambda + 2.0 * mu) / (lambda + mu);
-            let v = lambda / (2.0 * (lambda + mu));
+            let (e, v) = young_poisson(*mu, *lambda);
             let _ = writeln!(s, "{indent}<E>{}</E>\n{indent}<v>{}</v>", num(e), num(v));
             "neo-Hookean"
+        }
+        CoupledMaterial::StVenantKirchhoff { mu, lambda } => {
+            let (e, v) = young_poisson(*mu, *lambda);
+            let _ = writeln!(s, "{indent}<E>{}</E>\n{indent}<v>{}</v>", num(e), num(v));
+            "isotropic elastic"
+        }
+        CoupledMaterial::FiberExpLinear(f) => {
+            fiber_exp_linear(s, f, fibre, indent);
+            "fiber-exp-linear"
         }
         CoupledMaterial::FiberExpPow { fiber, lam0 } => {
             let _ = writeln!(
@@ -338,10 +384,18 @@ pub fn write_feb(model: &Model, logs: &[LogRequest]) -> String {
         let interp = match lc.interpolation {
             Interpolation::Linear => "LINEAR",
             Interpolation::Step => "STEP",
+            Interpolation::Smooth => "SMOOTH",
+            Interpolation::SmoothStep => "SMOOTH STEP",
+        };
+        let extend = match lc.extend {
+            Extend::Constant => "CONSTANT",
+            Extend::Extrapolate => "EXTRAPOLATE",
+            Extend::Repeat => "REPEAT",
+            Extend::RepeatOffset => "REPEAT OFFSET",
         };
         let _ = write!(
             s,
-            "\t\t<load_controller id=\"{}\" type=\"loadcurve\">\n\t\t\t<interpolate>{interp}</interpolate>\n\t\t\t<extend>CONSTANT</extend>\n\t\t\t<points>\n",
+            "\t\t<load_controller id=\"{}\" type=\"loadcurve\">\n\t\t\t<interpolate>{interp}</interpolate>\n\t\t\t<extend>{extend}</extend>\n\t\t\t<points>\n",
             k + 1
         );
         for (t, v) in &lc.points {

@@ -1,0 +1,235 @@
+//! FEBio 4 input features beyond the dissertation's own files, each solved on one HEX8 unit cube
+//! against a closed form or against the same model written the plainer way: `@surface:` /
+//! `@elem_set:` node sets, isotropic elastic (St Venant–Kirchhoff), trans iso Mooney-Rivlin,
+//! `local` fibres, and the output-only settings the reader accepts.
+use fascicle::fem::{parse_feb, solve, FemError, StepResult};
+
+/// A unit cube `[0, 1]³` as one HEX8, with facets for the faces x = 0, y = 0, z = 0 and x = 1,
+/// the symmetry rollers on the first three and `ux = stretch − 1` on the last; `material` is the
+/// `<material>` element, `sets` how the conditions name their nodes.
+fn cube(material: &str, sets: Sets, stretch: f64) -> String {
+    let nodes = [
+        (0, 0, 0),
+        (1, 0, 0),
+        (1, 1, 0),
+        (0, 1, 0),
+        (0, 0, 1),
+        (1, 0, 1),
+        (1, 1, 1),
+        (0, 1, 1),
+    ];
+    let mut node_text = String::new();
+    for (k, (x, y, z)) in nodes.iter().enumerate() {
+        node_text += &format!("\t\t\t<node id=\"{}\">{x},{y},{z}</node>\n", k + 1);
+    }
+    // Faces by their nodes (1-based), the x = 1 face last.
+    let faces = [
+        ("x0", [1, 5, 8, 4]),
+        ("y0", [1, 2, 6, 5]),
+        ("z0", [1, 4, 3, 2]),
+        ("x1", [2, 3, 7, 6]),
+    ];
+    let mut mesh_sets = String::new();
+    for (name, f) in &faces {
+        let list = f.map(|n| n.to_string()).join(",");
+        mesh_sets += &match sets {
+            Sets::NodeSets => format!("\t\t<NodeSet name=\"{name}\">{list}</NodeSet>\n"),
+            Sets::Surfaces => format!(
+                "\t\t<Surface name=\"{name}\">\n\t\t\t<quad4 id=\"1\">{list}</quad4>\n\t\t</Surface>\n"
+            ),
+        };
+    }
+    let reference = |name: &str| match sets {
+        Sets::NodeSets => name.to_string(),
+        Sets::Surfaces => format!("@surface:{name}"),
+    };
+    let roller = |name: &str, dof: [u8; 3]| {
+        format!(
+            "\t\t<bc name=\"{name}\" node_set=\"{}\" type=\"zero displacement\">\n\t\t\t<x_dof>{}</x_dof>\n\t\t\t<y_dof>{}</y_dof>\n\t\t\t<z_dof>{}</z_dof>\n\t\t</bc>\n",
+            reference(name),
+            dof[0],
+            dof[1],
+            dof[2]
+        )
+    };
+    format!(
+        r#"<?xml version="1.0" encoding="ISO-8859-1"?>
+<febio_spec version="4.0">
+	<Module type="solid"/>
+	<Control>
+		<analysis>STATIC</analysis>
+		<time_steps>5</time_steps>
+		<step_size>0.2</step_size>
+		<output_stride>1</output_stride>
+		<solver type="solid">
+			<dtol>0.001</dtol>
+			<etol>0.01</etol>
+			<rtol>0</rtol>
+			<lstol>0.9</lstol>
+			<ls_check_jacobians>0</ls_check_jacobians>
+		</solver>
+	</Control>
+	<Material>
+{material}
+	</Material>
+	<Mesh>
+		<Nodes name="cube">
+{node_text}		</Nodes>
+		<Elements type="hex8" name="part">
+			<elem id="1">1,2,3,4,5,6,7,8</elem>
+		</Elements>
+		<ElementSet name="all">1</ElementSet>
+{mesh_sets}	</Mesh>
+	<MeshDomains>
+		<SolidDomain name="part" mat="m"/>
+	</MeshDomains>
+	<Boundary>
+{x0}{y0}{z0}		<bc name="pull" node_set="{x1}" type="prescribed displacement">
+			<dof>x</dof>
+			<value lc="1">{ux}</value>
+			<relative>0</relative>
+		</bc>
+	</Boundary>
+	<LoadData>
+		<load_controller id="1" type="loadcurve">
+			<interpolate>SMOOTH</interpolate>
+			<extend>EXTRAPOLATE</extend>
+			<points>
+				<pt>0,0</pt>
+				<pt>1,1</pt>
+			</points>
+		</load_controller>
+	</LoadData>
+</febio_spec>
+"#,
+        x0 = roller("x0", [1, 0, 0]),
+        y0 = roller("y0", [0, 1, 0]),
+        z0 = roller("z0", [0, 0, 1]),
+        x1 = reference("x1"),
+        ux = stretch - 1.0,
+    )
+}
+
+#[derive(Clone, Copy)]
+enum Sets {
+    NodeSets,
+    Surfaces,
+}
+
+/// The last converged step of the model in `text`.
+fn last_step(text: &str) -> Result<StepResult, FemError> {
+    let model = parse_feb(text, "cube.feb")?.model;
+    let mut last = None;
+    solve(&model, &mut |s: &StepResult| last = Some(s.clone()))?;
+    Ok(last.expect("at least the initial state"))
+}
+
+const SVK: &str = r#"		<material id="1" name="m" type="isotropic elastic">
+			<density>1</density>
+			<E>100</E>
+			<v>0.3</v>
+		</material>"#;
+
+#[test]
+fn st_venant_kirchhoff_uniaxial_stress_matches_the_closed_form() {
+    // Uniaxial stress: lateral Green strain −ν E_x, S_xx = E E_x, σ_xx = l S_xx / lt².
+    let (e, nu, l) = (100.0, 0.3, 1.1f64);
+    let ex = 0.5 * (l * l - 1.0);
+    let lt = (1.0 - 2.0 * nu * ex).sqrt();
+    let sigma = l * e * ex / (lt * lt);
+    let step = last_step(&cube(SVK, Sets::Surfaces, l)).unwrap();
+    assert!((step.time - 1.0).abs() < 1e-12);
+    let s = step.element_stress[0];
+    assert!(
+        (s[(0, 0)] - sigma).abs() < 1e-9 * sigma,
+        "σxx {}",
+        s[(0, 0)]
+    );
+    assert!(s[(1, 1)].abs() < 1e-9 && s[(2, 2)].abs() < 1e-9);
+    // Node 7 = (1, 1, 1): displaced by (l − 1, lt − 1, lt − 1).
+    let u = step.displacements[6];
+    assert!((u.x - (l - 1.0)).abs() < 1e-12);
+    assert!((u.y - (lt - 1.0)).abs() < 1e-9 && (u.z - (lt - 1.0)).abs() < 1e-9);
+}
+
+#[test]
+fn surface_and_element_set_references_name_the_same_nodes_as_node_sets() {
+    let by_sets = last_step(&cube(SVK, Sets::NodeSets, 1.1)).unwrap();
+    let by_surfaces = last_step(&cube(SVK, Sets::Surfaces, 1.1)).unwrap();
+    assert_eq!(by_sets.displacements, by_surfaces.displacements);
+    // Every node of the element held: nothing moves but the prescribed face, which cannot
+    // (the element set's nodes include it), so an @elem_set hold makes the pull a conflict.
+    let text = cube(SVK, Sets::NodeSets, 1.1).replace(
+        "node_set=\"x0\" type=\"zero displacement\"",
+        "node_set=\"@elem_set:all\" type=\"zero displacement\"",
+    );
+    match last_step(&text) {
+        Err(FemError::Model(m)) => assert!(m.contains("both fixed and prescribed"), "{m}"),
+        other => panic!("expected the conflict to be named, got {other:?}"),
+    }
+    // A reference to a surface that is not defined is an input error naming it.
+    let text = cube(SVK, Sets::Surfaces, 1.1).replace("@surface:y0", "@surface:nope");
+    match last_step(&text) {
+        Err(FemError::Input { tag, message, .. }) => {
+            assert_eq!(tag, "bc");
+            assert!(message.contains("@surface:nope"), "{message}");
+        }
+        other => panic!("expected an input error, got {other:?}"),
+    }
+}
+
+fn trans_iso(fibre: &str) -> String {
+    format!(
+        r#"		<material id="1" name="m" type="trans iso Mooney-Rivlin">
+			<density>1</density>
+			<k>100</k>
+			<pressure_model>default</pressure_model>
+			<c1>1</c1>
+			<c2>0.2</c2>
+			<c3>0.5</c3>
+			<c4>10</c4>
+			<c5>20</c5>
+			<lam_max>1.08</lam_max>
+			{fibre}
+		</material>"#
+    )
+}
+
+#[test]
+fn trans_iso_mooney_rivlin_with_local_fibres_is_the_vector_fibre_model() {
+    // Element nodes 1 → 2 run along x: the local fibre is the vector (1, 0, 0).
+    let local = last_step(&cube(
+        &trans_iso("<fiber type=\"local\"><local>1,2</local></fiber>"),
+        Sets::Surfaces,
+        1.12,
+    ))
+    .unwrap();
+    let vector = last_step(&cube(
+        &trans_iso("<fiber type=\"vector\"><vector>1,0,0</vector></fiber>"),
+        Sets::Surfaces,
+        1.12,
+    ))
+    .unwrap();
+    assert_eq!(local.displacements, vector.displacements);
+    // Uniaxial stress along the fibre: the fibre and matrix stresses balance the lateral
+    // contraction, so σyy = σzz = 0 and σxx > the matrix alone (the fibre is past λ1, linear).
+    let s = vector.element_stress[0];
+    assert!(s[(1, 1)].abs() < 1e-8 && s[(2, 2)].abs() < 1e-8, "{s}");
+    let matrix_only = last_step(&cube(
+        &trans_iso("<fiber type=\"vector\"><vector>0,1,0</vector></fiber>"),
+        Sets::Surfaces,
+        1.12,
+    ))
+    .unwrap();
+    assert!(s[(0, 0)] > matrix_only.element_stress[0][(0, 0)] + 1.0);
+    // A local fibre between coinciding or missing nodes is an input error.
+    let text = cube(
+        &trans_iso("<fiber type=\"local\"><local>1,9</local></fiber>"),
+        Sets::Surfaces,
+        1.12,
+    );
+    assert!(matches!(
+        last_step(&text),
+        Err(FemError::Input { tag, .. }) if tag == "fiber"
+    ));
+}
