@@ -233,3 +233,104 @@ fn trans_iso_mooney_rivlin_with_local_fibres_is_the_vector_fibre_model() {
         Err(FemError::Input { tag, .. }) if tag == "fiber"
     ));
 }
+
+/// A neo-Hookean matrix with a prescribed active contraction (`active`: its type and the
+/// orientation elements) as a solid mixture.
+fn active_mixture(active: &str, orientation: &str) -> String {
+    format!(
+        r#"		<material id="1" name="m" type="solid mixture">
+			<solid type="neo-Hookean">
+				<E>1</E>
+				<v>0.3</v>
+			</solid>
+			<solid type="{active}">
+				<T0 lc="1">0.5</T0>
+				{orientation}
+			</solid>
+		</material>"#
+    )
+}
+
+#[test]
+fn prescribed_active_contraction_along_rotated_axes_is_the_isometric_stress() {
+    // Held at stretch 1 along x, the cube stays undeformed (the active stress is along x only)
+    // and carries σxx = T0 lc(1) = 0.5 whichever way the fibre along x is given: the uniaxial
+    // variant along the first material axis (angles θ = 0, φ = 90), or the fiber variant with the
+    // local fibre (0, 1, 0) in axes whose second direction is x (a = y, d = x: e2 = (a×d)×a = x).
+    for (active, orientation) in [
+        (
+            "prescribed uniaxial active contraction",
+            "<mat_axis type=\"angles\"><theta>0</theta><phi>90</phi></mat_axis>",
+        ),
+        (
+            "prescribed fiber active contraction",
+            "<fiber type=\"vector\">0,1,0</fiber><mat_axis type=\"vector\"><a>0,1,0</a><d>1,0,0</d></mat_axis>",
+        ),
+    ] {
+        let step = last_step(&cube(
+            &active_mixture(active, orientation),
+            Sets::Surfaces,
+            1.0,
+        ))
+        .unwrap();
+        let s = step.element_stress[0];
+        assert!((s[(0, 0)] - 0.5).abs() < 1e-12, "{active}: σxx {}", s[(0, 0)]);
+        assert!(s[(1, 1)].abs() < 1e-12 && s[(2, 2)].abs() < 1e-12, "{active}: {s}");
+        assert!(step.displacements.iter().all(|u| u.norm() < 1e-12), "{active}");
+    }
+    // Across the fibre (trans iso) the active stress pulls the free faces in: σyy = σzz = 0
+    // at equilibrium, and the faces y = 1, z = 1 move inward.
+    let step = last_step(&cube(
+        &active_mixture("prescribed trans iso active contraction", ""),
+        Sets::Surfaces,
+        1.0,
+    ))
+    .unwrap();
+    let s = step.element_stress[0];
+    assert!(s[(1, 1)].abs() < 1e-9 && s[(2, 2)].abs() < 1e-9, "{s}");
+    assert!(step.displacements[6].y < -0.05 && step.displacements[6].z < -0.05);
+    // Two activated constituents on different curves cannot share the one activation scalar.
+    let text = cube(
+        &active_mixture("prescribed isotropic active contraction", "").replace(
+                "\t\t\t</solid>\n\t\t</material>",
+                "\t\t\t</solid>\n\t\t\t<solid type=\"prescribed isotropic active contraction\">\n\t\t\t\t<T0>0.1</T0>\n\t\t\t</solid>\n\t\t</material>",
+            ),
+        Sets::Surfaces,
+        1.0,
+    );
+    assert!(matches!(
+        last_step(&text),
+        Err(FemError::Input { tag, .. }) if tag == "material"
+    ));
+}
+
+#[test]
+fn written_active_contractions_read_back_to_the_same_answer() {
+    // The writer gives trans iso as isotropic T0 plus fiber −T0 (FEBio input with a fibre map).
+    for active in [
+        "prescribed trans iso active contraction",
+        "prescribed uniaxial active contraction",
+        "uncoupled prescribed trans iso active contraction",
+    ] {
+        let material = if active.starts_with("uncoupled") {
+            format!(
+                r#"		<material id="1" name="m" type="uncoupled solid mixture">
+			<k>20</k>
+			<solid type="Mooney-Rivlin"><c1>0.5</c1><c2>0</c2></solid>
+			<solid type="{active}"><T0 lc="1">0.5</T0></solid>
+		</material>"#
+            )
+        } else {
+            active_mixture(active, "")
+        };
+        let text = cube(&material, Sets::Surfaces, 1.0);
+        let model = parse_feb(&text, "a.feb").unwrap().model;
+        let written = fascicle::fem::write_feb(&model, &[]);
+        let back = last_step(&written).unwrap();
+        let direct = last_step(&text).unwrap();
+        for (a, b) in direct.displacements.iter().zip(&back.displacements) {
+            assert!((a - b).norm() < 1e-12, "{active}");
+        }
+        assert!((direct.element_stress[0] - back.element_stress[0]).norm() < 1e-12);
+    }
+}

@@ -1,6 +1,7 @@
 //! Material checks: consistent tangents and stresses against finite differences, closed forms.
 use fascicle::fem::material::{
-    CoupledMaterial, DevMaterial, FiberExpLinear, FiberExpPow, Material,
+    ActiveShape, CoupledMaterial, DevMaterial, FiberExpLinear, FiberExpPow, Material,
+    PrescribedActive,
 };
 use fascicle::fem::tensor::{contract, dev, VOIGT_PAIRS};
 use fascicle::fem::{MuscleParams, Param};
@@ -123,6 +124,36 @@ fn materials() -> Vec<(&'static str, Material)> {
                 ],
             },
         ),
+        // Prescribed active contractions: a constant S, so the (zero) tangent is exact; the
+        // trials' activation 0.7 is the load-curve value scaling T0.
+        (
+            "active uncoupled trans iso",
+            Material::Uncoupled {
+                k: 50.0,
+                parts: vec![
+                    DevMaterial::MooneyRivlin { c1: 1.0, c2: 0.3 },
+                    DevMaterial::PrescribedActive(active(ActiveShape::TransIso)),
+                ],
+            },
+        ),
+        (
+            "active coupled uniaxial",
+            Material::Coupled {
+                parts: vec![
+                    CoupledMaterial::neo_hookean(10.0, 0.2),
+                    CoupledMaterial::PrescribedActive(active(ActiveShape::Uniaxial)),
+                ],
+            },
+        ),
+        (
+            "active coupled isotropic",
+            Material::Coupled {
+                parts: vec![
+                    CoupledMaterial::neo_hookean(10.0, 0.2),
+                    CoupledMaterial::PrescribedActive(active(ActiveShape::Isotropic)),
+                ],
+            },
+        ),
         (
             "st venant-kirchhoff",
             Material::Coupled {
@@ -139,6 +170,16 @@ fn materials() -> Vec<(&'static str, Material)> {
             },
         ),
     ]
+}
+
+fn active(shape: ActiveShape) -> PrescribedActive {
+    PrescribedActive {
+        shape,
+        t0: Param {
+            value: 2.0,
+            curve: Some(0),
+        },
+    }
 }
 
 fn exp_linear(c3: f64, c4: f64, c5: f64, lam1: f64) -> FiberExpLinear {
@@ -187,7 +228,7 @@ fn stress_is_the_derivative_of_the_energy() {
     let mut rng = Lcg(11);
     for (name, m) in materials()
         .into_iter()
-        .filter(|(n, _)| !n.starts_with("muscle"))
+        .filter(|(n, _)| !n.starts_with("muscle") && !n.starts_with("active"))
     {
         for trial in 0..20 {
             let a0 = rng.unit();
@@ -221,8 +262,13 @@ fn rigid_rotation_gives_zero_stress() {
         * Matrix3::new(1.0, 0.0, 0.0, 0.0, 0.8, -0.6, 0.0, 0.6, 0.8);
     for (name, m) in materials() {
         let a0 = Vector3::new(1.0, 2.0, 0.5).normalize();
-        // Muscle without activation: at λ̃ = 1 the passive and active curves are zero only for α = 0.
-        let alpha = if name.starts_with("muscle") { 0.0 } else { 0.7 };
+        // Muscle without activation: at λ̃ = 1 the passive and active curves are zero only for
+        // α = 0; a prescribed active stress is stress in any configuration.
+        let alpha = if name.starts_with("muscle") || name.starts_with("active") {
+            0.0
+        } else {
+            0.7
+        };
         let sigma = m.response(&rot, &a0, alpha).stress;
         assert!(
             sigma.norm() < 1e-12,

@@ -6,7 +6,8 @@
 //! are accepted and ignored), `Globals` (ignored), `Material` (muscle material, Mooney-Rivlin,
 //! neo-Hookean, fiber-exp-pow(-uncoupled), isotropic elastic, (uncoupled) fiber-exp-linear,
 //! Veronda-Westmann, trans iso Mooney-Rivlin / Veronda-Westmann without active contraction,
-//! (uncoupled) solid mixture; fibres `vector`, `map` or `local`), `Mesh` (Nodes, Elements
+//! (uncoupled) prescribed uniaxial / fiber / trans iso / isotropic active contraction,
+//! (uncoupled) solid mixture; fibres and material axes as `orientation` reads them), `Mesh` (Nodes, Elements
 //! tet4/hex8 in several parts, NodeSet, ElementSet, Surface and Edge facets, which conditions
 //! reference as `@surface:NAME`, `@edge:NAME`, like `@elem_set:NAME`), `MeshDomains`
 //! (SolidDomain), `MeshData` (ElementData `vec3` fibre maps used by `<fiber type="map">`),
@@ -15,7 +16,10 @@
 //! extension) and `Output` (logfile node_data / element_data; plotfile ignored). Anything else, an
 //! unknown attribute, a malformed number or a reference to a missing node is an error naming the
 //! file, line and tag. Node ids must be 1..n in order, element ids 1..m in order over the parts.
-use super::material::{CoupledMaterial, DevMaterial, FiberExpLinear, FiberExpPow, Material};
+use super::material::{
+    ActiveShape, CoupledMaterial, DevMaterial, FiberExpLinear, FiberExpPow, Material,
+    PrescribedActive,
+};
 use super::model::{
     Control, ElementBlock, ElementKind, Extend, FixedBc, Interpolation, LoadCurve, Model,
     NodalLoad, Param, PrescribedBc,
@@ -24,8 +28,11 @@ use super::muscle::MuscleParams;
 use super::xml::{parse, XmlNode};
 use super::FemError;
 use nalgebra::Vector3;
+use orientation::{block_fibres, read_axes, read_fibre, Orientation};
 use std::collections::BTreeMap;
 use std::path::Path;
+
+mod orientation;
 
 /// What a logfile line records.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -181,15 +188,7 @@ type FibreMap = (usize, Vec<(usize, Vector3<f64>)>);
 struct MaterialDef {
     name: String,
     material: Material,
-    fibre: FibreSource,
-}
-
-#[derive(Clone)]
-enum FibreSource {
-    Vector(Vector3<f64>),
-    Map(String, usize),
-    /// FEBio's `local`: from the element's `a`-th node to its `b`-th (1-based), and the line.
-    Local(usize, usize, usize),
+    orientation: Orientation,
 }
 
 /// Parses `.feb` text; `file` names it in errors.
@@ -278,7 +277,7 @@ pub fn parse_feb(text: &str, file: &str) -> Result<FebFile, FemError> {
                     }
                     "points" => {
                         for pt in &ch.children {
-                            if pt.tag != "pt" {
+                            if pt.tag != "pt" && pt.tag != "point" {
                                 return cx.err(pt, "expected <pt>");
                             }
                             cx.allow_attrs(pt, &[])?;
@@ -341,11 +340,11 @@ pub fn parse_feb(text: &str, file: &str) -> Result<FebFile, FemError> {
                     }
                     cx.allow_attrs(m, &["id", "name", "type"])?;
                     let name = cx.attr(m, "name")?.to_string();
-                    let (material, fibre) = read_material(&cx, m, &param)?;
+                    let (material, orientation) = read_material(&cx, m, &param)?;
                     mats.push(MaterialDef {
                         name,
                         material,
-                        fibre,
+                        orientation,
                     });
                 }
             }
@@ -539,79 +538,24 @@ pub fn parse_feb(text: &str, file: &str) -> Result<FebFile, FemError> {
         }
     }
     // Per-element fibres.
-    for b in model.blocks.iter_mut() {
-        let def = match mats.get(b.material) {
-            Some(d) => d,
-            None => {
-                return Err(FemError::Input {
-                    file: file.into(),
-                    line: 1,
-                    tag: "MeshDomains".into(),
-                    message: format!("part '{}' has no SolidDomain with a material", b.name),
-                })
-            }
-        };
-        let n = b.connectivity.len();
-        b.fibres = match &def.fibre {
-            FibreSource::Vector(v) => vec![*v; n],
-            FibreSource::Map(..) => vec![Vector3::zeros(); n],
-            &FibreSource::Local(from, to, line) => {
-                let bad = |message: String| FemError::Input {
-                    file: file.into(),
-                    line,
-                    tag: "fiber".into(),
-                    message,
-                };
-                if from.max(to) > b.kind.nodes() {
-                    return Err(bad(format!(
-                        "local fibre nodes {from},{to}: part '{}' has {} nodes per element",
-                        b.name,
-                        b.kind.nodes()
-                    )));
-                }
-                let mut fibres = Vec::with_capacity(n);
-                for (e, c) in b.connectivity.iter().enumerate() {
-                    let d = model.nodes[c[to - 1]] - model.nodes[c[from - 1]];
-                    if d.norm() == 0.0 {
-                        return Err(bad(format!(
-                            "local fibre nodes {from},{to} of element {} coincide",
-                            e + 1
-                        )));
-                    }
-                    fibres.push(d.normalize());
-                }
-                fibres
-            }
-        };
-    }
     let mut offset = 0;
     for b in model.blocks.iter_mut() {
-        if let FibreSource::Map(name, line) = &mats[b.material].fibre {
-            let Some((_, vals)) = fibre_maps.get(name) else {
-                return Err(FemError::Input {
-                    file: file.into(),
-                    line: *line,
-                    tag: "fiber".into(),
-                    message: format!("fibre map '{name}' is not defined in MeshData"),
-                });
-            };
-            for (e, v) in vals {
-                if *e >= offset && *e < offset + b.connectivity.len() {
-                    b.fibres[*e - offset] = *v;
-                }
-            }
-            if let Some(k) = b.fibres.iter().position(|f| f.norm() == 0.0) {
-                return Err(FemError::Input {
-                    file: file.into(),
-                    line: *line,
-                    tag: "fiber".into(),
-                    message: format!(
-                        "fibre map '{name}' gives no (or a zero) direction for element {}",
-                        offset + k + 1
-                    ),
-                });
-            }
-        }
+        let Some(def) = mats.get(b.material) else {
+            return Err(FemError::Input {
+                file: file.into(),
+                line: 1,
+                tag: "MeshDomains".into(),
+                message: format!("part '{}' has no SolidDomain with a material", b.name),
+            });
+        };
+        b.fibres = block_fibres(&def.orientation, b, offset, &model.nodes, &fibre_maps).map_err(
+            |(line, message)| FemError::Input {
+                file: file.into(),
+                line,
+                tag: "fiber".into(),
+                message,
+            },
+        )?;
         offset += b.connectivity.len();
     }
     model.material_names = mats.iter().map(|m| m.name.clone()).collect();
@@ -770,59 +714,36 @@ fn read_control(
     Ok(())
 }
 
-fn read_fibre(cx: &Ctx, node: &XmlNode) -> Result<FibreSource, FemError> {
-    cx.allow_attrs(node, &["type"])?;
-    match cx.attr(node, "type")? {
-        "vector" => {
-            let v = match node.children.first() {
-                Some(v) if v.tag == "vector" && node.children.len() == 1 => cx.vec3(v, &v.text)?,
-                _ => cx.vec3(node, &node.text)?,
-            };
-            if v.norm() == 0.0 {
-                return cx.err(node, "fibre vector is zero");
-            }
-            Ok(FibreSource::Vector(v.normalize()))
+/// The stress shape of FEBio's prescribed active contraction materials (coupled, or with the
+/// prefix "uncoupled "), `None` for other types.
+fn active_shape(ty: &str) -> Option<ActiveShape> {
+    match ty.strip_prefix("uncoupled ").unwrap_or(ty) {
+        "prescribed uniaxial active contraction" | "prescribed fiber active contraction" => {
+            Some(ActiveShape::Uniaxial)
         }
-        "map" => {
-            cx.no_children(node)?;
-            Ok(FibreSource::Map(node.text.trim().to_string(), node.line))
-        }
-        "local" => {
-            let ids = match node.children.first() {
-                Some(l) if l.tag == "local" && node.children.len() == 1 => cx.ints(l, &l.text)?,
-                _ => cx.ints(node, &node.text)?,
-            };
-            match ids[..] {
-                // FEBio's default: the first two nodes.
-                [0, 0] => Ok(FibreSource::Local(1, 2, node.line)),
-                [a, b] if a > 0 && b > 0 && a != b => Ok(FibreSource::Local(a, b, node.line)),
-                _ => cx.err(
-                    node,
-                    "local fibre needs two different element node numbers (1-based)",
-                ),
-            }
-        }
-        o => cx.err(
-            node,
-            format!("unsupported fiber type '{o}', expected vector, map or local"),
-        ),
+        "prescribed trans iso active contraction" => Some(ActiveShape::TransIso),
+        "prescribed isotropic active contraction" => Some(ActiveShape::Isotropic),
+        _ => None,
     }
 }
 
 type ParamFn<'a> = dyn Fn(&XmlNode) -> Result<Param, FemError> + 'a;
 
-/// Reads one material (or mixture child). Returns the material and its fibre source.
+/// Reads one material (or mixture child). Returns the material and its fibre orientation (a
+/// mixture's: its axes, then those of the constituent that gives a fibre or axes).
 fn read_material(
     cx: &Ctx,
     m: &XmlNode,
     param: &ParamFn,
-) -> Result<(Material, FibreSource), FemError> {
+) -> Result<(Material, Orientation), FemError> {
     let ty = cx.attr(m, "type")?;
-    let mut fibre = FibreSource::Vector(Vector3::x());
+    let mut orientation = Orientation::default();
+    let mut own_axes = None;
     let mut k = None;
     let mut num = BTreeMap::new();
     let mut solids = Vec::new();
     let mut activation = Param::constant(0.0);
+    let mixture = ty.ends_with("solid mixture");
     let allowed: &[&str] = match ty {
         "muscle material" => &["g1", "g2", "g3", "p1", "p2", "Lofl", "smax", "lam_max"],
         "Mooney-Rivlin" => &["c1", "c2"],
@@ -836,6 +757,7 @@ fn read_material(
         }
         "Veronda-Westmann" => &["c1", "c2"],
         "uncoupled solid mixture" | "solid mixture" => &[],
+        t if active_shape(t).is_some() => &[],
         o => return cx.err(m, format!("unsupported material type '{o}'")),
     };
     for ch in &m.children {
@@ -853,17 +775,18 @@ fn read_material(
                     );
                 }
             }
-            "fiber" => fibre = read_fibre(cx, ch)?,
+            "fiber" => {
+                orientation.fibre = read_fibre(cx, ch)?;
+                orientation.explicit = true;
+            }
+            "mat_axis" => own_axes = Some(read_axes(cx, ch)?),
             "activation" if ty == "muscle material" => activation = param(ch)?,
-            "solid" if allowed.is_empty() => {
+            "T0" if active_shape(ty).is_some() => activation = param(ch)?,
+            "solid" if mixture => {
                 cx.allow_attrs(ch, &["type"])?;
-                let (sub, f) = read_material(cx, ch, param)?;
-                if let FibreSource::Vector(v) = &f {
-                    if *v != Vector3::x() || ch.children.iter().any(|c| c.tag == "fiber") {
-                        fibre = f.clone();
-                    }
-                } else {
-                    fibre = f.clone();
+                let (sub, o) = read_material(cx, ch, param)?;
+                if o.explicit {
+                    orientation = o;
                 }
                 solids.push((ch, sub));
             }
@@ -954,6 +877,22 @@ fn read_material(
             k: k.unwrap_or(0.0),
             parts: vec![DevMaterial::FiberExpLinear(fel)],
         },
+        t if active_shape(t).is_some() => {
+            let active = PrescribedActive {
+                shape: active_shape(t).expect("checked"),
+                t0: activation,
+            };
+            if t.starts_with("uncoupled") {
+                Material::Uncoupled {
+                    k: k.unwrap_or(0.0),
+                    parts: vec![DevMaterial::PrescribedActive(active)],
+                }
+            } else {
+                Material::Coupled {
+                    parts: vec![CoupledMaterial::PrescribedActive(active)],
+                }
+            }
+        }
         "Veronda-Westmann" => Material::Uncoupled {
             k: k.unwrap_or(0.0),
             parts: vec![DevMaterial::VerondaWestmann {
@@ -1005,7 +944,45 @@ fn read_material(
             Material::Coupled { parts }
         }
     };
-    Ok((mat, fibre))
+    // One activation scalar per material: a muscle constituent, or prescribed active
+    // contractions that share one load curve.
+    let (muscles, curves): (usize, Vec<Option<usize>>) = match &mat {
+        Material::Uncoupled { parts, .. } => (
+            parts
+                .iter()
+                .filter(|p| matches!(p, DevMaterial::Muscle(_)))
+                .count(),
+            parts
+                .iter()
+                .filter_map(|p| match p {
+                    DevMaterial::PrescribedActive(a) => Some(a.t0.curve),
+                    _ => None,
+                })
+                .collect(),
+        ),
+        Material::Coupled { parts } => (
+            0,
+            parts
+                .iter()
+                .filter_map(|p| match p {
+                    CoupledMaterial::PrescribedActive(a) => Some(a.t0.curve),
+                    _ => None,
+                })
+                .collect(),
+        ),
+    };
+    if muscles + curves.len().min(1) > 1 || curves.windows(2).any(|w| w[0] != w[1]) {
+        return cx.err(
+            m,
+            "a mixture may have one muscle material, or prescribed active contractions on one \
+             load curve, not both or several",
+        );
+    }
+    if let Some(axes) = own_axes {
+        orientation.axes.insert(0, axes);
+        orientation.explicit = true;
+    }
+    Ok((mat, orientation))
 }
 
 fn read_mesh(

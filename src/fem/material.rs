@@ -21,10 +21,15 @@
 //! of `I = λ²`: `W_I = λW_λ / (2I)`, `W_II = (λ(λW_λ)' − 2λW_λ) / (4I²)`; energy
 //! `c3 e^{−c4}(Ei(c4 λ) − Ei(c4)) − c3 ln λ`, continued linearly in `λ W_λ` beyond `λ1`.
 //!
+//! FEBio's prescribed active contractions (uniaxial / fiber, trans iso, isotropic; coupled and
+//! uncoupled) are a constant second Piola–Kirchhoff stress `T0(t) A` (see [`PrescribedActive`]);
+//! `T0` is the material's time-dependent scalar, as the muscle's activation is.
+//!
 //! Fiber-exp-pow energy with `x = I_n − 1` (uncoupled: `Ĩ4 − 1`): `W = ξ/(αβ)(e^{αx^β} − 1)`,
 //! or `(ξ/β) x^β` when `α = 0`; `W' = ξ x^{β−1} e^{αx^β}`,
 //! `W'' = ξ x^{β−2}((αx^β + 1)β − 1) e^{αx^β}`.
 use super::invariants::{deviatoric_response, InvariantDerivatives, Invariants};
+use super::model::Param;
 use super::muscle::MuscleParams;
 use super::tensor::{dyad, identity4, identity_outer, odot, outer};
 use nalgebra::{Matrix3, Matrix6, Vector3};
@@ -52,6 +57,51 @@ pub enum DevMaterial {
         /// c2.
         c2: f64,
     },
+    /// FEBio's uncoupled prescribed active contraction: its stress is added as it is, not
+    /// projected (as FEBio's `DevStress` of these materials), with a zero tangent.
+    PrescribedActive(PrescribedActive),
+}
+
+/// Which constant second Piola–Kirchhoff stress shape a prescribed active contraction has.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ActiveShape {
+    /// `a0⊗a0`: along the fibre (FEBio's uniaxial and fiber variants).
+    Uniaxial,
+    /// `I − a0⊗a0`: across the fibre.
+    TransIso,
+    /// `I`.
+    Isotropic,
+}
+
+/// FEBio's prescribed active contraction: the second Piola–Kirchhoff stress `T0(t) A`, `A` the
+/// shape, so `σ = (T0/J) F A Fᵀ` (`N⊗N`, `b − N⊗N` or `b`, `N = F a0`) and, `S` not depending on
+/// the deformation, a zero tangent (exact).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PrescribedActive {
+    /// The shape `A`.
+    pub shape: ActiveShape,
+    /// `T0`, MPa, with its load curve (the material's activation scalar is that curve's value).
+    pub t0: Param,
+}
+
+impl PrescribedActive {
+    /// `σ` at deformation `f`, reference fibre `a0` and the current value `scale` of `T0`'s load
+    /// curve (1 without one).
+    pub fn stress(&self, f: &Matrix3<f64>, a0: &Vector3<f64>, scale: f64) -> Matrix3<f64> {
+        let t0 = self.t0.value * scale;
+        let j = f.determinant();
+        let b = || f * f.transpose();
+        let nn = || {
+            let n = f * a0;
+            dyad(&n, &n)
+        };
+        let shape = match self.shape {
+            ActiveShape::Uniaxial => nn(),
+            ActiveShape::TransIso => b() - nn(),
+            ActiveShape::Isotropic => b(),
+        };
+        shape * (t0 / j)
+    }
 }
 
 /// Parameters of the exponential-linear fibre (see the module documentation).
@@ -181,6 +231,8 @@ pub enum CoupledMaterial {
     },
     /// Coupled fiber-exp-linear in the fibre stretch `λ = |F a0|`.
     FiberExpLinear(FiberExpLinear),
+    /// FEBio's prescribed active contraction.
+    PrescribedActive(PrescribedActive),
 }
 
 /// Lamé constants `(μ, λ)` from Young's modulus and Poisson's ratio.
@@ -267,6 +319,8 @@ impl DevMaterial {
                 w.d[1] = -0.5 * c1 * c2;
                 w.dd[0][0] = c2 * w.d[0];
             }
+            // Not an invariant energy: its stress is added in `Material::deviatoric`.
+            DevMaterial::PrescribedActive(_) => {}
         }
         w
     }
@@ -281,11 +335,37 @@ impl DevMaterial {
             DevMaterial::VerondaWestmann { c1, c2 } => {
                 Some(c1 * ((c2 * (inv.i1 - 3.0)).exp() - 1.0) - 0.5 * c1 * c2 * (inv.i2 - 3.0))
             }
+            DevMaterial::PrescribedActive(_) => None,
         }
     }
 }
 
 impl Material {
+    /// The material's time-dependent scalar at the load curves' values: the muscle activation
+    /// of its muscle constituent, or the load-curve value (1 without a curve) that scales `T0`
+    /// of its prescribed active contractions (which then share one curve); 0 without either.
+    pub fn activation(&self, curve_values: &[f64]) -> f64 {
+        let scalar = |muscle: Option<&MuscleParams>, active: Option<&PrescribedActive>| match (
+            muscle, active,
+        ) {
+            (Some(m), _) => Some(m.activation.at(curve_values)),
+            (None, Some(a)) => Some(a.t0.curve.map_or(1.0, |c| curve_values[c])),
+            (None, None) => None,
+        };
+        let found = match self {
+            Material::Uncoupled { parts, .. } => parts.iter().find_map(|p| match p {
+                DevMaterial::Muscle(m) => scalar(Some(m), None),
+                DevMaterial::PrescribedActive(a) => scalar(None, Some(a)),
+                _ => None,
+            }),
+            Material::Coupled { parts } => parts.iter().find_map(|p| match p {
+                CoupledMaterial::PrescribedActive(a) => scalar(None, Some(a)),
+                _ => None,
+            }),
+        };
+        found.unwrap_or(0.0)
+    }
+
     /// Bulk modulus of an uncoupled material, `None` for a coupled one.
     pub fn bulk_modulus(&self) -> Option<f64> {
         match self {
@@ -311,6 +391,11 @@ impl Material {
             let (s, c) = deviatoric_response(f, a0, &w);
             r.stress = s;
             r.tangent = c;
+            for part in parts {
+                if let DevMaterial::PrescribedActive(a) = part {
+                    r.stress += a.stress(f, a0, activation);
+                }
+            }
         }
         r
     }
@@ -333,7 +418,7 @@ impl Material {
                     tangent: Matrix6::zeros(),
                 };
                 for part in parts {
-                    let (s, c) = coupled_response(part, f, a0);
+                    let (s, c) = coupled_response(part, f, a0, activation);
                     r.stress += s;
                     r.tangent += c;
                 }
@@ -372,6 +457,7 @@ impl Material {
                             0.5 * lambda * e.trace().powi(2) + mu * e.norm_squared()
                         }
                         CoupledMaterial::FiberExpLinear(fl) => fl.curve(a0.dot(&(c * a0))).0,
+                        CoupledMaterial::PrescribedActive(_) => return None,
                     };
                 }
                 Some(w)
@@ -389,6 +475,7 @@ fn coupled_response(
     part: &CoupledMaterial,
     f: &Matrix3<f64>,
     a0: &Vector3<f64>,
+    activation: f64,
 ) -> (Matrix3<f64>, Matrix6<f64>) {
     let j = f.determinant();
     match part {
@@ -418,5 +505,6 @@ fn coupled_response(
             let nn = dyad(&n, &n);
             (nn * (2.0 * w1 / j), outer(&nn, &nn) * (4.0 * w2 / j))
         }
+        CoupledMaterial::PrescribedActive(a) => (a.stress(f, a0, activation), Matrix6::zeros()),
     }
 }

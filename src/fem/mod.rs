@@ -49,7 +49,10 @@ mod xml;
 pub use continuation::{continue_materials, ContinuationControl, Continued};
 pub use feb::{parse_feb, read_feb, FebFile, LogRequest, LogTarget};
 pub use logfile::{run_feb_file, FebRun, StepSummary};
-pub use material::{CoupledMaterial, DevMaterial, FiberExpLinear, FiberExpPow, Material};
+pub use material::{
+    ActiveShape, CoupledMaterial, DevMaterial, FiberExpLinear, FiberExpPow, Material,
+    PrescribedActive,
+};
 pub use model::{
     Control, ElementBlock, ElementKind, Extend, FixedBc, Interpolation, LoadCurve, Model,
     NodalLoad, Param, PrescribedBc,

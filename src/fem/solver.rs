@@ -48,7 +48,7 @@
 use super::element::{evaluate, ElementResult};
 use super::model::{ElementKind, Model};
 use super::sparse::{Factorisation, SparseSystem};
-use super::{DevMaterial, FemError, Material};
+use super::{FemError, Material};
 use nalgebra::{Matrix3, Vector3};
 use rayon::prelude::*;
 
@@ -166,17 +166,6 @@ pub(super) struct Problem<'m> {
     /// The shift of the last damped Newton direction (where its search starts next time).
     last_shift: Option<f64>,
     last_factorisation: Factorisation,
-}
-
-fn activation_of(material: &Material, curve_values: &[f64]) -> f64 {
-    if let Material::Uncoupled { parts, .. } = material {
-        for p in parts {
-            if let DevMaterial::Muscle(m) = p {
-                return m.activation.at(curve_values);
-            }
-        }
-    }
-    0.0
 }
 
 impl<'m> Problem<'m> {
@@ -346,11 +335,7 @@ impl<'m> Problem<'m> {
     fn assemble(&self, u: &[f64], du_p: Option<&[f64]>, t: f64) -> Result<Assembled, Failure> {
         let model = self.model;
         let cv = model.curve_values(t);
-        let acts: Vec<f64> = self
-            .materials
-            .iter()
-            .map(|m| activation_of(m, &cv))
-            .collect();
+        let acts: Vec<f64> = self.materials.iter().map(|m| m.activation(&cv)).collect();
         let nd = 3 * model.nodes.len();
         let mut out = Assembled {
             values: Vec::with_capacity(self.element_entries + self.n_eq),

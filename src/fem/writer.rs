@@ -8,7 +8,9 @@
 //! round-trip form, so reading the file back reproduces every value exactly. `max_iter` and
 //! `polish_iter` are fascicle settings with no FEBio equivalent and are not written.
 use super::feb::{LogRequest, LogTarget};
-use super::material::{CoupledMaterial, DevMaterial, FiberExpLinear, Material};
+use super::material::{
+    ActiveShape, CoupledMaterial, DevMaterial, FiberExpLinear, Material, PrescribedActive,
+};
 use super::model::{ElementKind, Extend, Interpolation, Model, Param};
 use super::solver::StepResult;
 use std::fmt::Write;
@@ -25,19 +27,50 @@ fn param_tag(tag: &str, p: &Param) -> String {
 }
 
 fn has_fibre(m: &Material) -> bool {
+    let directed = |a: &PrescribedActive| a.shape != ActiveShape::Isotropic;
     match m {
-        Material::Uncoupled { parts, .. } => parts.iter().any(|p| {
-            !matches!(
-                p,
-                DevMaterial::MooneyRivlin { .. } | DevMaterial::VerondaWestmann { .. }
-            )
+        Material::Uncoupled { parts, .. } => parts.iter().any(|p| match p {
+            DevMaterial::MooneyRivlin { .. } | DevMaterial::VerondaWestmann { .. } => false,
+            DevMaterial::PrescribedActive(a) => directed(a),
+            _ => true,
         }),
-        Material::Coupled { parts } => parts.iter().any(|p| {
-            matches!(
-                p,
-                CoupledMaterial::FiberExpPow { .. } | CoupledMaterial::FiberExpLinear(_)
-            )
+        Material::Coupled { parts } => parts.iter().any(|p| match p {
+            CoupledMaterial::FiberExpPow { .. } | CoupledMaterial::FiberExpLinear(_) => true,
+            CoupledMaterial::PrescribedActive(a) => directed(a),
+            _ => false,
         }),
+    }
+}
+
+/// A prescribed active contraction as FEBio input can give it with a fibre map: uniaxial as the
+/// fiber variant, trans iso as isotropic `T0` plus fiber `−T0` (`b − N⊗N`).
+fn writable_active(a: &PrescribedActive) -> Vec<PrescribedActive> {
+    match a.shape {
+        ActiveShape::TransIso => vec![
+            PrescribedActive {
+                shape: ActiveShape::Isotropic,
+                t0: a.t0,
+            },
+            PrescribedActive {
+                shape: ActiveShape::Uniaxial,
+                t0: Param {
+                    value: -a.t0.value,
+                    curve: a.t0.curve,
+                },
+            },
+        ],
+        _ => vec![a.clone()],
+    }
+}
+
+fn active_part(s: &mut String, a: &PrescribedActive, fibre: &str, indent: &str) -> &'static str {
+    let _ = writeln!(s, "{indent}{}", param_tag("T0", &a.t0));
+    match a.shape {
+        ActiveShape::Isotropic => "prescribed isotropic active contraction",
+        _ => {
+            let _ = writeln!(s, "{indent}{fibre}");
+            "prescribed fiber active contraction"
+        }
     }
 }
 
@@ -92,6 +125,12 @@ fn dev_part(s: &mut String, p: &DevMaterial, fibre: &str, indent: &str) -> &'sta
             );
             "Veronda-Westmann"
         }
+        DevMaterial::PrescribedActive(a) => match active_part(s, a, fibre, indent) {
+            "prescribed isotropic active contraction" => {
+                "uncoupled prescribed isotropic active contraction"
+            }
+            _ => "uncoupled prescribed fiber active contraction",
+        },
     }
 }
 
@@ -130,6 +169,7 @@ fn coupled_part(s: &mut String, p: &CoupledMaterial, fibre: &str, indent: &str) 
             fiber_exp_linear(s, f, fibre, indent);
             "fiber-exp-linear"
         }
+        CoupledMaterial::PrescribedActive(a) => active_part(s, a, fibre, indent),
         CoupledMaterial::FiberExpPow { fiber, lam0 } => {
             let _ = writeln!(
                 s,
@@ -146,6 +186,33 @@ fn coupled_part(s: &mut String, p: &CoupledMaterial, fibre: &str, indent: &str) 
 
 fn material_xml(id: usize, name: &str, m: &Material, fibre: &str) -> String {
     let mut body = String::new();
+    let m = &match m {
+        Material::Uncoupled { k, parts } => Material::Uncoupled {
+            k: *k,
+            parts: parts
+                .iter()
+                .flat_map(|p| match p {
+                    DevMaterial::PrescribedActive(a) => writable_active(a)
+                        .into_iter()
+                        .map(DevMaterial::PrescribedActive)
+                        .collect(),
+                    _ => vec![p.clone()],
+                })
+                .collect(),
+        },
+        Material::Coupled { parts } => Material::Coupled {
+            parts: parts
+                .iter()
+                .flat_map(|p| match p {
+                    CoupledMaterial::PrescribedActive(a) => writable_active(a)
+                        .into_iter()
+                        .map(CoupledMaterial::PrescribedActive)
+                        .collect(),
+                    _ => vec![p.clone()],
+                })
+                .collect(),
+        },
+    };
     let ty = match m {
         Material::Uncoupled { k, parts } => {
             let _ = writeln!(body, "\t\t\t<k>{}</k>", num(*k));
