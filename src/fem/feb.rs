@@ -160,6 +160,17 @@ impl Ctx<'_> {
             .collect()
     }
 
+    /// The zero-based index of the 1-based node id `n` of a mesh with `count` nodes.
+    fn node_index(&self, node: &XmlNode, n: usize, count: usize) -> Result<usize, FemError> {
+        if n == 0 || n > count {
+            return self.err(
+                node,
+                format!("node {n} does not exist (the mesh has {count} nodes)"),
+            );
+        }
+        Ok(n - 1)
+    }
+
     fn vec3(&self, node: &XmlNode, text: &str) -> Result<Vector3<f64>, FemError> {
         let v = self.list(node, text)?;
         if v.len() != 3 {
@@ -1056,16 +1067,7 @@ fn read_mesh(
                     }
                     let mut c = Vec::with_capacity(nodes.len());
                     for n in nodes {
-                        if n == 0 || n > model.nodes.len() {
-                            return cx.err(
-                                e,
-                                format!(
-                                    "node {n} does not exist (the mesh has {} nodes)",
-                                    model.nodes.len()
-                                ),
-                            );
-                        }
-                        c.push(n - 1);
+                        c.push(cx.node_index(e, n, model.nodes.len())?);
                     }
                     conn.push(c);
                 }
@@ -1082,16 +1084,7 @@ fn read_mesh(
                 cx.no_children(ch)?;
                 let mut set = Vec::new();
                 for n in cx.ints(ch, &ch.text)? {
-                    if n == 0 || n > model.nodes.len() {
-                        return cx.err(
-                            ch,
-                            format!(
-                                "node {n} does not exist (the mesh has {} nodes)",
-                                model.nodes.len()
-                            ),
-                        );
-                    }
-                    set.push(n - 1);
+                    set.push(cx.node_index(ch, n, model.nodes.len())?);
                 }
                 model
                     .node_sets
@@ -1150,16 +1143,7 @@ fn read_mesh(
                         );
                     }
                     for n in nodes {
-                        if n == 0 || n > model.nodes.len() {
-                            return cx.err(
-                                f,
-                                format!(
-                                    "node {n} does not exist (the mesh has {} nodes)",
-                                    model.nodes.len()
-                                ),
-                            );
-                        }
-                        set.push(n - 1);
+                        set.push(cx.node_index(f, n, model.nodes.len())?);
                     }
                 }
                 set.sort_unstable();
