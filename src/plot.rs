@@ -115,6 +115,26 @@ impl Chart {
     }
 }
 
+/// The report's colours, shared by every chapter's figures so a series looks the same in all of
+/// them.
+pub mod palette {
+    use super::Rgb;
+    pub const BLUE: Rgb = (40, 90, 200);
+    pub const RED: Rgb = (200, 40, 40);
+    pub const GREEN: Rgb = (40, 150, 60);
+    pub const ORANGE: Rgb = (230, 140, 20);
+    pub const PURPLE: Rgb = (130, 60, 170);
+    pub const BLACK: Rgb = (0, 0, 0);
+    /// Dark grey: published values and outlines.
+    pub const GREY: Rgb = (90, 90, 90);
+    /// Mid grey: reference lines, other series.
+    pub const MID_GREY: Rgb = (120, 120, 120);
+    /// Light grey: secondary series.
+    pub const LIGHT_GREY: Rgb = (150, 150, 150);
+    /// Very light grey: bands (mean ± SD of data).
+    pub const BAND: Rgb = (225, 225, 225);
+}
+
 /// The viridis-like colour of `t` in [0, 1] (plotters' colormap, clamped).
 pub fn colormap(t: f64) -> Rgb {
     use plotters::style::colors::colormaps::{ColorMap, ViridisRGB};

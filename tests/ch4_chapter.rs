@@ -149,7 +149,7 @@ fn the_relaxed_model_keeps_its_invariants() {
     assert!(r.model.fe.failure.is_some() || r.model.fe.reached_time == 1.0);
     // The labelled calibration runs exactly when Table 4.2 B's run stopped before the evaluation
     // activation, and then the contracted states are its own.
-    let half = r.model.inputs.fe.evaluation_activation_pct / 100.0;
+    let half = r.model.inputs.fe.evaluation_time();
     assert_eq!(
         r.model.is_calibrated(),
         r.model.fe.reached_time < half && r.model.inputs.fe.calibration.is_some()
@@ -264,7 +264,7 @@ fn the_sweep_by_continuation_matches_the_full_ramp() {
     );
     let e = 50.0;
     let mut ramp_spec = model.contraction_spec(e);
-    ramp_spec.end_time = model.inputs.fe.evaluation_activation_pct / 100.0;
+    ramp_spec.end_time = model.inputs.fe.evaluation_time();
     let ramp = cached_contraction(&ctx, "ch4/fe_stiffness", &ramp_spec, &model.relaxed).unwrap();
     let chain = continue_chain(&ctx, &model, &[100.0, e], &sweep).unwrap();
     assert_eq!(chain[0].1.failure, None);

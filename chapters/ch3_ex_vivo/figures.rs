@@ -5,17 +5,10 @@
 use super::solid::{Guides, Solid};
 use super::{solid_spec, Results, COMMAND, INPUTS, MODE_BIN_MM};
 use crate::chapter::ChapterError;
+use crate::plot::palette::{BAND, BLUE, GREEN, GREY, ORANGE, PURPLE, RED};
 use crate::plot::{colormap, figure, Chart, Mark, Rgb};
 use crate::report::Figure;
 use std::fmt::Write;
-
-const GREY: Rgb = (90, 90, 90);
-const RED: Rgb = (200, 40, 40);
-const BLUE: Rgb = (40, 90, 200);
-const GREEN: Rgb = (30, 140, 60);
-const ORANGE: Rgb = (230, 140, 20);
-const PURPLE: Rgb = (130, 60, 170);
-const LIGHT: Rgb = (225, 225, 225);
 
 pub fn all(r: &Results) -> Result<Vec<Figure>, ChapterError> {
     let solid = Solid::new(solid_spec(&r.inputs, r.guides))
@@ -398,7 +391,7 @@ fn tradeoff(r: &Results, pennation: bool) -> Result<Figure, ChapterError> {
     chart.marks.push(Mark::Rect {
         from: (0.0, mean - sd),
         to: (xmax, mean + sd),
-        color: LIGHT,
+        color: BAND,
         filled: true,
     });
     chart.marks.push(Mark::Polyline {
@@ -427,7 +420,7 @@ fn tradeoff(r: &Results, pennation: bool) -> Result<Figure, ChapterError> {
         size: 6,
     });
     chart.legend = vec![
-        ("cadaver mean ± SD".into(), LIGHT),
+        ("cadaver mean ± SD".into(), BAND),
         ("sweep (coarser mesh)".into(), BLUE),
         ("published model".into(), GREY),
         ("reproduced, as described".into(), ORANGE),

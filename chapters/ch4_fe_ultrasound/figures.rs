@@ -4,13 +4,10 @@
 use super::{Results, COMMAND, INPUTS};
 use crate::chapter::ChapterError;
 use crate::mg_model::relaxed::RunResult;
+use crate::plot::palette::{BLACK, BLUE, GREEN, LIGHT_GREY, RED};
 use crate::plot::{colormap, figure, Chart, Colorbar, Mark, Rgb};
 use crate::report::Figure;
 use std::fmt::Write;
-
-const RED: Rgb = (200, 40, 40);
-const BLUE: Rgb = (40, 90, 200);
-const BLACK: Rgb = (0, 0, 0);
 
 pub fn all(r: &Results) -> Result<Vec<Figure>, ChapterError> {
     Ok(vec![
@@ -56,9 +53,6 @@ pub fn all(r: &Results) -> Result<Vec<Figure>, ChapterError> {
     ])
 }
 
-const GREY: Rgb = (150, 150, 150);
-const GREEN: Rgb = (40, 150, 70);
-
 /// Figure 4.7: relaxed 3D architecture of the ≤ 75 mm fascicles against the text's DTI values
 /// (§4.4.2), as described and with the zone boundary condition.
 fn dti(r: &Results) -> Result<Figure, ChapterError> {
@@ -78,7 +72,7 @@ fn dti(r: &Results) -> Result<Figure, ChapterError> {
     let series: Vec<crate::plot::BarSeries> = vec![
         (
             "DTI (the text, §4.4.2)".into(),
-            GREY,
+            LIGHT_GREY,
             vec![Some((52.03, Some(13.48))), Some((19.56, Some(9.22)))],
         ),
         ("model as described, ≤ 75 mm".into(), BLUE, pick(&phys)),
@@ -130,7 +124,7 @@ fn validation_bars(r: &Results, pennation: bool) -> Result<Figure, ChapterError>
         .map(|(_, s)| s);
     let mut series: Vec<crate::plot::BarSeries> = vec![(
         "in vivo (Table 4.1)".into(),
-        GREY,
+        LIGHT_GREY,
         vec![Some((rel[0], Some(rel[1]))), Some((chg[0], Some(chg[1])))],
     )];
     if let Some(s) = at_optimal {

@@ -117,7 +117,7 @@ fn continue_chain_from(
     chain: &[f64],
     settings: &StiffnessSweep,
 ) -> Result<Vec<(f64, FeResult)>, ChapterError> {
-    let half = base.fe.evaluation_activation_pct / 100.0;
+    let half = base.fe.evaluation_time();
     let mut from = start.clone();
     let mut path = Vec::new();
     let mut out = Vec::new();
@@ -219,7 +219,7 @@ pub fn sweep(
             .map(|&e| {
                 // The strains are read at the evaluation activation: the ramp stops there.
                 let mut spec = model.contraction_spec(e);
-                spec.end_time = model.inputs.fe.evaluation_activation_pct / 100.0;
+                spec.end_time = model.inputs.fe.evaluation_time();
                 cached_contraction(ctx, "ch4/fe_stiffness", &spec, &model.relaxed)
             })
             .collect(),

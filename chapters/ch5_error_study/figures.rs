@@ -9,17 +9,12 @@ use super::quantities::{eq7, paired_changes, visible};
 use super::{LocationResult, Results, COMMAND, INPUTS, MODEL_INPUTS};
 use crate::bmode;
 use crate::chapter::ChapterError;
-use crate::plot::{figure, Chart, Mark, Rgb};
+use crate::plot::palette::{BLACK, BLUE, GREEN, MID_GREY, RED};
+use crate::plot::{figure, Chart, Mark};
 use crate::report::{Figure, Registry};
 use crate::stats::ols;
 use crate::ultrasound::StateMeasurement;
 use std::fmt::Write;
-
-const BLUE: Rgb = (40, 90, 200);
-const RED: Rgb = (200, 40, 40);
-const GREEN: Rgb = (40, 150, 60);
-const GREY: Rgb = (120, 120, 120);
-const BLACK: Rgb = (20, 20, 20);
 
 fn make(chart: &Chart, id: &str, caption: &str, csv: String) -> Result<Figure, ChapterError> {
     Ok(figure(
@@ -166,7 +161,7 @@ fn fig5_3(r: &Results) -> Result<Figure, ChapterError> {
                 (0.0, fit.intercept),
                 (100.0, fit.intercept + 100.0 * fit.slope),
             ],
-            color: GREY,
+            color: MID_GREY,
             width: 2,
         });
         chart.legend.push((
@@ -174,7 +169,7 @@ fn fig5_3(r: &Results) -> Result<Figure, ChapterError> {
                 "OLS: slope {:.3} %/%, r {:.3}, p {:.3}",
                 fit.slope, fit.r, fit.p_slope
             ),
-            GREY,
+            MID_GREY,
         ));
     }
     chart.marks.push(Mark::Points {
@@ -241,7 +236,7 @@ fn fig5_4b(r: &Results, q: &Registry, st: &str) -> Result<Figure, ChapterError> 
         let filled = wfl == Some(1.0) || wpa == Some(1.0);
         chart.marks.push(Mark::Points {
             points: vec![(x, z)],
-            color: if filled { BLACK } else { GREY },
+            color: if filled { BLACK } else { MID_GREY },
             size: if filled { 5 } else { 2 },
         });
     }
@@ -292,7 +287,7 @@ fn paired(r: &Results, aponeurosis: bool) -> Result<Figure, ChapterError> {
         hi = hi.max(*x).max(*y);
         chart.marks.push(Mark::Polyline {
             points: vec![(0.0, *x), (1.0, *y)],
-            color: GREY,
+            color: MID_GREY,
             width: 1,
         });
         chart.marks.push(Mark::Points {
@@ -398,7 +393,7 @@ fn appendix1(l: &LocationResult, contracted: bool) -> Result<Figure, ChapterErro
     chart.marks.push(Mark::Rect {
         from: (-half, -bottom),
         to: (half, -top),
-        color: GREY,
+        color: MID_GREY,
         filled: false,
     });
     chart

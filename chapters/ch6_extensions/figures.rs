@@ -8,15 +8,11 @@ use super::Accessor;
 use super::{Results, COMMAND, INPUTS, MODEL_INPUTS};
 use crate::bmode::{render, BmodeOptions, Scene};
 use crate::chapter::ChapterError;
-use crate::plot::{colormap, figure, Chart, Colorbar, Mark, Rgb};
+use crate::plot::palette::{BLACK, BLUE, MID_GREY, RED};
+use crate::plot::{colormap, figure, Chart, Colorbar, Mark};
 use crate::report::{Figure, Registry, Tolerance};
 use crate::ultrasound::{PairMeasurement, Probe};
 use std::fmt::Write;
-
-const RED: Rgb = (200, 40, 40);
-const BLUE: Rgb = (40, 90, 200);
-const GREY: Rgb = (120, 120, 120);
-const BLACK: Rgb = (0, 0, 0);
 
 fn fig(chart: &Chart, id: &str, caption: &str, csv: String) -> Result<Figure, ChapterError> {
     Ok(figure(
@@ -432,7 +428,7 @@ fn drawing(
             }
             chart.marks.push(Mark::Polyline {
                 points: piece.iter().map(|p| (p.x, -p.y)).collect(),
-                color: GREY,
+                color: MID_GREY,
                 width: 1,
             });
         }
@@ -447,7 +443,7 @@ fn drawing(
     }
     chart.legend = vec![
         ("aponeurosis lines".into(), RED),
-        ("2D curved fascicles".into(), GREY),
+        ("2D curved fascicles".into(), MID_GREY),
     ];
     (chart, csv)
 }

@@ -28,7 +28,7 @@ use super::muscle::MuscleParams;
 use super::xml::{parse, XmlNode};
 use super::FemError;
 use nalgebra::Vector3;
-use orientation::{block_fibres, read_axes, read_fibre, Orientation};
+use orientation::{block_fibres, read_axes, read_fibre, Orientation, USER_FIBRES};
 use std::collections::BTreeMap;
 use std::path::Path;
 
@@ -387,9 +387,18 @@ pub fn parse_feb(text: &str, file: &str) -> Result<FebFile, FemError> {
                         return cx.err(d, "unsupported mesh data, expected <ElementData>");
                     }
                     cx.allow_attrs(d, &["name", "elem_set", "type"])?;
-                    if cx.attr(d, "type")? != "vec3" {
-                        return cx.err(d, "unsupported ElementData type, expected \"vec3\"");
-                    }
+                    // `vec3` maps are named; `fiber` data (FEBio's older form) feed the fibres
+                    // of `<fiber type="user">`.
+                    let name = match cx.attr(d, "type")? {
+                        "vec3" => cx.attr(d, "name")?.to_string(),
+                        "fiber" => USER_FIBRES.to_string(),
+                        _ => {
+                            return cx.err(
+                                d,
+                                "unsupported ElementData type, expected \"vec3\" or \"fiber\"",
+                            )
+                        }
+                    };
                     let set = cx.attr(d, "elem_set")?;
                     let elems = match model.element_sets.get(set) {
                         Some(e) => e.clone(),
@@ -415,7 +424,8 @@ pub fn parse_feb(text: &str, file: &str) -> Result<FebFile, FemError> {
                         }
                         vals.push((elems[lid - 1], cx.vec3(e, &e.text)?));
                     }
-                    fibre_maps.insert(cx.attr(d, "name")?.to_string(), (d.line, vals));
+                    let entry = fibre_maps.entry(name).or_insert((d.line, Vec::new()));
+                    entry.1.extend(vals);
                 }
             }
             "Boundary" => {

@@ -264,7 +264,7 @@ pub fn build(spec: &FeSpec) -> Result<Built, RunError> {
         },
     };
     let apo_material = aponeurosis_material(&fe.aponeurosis, spec.aponeurosis_e_mpa);
-    let half = fe.evaluation_activation_pct / 100.0;
+    let half = fe.evaluation_time();
     let mut points = vec![0.0, half, 1.0];
     points.dedup();
     let mut model = Model {
@@ -542,7 +542,7 @@ pub fn run_with(
     let built = build(spec)?;
     let carrier = Carrier::new(&built, relaxed);
     let mut out = carrier.result(built.fibre_fallbacks);
-    let half_t = spec.fe.evaluation_activation_pct / 100.0;
+    let half_t = spec.fe.evaluation_time();
     let mut reached = 0.0;
     let result = solve(&built.model, &mut |step: &StepResult| {
         reached = step.time;
@@ -614,7 +614,7 @@ pub fn continue_modulus(
     let built = build(&spec.base)?;
     let carrier = Carrier::new(&built, relaxed);
     let mut out = carrier.result(built.fibre_fallbacks);
-    let half_t = spec.base.fe.evaluation_activation_pct / 100.0;
+    let half_t = spec.base.fe.evaluation_time();
     let Some(start) = from.half_state.as_ref() else {
         out.failure = Some(format!(
             "the state at E = {} MPa it continues from did not reach the evaluation activation",

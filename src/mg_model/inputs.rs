@@ -104,6 +104,14 @@ pub struct Fe {
     pub calibration: Option<Calibration>,
 }
 
+impl Fe {
+    /// The time of the ramp 0 → 1 at which the contracted state is read (§4.4.1): the
+    /// evaluation activation as a fraction.
+    pub fn evaluation_time(&self) -> f64 {
+        self.evaluation_activation_pct / 100.0
+    }
+}
+
 /// `[fe.calibration]`: beyond the text, labelled. The contraction rerun with the muscle's shear
 /// moduli raised (everything else as Table 4.2 B) and its own solver effort; the contracted
 /// states of chapters 4-6 come from it only when the Table 4.2 B run did not reach the

@@ -291,7 +291,7 @@ impl MgModel {
                 None,
             ),
         };
-        let half = inputs.fe.evaluation_activation_pct / 100.0;
+        let half = inputs.fe.evaluation_time();
         let calibrated = match calibrated_spec {
             Some(spec) if fe.reached_time < half => {
                 ctx.say(

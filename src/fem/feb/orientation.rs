@@ -1,6 +1,7 @@
 //! Fibre directions of FEBio 4 materials in a `.feb` file (the per-element fibres of §4.3.2 are
 //! one case): the `<fiber>` generators `vector`, `angles`, `local` and `map`, and the material axes
-//! `<mat_axis>` (`vector`, `angles`, `local`) that rotate them. As FEBio's
+//! `<mat_axis>` (`vector`, `angles`, `local`) that rotate them (`user` fibres are the map of
+//! `<ElementData type="fiber">`). As FEBio's
 //! `FEMaterial::GetLocalCS`, the axes of a mixture and of its constituent compose (`Q_parent ·
 //! Q_child`), and an element's reference fibre is `Q a`, `a` the generator's direction
 //! ((1, 0, 0) when the material gives no `<fiber>`). Axes and generators that vary within an
@@ -11,6 +12,9 @@ use crate::fem::xml::XmlNode;
 use crate::fem::FemError;
 use nalgebra::{Matrix3, Vector3};
 use std::collections::BTreeMap;
+
+/// The map name under which `<ElementData type="fiber">` feeds `<fiber type="user">`.
+pub(super) const USER_FIBRES: &str = "@user";
 
 /// Where a material's fibre comes from (in its local axes).
 #[derive(Clone, Debug)]
@@ -98,6 +102,10 @@ pub(super) fn read_fibre(cx: &Ctx, node: &XmlNode) -> Result<FibreSource, FemErr
             cx.no_children(node)?;
             Ok(FibreSource::Map(node.text.trim().to_string(), node.line))
         }
+        "user" => {
+            cx.no_children(node)?;
+            Ok(FibreSource::Map(USER_FIBRES.into(), node.line))
+        }
         "local" => match local_ids(cx, node, "local")?[..] {
             // FEBio's default: the first two nodes.
             [0, 0] => Ok(FibreSource::Local(1, 2, node.line)),
@@ -109,7 +117,7 @@ pub(super) fn read_fibre(cx: &Ctx, node: &XmlNode) -> Result<FibreSource, FemErr
         },
         o => cx.err(
             node,
-            format!("unsupported fiber type '{o}', expected vector, angles, local or map"),
+            format!("unsupported fiber type '{o}', expected vector, angles, local, map or user"),
         ),
     }
 }
