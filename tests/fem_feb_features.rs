@@ -222,6 +222,22 @@ fn trans_iso_mooney_rivlin_with_local_fibres_is_the_vector_fibre_model() {
     ))
     .unwrap();
     assert!(s[(0, 0)] > matrix_only.element_stress[0][(0, 0)] + 1.0);
+    // FEBio's older form: `<fiber type="user"/>` with the directions in
+    // `<ElementData type="fiber">`.
+    let user = cube(&trans_iso("<fiber type=\"user\"/>"), Sets::Surfaces, 1.12);
+    let with_data = user.replace(
+        "\t<Boundary>",
+        "\t<MeshData>\n\t\t<ElementData type=\"fiber\" elem_set=\"all\">\n\t\t\t<e lid=\"1\">2,0,0</e>\n\t\t</ElementData>\n\t</MeshData>\n\t<Boundary>",
+    );
+    assert_eq!(
+        last_step(&with_data).unwrap().displacements,
+        vector.displacements
+    );
+    let missing = last_step(&user);
+    assert!(
+        matches!(&missing, Err(FemError::Input { tag, message, .. }) if tag == "fiber" && message.contains("ElementData")),
+        "{missing:?}"
+    );
     // A local fibre between coinciding or missing nodes is an input error.
     let text = cube(
         &trans_iso("<fiber type=\"local\"><local>1,9</local></fiber>"),

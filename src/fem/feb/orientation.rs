@@ -215,6 +215,12 @@ pub(super) fn block_fibres(
     let map = match &o.fibre {
         FibreSource::Map(name, line) => match maps.get(name) {
             Some((_, vals)) => Some((name, *line, vals)),
+            None if name == USER_FIBRES => {
+                return Err((
+                    *line,
+                    "fiber type user needs <ElementData type=\"fiber\"> in MeshData".into(),
+                ))
+            }
             None => {
                 return Err((
                     *line,
