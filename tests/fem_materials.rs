@@ -1,6 +1,6 @@
 //! Material checks: consistent tangents and stresses against finite differences, closed forms.
 use fascicle::fem::material::{
-    ActiveShape, CoupledMaterial, DevMaterial, FiberExpLinear, FiberExpPow, Material,
+    ActiveShape, CoupledMaterial, DevMaterial, FiberExpLinear, FiberExpPow, Material, Ogden,
     PrescribedActive,
 };
 use fascicle::fem::tensor::{contract, dev, VOIGT_PAIRS};
@@ -152,6 +152,15 @@ fn materials() -> Vec<(&'static str, Material)> {
                     CoupledMaterial::neo_hookean(10.0, 0.2),
                     CoupledMaterial::PrescribedActive(active(ActiveShape::Isotropic)),
                 ],
+            },
+        ),
+        (
+            "ogden (two terms)",
+            Material::Uncoupled {
+                k: 40.0,
+                parts: vec![DevMaterial::Ogden(Ogden {
+                    terms: vec![(0.66, 6.8), (-0.2, -2.0)],
+                })],
             },
         ),
         (
@@ -449,5 +458,47 @@ fn muscle_tangent_is_consistent_below_the_cross_fibre_cutoff() {
         let lie = (tp - tm) / (2.0 * h) - d * t0 - t0 * d;
         let err = (lie - contract(&r.tangent, &d) * j).norm() / r.tangent.norm();
         assert!(err < 1e-6, "direction ({k},{l}): tangent error {err:.3e}");
+    }
+}
+
+#[test]
+fn ogden_matches_its_closed_form_in_any_frame() {
+    // Isochoric uniaxial stretch (l, 1/√l, 1/√l): W̃ = Σ c/m² (l^m + 2 l^{-m/2} − 3) and, for the
+    // deviatoric Cauchy stress, σxx − σyy = Σ c/m (l^m − l^{-m/2}); rotated frames give the same.
+    let terms = vec![(0.66, 6.8), (-0.2, -2.0)];
+    let m = Material::Uncoupled {
+        k: 0.0,
+        parts: vec![DevMaterial::Ogden(Ogden {
+            terms: terms.clone(),
+        })],
+    };
+    let l: f64 = 1.15;
+    let lt = 1.0 / l.sqrt();
+    let w: f64 = terms
+        .iter()
+        .map(|&(c, e)| c / (e * e) * (l.powf(e) + 2.0 * lt.powf(e) - 3.0))
+        .sum();
+    let diff: f64 = terms
+        .iter()
+        .map(|&(c, e)| c / e * (l.powf(e) - lt.powf(e)))
+        .sum();
+    let f = Matrix3::from_diagonal(&Vector3::new(l, lt, lt));
+    let a0 = Vector3::x();
+    let (s, c) = (0.4f64.sin(), 0.4f64.cos());
+    let q = Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
+        * Matrix3::new(1.0, 0.0, 0.0, 0.0, 0.6, -0.8, 0.0, 0.8, 0.6);
+    // (frame, F, the rotation back to the principal frame)
+    for (frame, f, back) in [
+        ("principal", f, Matrix3::identity()),
+        ("rotated", q * f * q.transpose(), q),
+    ] {
+        assert!((m.energy(&f, &a0).unwrap() - w).abs() < 1e-12, "{frame}");
+        let sigma = back.transpose() * m.response(&f, &a0, 0.0).stress * back;
+        assert!(
+            (sigma[(0, 0)] - sigma[(1, 1)] - diff).abs() < 1e-12,
+            "{frame}"
+        );
+        assert!((sigma[(1, 1)] - sigma[(2, 2)]).abs() < 1e-12, "{frame}");
+        assert!(sigma.trace().abs() < 1e-12, "{frame}: deviatoric");
     }
 }

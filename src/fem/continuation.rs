@@ -18,7 +18,7 @@
 //! the smallest increment, the continuation stops with [`FemError::NoConvergence`].
 //! Where the equilibrium is not unique (past an instability) the path followed decides which
 //! branch is found, as it does for the time stepping.
-use super::material::{CoupledMaterial, DevMaterial, FiberExpLinear, FiberExpPow, Material};
+use super::material::{CoupledMaterial, DevMaterial, FiberExpLinear, FiberExpPow, Material, Ogden};
 use super::model::Model;
 use super::muscle::MuscleParams;
 use super::solver::{Problem, StepResult};
@@ -107,6 +107,16 @@ fn mix_dev(a: &DevMaterial, b: &DevMaterial, s: f64) -> Result<DevMaterial, Stri
         }
         (DevMaterial::FiberExpLinear(x), DevMaterial::FiberExpLinear(y)) => {
             DevMaterial::FiberExpLinear(mix_exp_linear(x, y, s))
+        }
+        (DevMaterial::Ogden(x), DevMaterial::Ogden(y)) if x.terms.len() == y.terms.len() => {
+            DevMaterial::Ogden(Ogden {
+                terms: x
+                    .terms
+                    .iter()
+                    .zip(&y.terms)
+                    .map(|(&(c, m), &(d, n))| (mix(c, d, s), mix(m, n, s)))
+                    .collect(),
+            })
         }
         (
             DevMaterial::VerondaWestmann { c1, c2 },

@@ -5,7 +5,7 @@
 //! change FEBio's path to the same converged answer, such as BFGS options, or only its output,
 //! are accepted and ignored), `Globals` (ignored), `Material` (muscle material, Mooney-Rivlin,
 //! neo-Hookean, fiber-exp-pow(-uncoupled), isotropic elastic, (uncoupled) fiber-exp-linear,
-//! Veronda-Westmann, trans iso Mooney-Rivlin / Veronda-Westmann without active contraction,
+//! Veronda-Westmann, Ogden, trans iso Mooney-Rivlin / Veronda-Westmann without active contraction,
 //! (uncoupled) prescribed uniaxial / fiber / trans iso / isotropic active contraction,
 //! (uncoupled) solid mixture; fibres and material axes as `orientation` reads them), `Mesh` (Nodes, Elements
 //! tet4/hex8 in several parts, NodeSet, ElementSet, Surface and Edge facets, which conditions
@@ -17,7 +17,7 @@
 //! unknown attribute, a malformed number or a reference to a missing node is an error naming the
 //! file, line and tag. Node ids must be 1..n in order, element ids 1..m in order over the parts.
 use super::material::{
-    ActiveShape, CoupledMaterial, DevMaterial, FiberExpLinear, FiberExpPow, Material,
+    ActiveShape, CoupledMaterial, DevMaterial, FiberExpLinear, FiberExpPow, Material, Ogden,
     PrescribedActive,
 };
 use super::model::{
@@ -777,6 +777,9 @@ fn read_material(
             &["c1", "c2", "c3", "c4", "c5", "lam_max"]
         }
         "Veronda-Westmann" => &["c1", "c2"],
+        "Ogden" => &[
+            "c1", "c2", "c3", "c4", "c5", "c6", "m1", "m2", "m3", "m4", "m5", "m6",
+        ],
         "uncoupled solid mixture" | "solid mixture" => &[],
         t if active_shape(t).is_some() => &[],
         o => return cx.err(m, format!("unsupported material type '{o}'")),
@@ -912,6 +915,22 @@ fn read_material(
                 Material::Coupled {
                     parts: vec![CoupledMaterial::PrescribedActive(active)],
                 }
+            }
+        }
+        "Ogden" => {
+            let mut terms = Vec::new();
+            for p in 1..=6 {
+                let (c, exponent) = (g(&format!("c{p}"), 0.0), g(&format!("m{p}"), 1.0));
+                if exponent == 0.0 {
+                    return cx.err(m, format!("Ogden needs m{p} != 0"));
+                }
+                if c != 0.0 {
+                    terms.push((c, exponent));
+                }
+            }
+            Material::Uncoupled {
+                k: k.unwrap_or(0.0),
+                parts: vec![DevMaterial::Ogden(Ogden { terms })],
             }
         }
         "Veronda-Westmann" => Material::Uncoupled {

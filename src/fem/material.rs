@@ -4,7 +4,8 @@
 //! - **uncoupled** (FEUncoupledMaterial): `σ = p I + σ̃`, `p = U'(J)`, `U(J) = (K/2)(ln J)²`,
 //!   `U'' = K(1 − ln J)/J²`, tangent `c = c̃ + p(I⊗I − 2𝕀) + J U'' I⊗I`, where `σ̃, c̃` are the
 //!   sums of the isochoric parts (`DevMaterial`: Blemker muscle, Mooney–Rivlin,
-//!   fiber-exp-pow-uncoupled, uncoupled fiber-exp-linear, Veronda–Westmann). A mixture of several
+//!   fiber-exp-pow-uncoupled, uncoupled fiber-exp-linear, Veronda–Westmann, and Ogden in principal
+//!   stretches, `fem::ogden`). A mixture of several
 //!   parts is FEBio's "uncoupled solid mixture" (FEBio's "trans iso Mooney-Rivlin" and "trans iso
 //!   Veronda-Westmann" without active contraction are their matrix plus the exponential-linear
 //!   fibre).
@@ -31,6 +32,7 @@
 use super::invariants::{deviatoric_response, InvariantDerivatives, Invariants};
 use super::model::Param;
 use super::muscle::MuscleParams;
+pub use super::ogden::Ogden;
 use super::tensor::{dyad, identity4, identity_outer, odot, outer};
 use nalgebra::{Matrix3, Matrix6, Vector3};
 
@@ -60,6 +62,8 @@ pub enum DevMaterial {
     /// FEBio's uncoupled prescribed active contraction: its stress is added as it is, not
     /// projected (as FEBio's `DevStress` of these materials), with a zero tangent.
     PrescribedActive(PrescribedActive),
+    /// Uncoupled Ogden in the principal deviatoric stretches (`fem::ogden`).
+    Ogden(Ogden),
 }
 
 /// Which constant second Piola–Kirchhoff stress shape a prescribed active contraction has.
@@ -319,8 +323,8 @@ impl DevMaterial {
                 w.d[1] = -0.5 * c1 * c2;
                 w.dd[0][0] = c2 * w.d[0];
             }
-            // Not an invariant energy: its stress is added in `Material::deviatoric`.
-            DevMaterial::PrescribedActive(_) => {}
+            // Not invariant energies: their stresses are added in `Material::deviatoric`.
+            DevMaterial::PrescribedActive(_) | DevMaterial::Ogden(_) => {}
         }
         w
     }
@@ -336,6 +340,8 @@ impl DevMaterial {
                 Some(c1 * ((c2 * (inv.i1 - 3.0)).exp() - 1.0) - 0.5 * c1 * c2 * (inv.i2 - 3.0))
             }
             DevMaterial::PrescribedActive(_) => None,
+            // In principal stretches: `Material::energy` evaluates it.
+            DevMaterial::Ogden(_) => None,
         }
     }
 }
@@ -392,8 +398,14 @@ impl Material {
             r.stress = s;
             r.tangent = c;
             for part in parts {
-                if let DevMaterial::PrescribedActive(a) = part {
-                    r.stress += a.stress(f, a0, activation);
+                match part {
+                    DevMaterial::PrescribedActive(a) => r.stress += a.stress(f, a0, activation),
+                    DevMaterial::Ogden(o) => {
+                        let (s, c) = o.response(f);
+                        r.stress += s;
+                        r.tangent += c;
+                    }
+                    _ => {}
                 }
             }
         }
@@ -433,10 +445,14 @@ impl Material {
         match self {
             Material::Uncoupled { k, parts } => {
                 let ft = f * j.powf(-1.0 / 3.0);
+                let b_dev = ft * ft.transpose();
                 let inv = Invariants::of(&(ft.transpose() * ft), a0);
                 let mut w = 0.5 * k * j.ln().powi(2);
                 for p in parts {
-                    w += p.energy(&inv)?;
+                    w += match p {
+                        DevMaterial::Ogden(o) => o.energy(&b_dev),
+                        _ => p.energy(&inv)?,
+                    };
                 }
                 Some(w)
             }

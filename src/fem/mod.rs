@@ -39,6 +39,7 @@ pub mod logfile;
 pub mod material;
 pub mod model;
 pub mod muscle;
+pub mod ogden;
 pub mod slab;
 pub mod solver;
 pub mod sparse;

@@ -30,7 +30,9 @@ fn has_fibre(m: &Material) -> bool {
     let directed = |a: &PrescribedActive| a.shape != ActiveShape::Isotropic;
     match m {
         Material::Uncoupled { parts, .. } => parts.iter().any(|p| match p {
-            DevMaterial::MooneyRivlin { .. } | DevMaterial::VerondaWestmann { .. } => false,
+            DevMaterial::MooneyRivlin { .. }
+            | DevMaterial::VerondaWestmann { .. }
+            | DevMaterial::Ogden(_) => false,
             DevMaterial::PrescribedActive(a) => directed(a),
             _ => true,
         }),
@@ -124,6 +126,18 @@ fn dev_part(s: &mut String, p: &DevMaterial, fibre: &str, indent: &str) -> &'sta
                 num(*c2)
             );
             "Veronda-Westmann"
+        }
+        DevMaterial::Ogden(o) => {
+            for (k, (c, m)) in o.terms.iter().enumerate() {
+                let _ = writeln!(
+                    s,
+                    "{indent}<c{0}>{1}</c{0}>\n{indent}<m{0}>{2}</m{0}>",
+                    k + 1,
+                    num(*c),
+                    num(*m)
+                );
+            }
+            "Ogden"
         }
         DevMaterial::PrescribedActive(a) => match active_part(s, a, fibre, indent) {
             "prescribed isotropic active contraction" => {
