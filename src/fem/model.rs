@@ -301,6 +301,12 @@ pub struct Control {
     pub polish_iter: usize,
     /// Pseudo-time viscous regularisation η (0 = off, FEBio's path); see `solver`.
     pub viscosity: f64,
+    /// Beyond FEBio: the residual criterion `|R1|² ≤ must_point_rtol |R0|²` in place of `rtol`
+    /// at the must points (the times `dtmax_curve` lands steps on, where results are read), so
+    /// those states are equilibria to a tighter tolerance than the path between them (0 = off).
+    pub must_point_rtol: f64,
+    /// Most Newton iterations of an attempt at a must point when `must_point_rtol` is set.
+    pub must_point_max_iter: usize,
 }
 
 impl Default for Control {
@@ -322,6 +328,8 @@ impl Default for Control {
             max_iter: 30,
             polish_iter: 1,
             viscosity: 0.0,
+            must_point_rtol: 0.0,
+            must_point_max_iter: 0,
         }
     }
 }

@@ -39,6 +39,11 @@
 //! each active when its tolerance is positive, or `|R1|² < min_residual`. `polish_iter` extra
 //! iterations then tighten the answer (full Newton converges quadratically, so this costs little).
 //!
+//! Must points (beyond FEBio, opt-in): with `Control::must_point_rtol` set, an attempt that ends
+//! on a point of the must-point curve uses that residual criterion (and up to
+//! `must_point_max_iter` iterations), so the states results are read at are equilibria to a
+//! tighter tolerance than the path between them.
+//!
 //! Step control: `dt` starts at `step_size`, is capped by `dtmax` (or a must-point curve whose
 //! points the steps land on), grows when a step needed fewer than `opt_iter` iterations (FEBio's
 //! rule `dt += (dtmax − dt)·min(0.2, √(opt/n) − 1)`), and is cut by `cutback` when an attempt
@@ -480,6 +485,23 @@ impl<'m> Problem<'m> {
         }
     }
 
+    /// The control of an attempt at time `t`: at a must point, with `must_point_rtol` set, that
+    /// residual criterion and at least `must_point_max_iter` iterations.
+    fn control_at(&self, t: f64) -> super::Control {
+        let mut c = self.model.control.clone();
+        let must_point = c.dtmax_curve.is_some_and(|k| {
+            self.model.curves[k]
+                .points
+                .iter()
+                .any(|q| q.0 > 0.0 && (q.0 - t).abs() <= 1e-10 * q.0)
+        });
+        if c.must_point_rtol > 0.0 && must_point {
+            c.rtol = c.must_point_rtol;
+            c.max_iter = c.max_iter.max(c.must_point_max_iter);
+        }
+        c
+    }
+
     /// Newton iterations to reach time `t` from the converged state `u`.
     /// `extrapolation`: the last converged step's increment scaled to this step, used as the
     /// predictor when the linearised one meets an indefinite stiffness.
@@ -490,7 +512,7 @@ impl<'m> Problem<'m> {
         extrapolation: Option<&[f64]>,
         history: &mut Vec<IterationRecord>,
     ) -> Result<Assembled, Failure> {
-        let c = self.model.control.clone();
+        let c = self.control_at(t);
         let f_ext = self.external(t);
         let up_new = self.prescribed_values(t);
         let du_p: Vec<f64> = self

@@ -15,7 +15,9 @@
 //! - Convergence: FEBio's displacement and energy criteria plus the residual criterion
 //!   `|R1|² ≤ rtol |R0|²` of `[fe] residual_tolerance` (FEBio's default rtol = 0 accepts steps
 //!   whose residual has not fallen at all on this model, so without it a "converged" step need
-//!   not be an equilibrium).
+//!   not be an equilibrium), and at the must points t = 0.5 and 1, where the report reads the
+//!   states, the tighter `[fe] evaluation_residual_tolerance` (so those states do not depend on
+//!   the solver's path through the steps between).
 //! - Deformed fascicles: every tract point `X` is located in its reference element (natural
 //!   coordinates ξ) and carried to `X + Σ N_a(ξ) u_a` (`crate::fem::locate`).
 //! - Deformed 3D pennation (definition iii, §4.3.4): at each end `X` of a tract, with the reference
@@ -340,6 +342,8 @@ pub fn build(spec: &FeSpec) -> Result<Built, RunError> {
     model.control.max_retries = spec.fe.max_retries;
     model.control.max_iter = spec.fe.max_iterations;
     model.control.rtol = spec.fe.residual_tolerance;
+    model.control.must_point_rtol = spec.fe.evaluation_residual_tolerance;
+    model.control.must_point_max_iter = spec.fe.evaluation_max_iterations;
     let grid = &mesh.grid;
     let sup = solid.labelled_points(grid, SurfaceLabel::SuperficialInterface);
     let deep = solid.labelled_points(grid, SurfaceLabel::DeepInterface);

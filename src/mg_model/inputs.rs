@@ -96,6 +96,11 @@ pub struct Fe {
     pub max_iterations: usize,
     /// FEBio's residual criterion `|R1|² ≤ rtol |R0|²` (0 = off, FEBio's default).
     pub residual_tolerance: f64,
+    /// The residual criterion at the evaluation activation and at the end of the ramp, where the
+    /// report reads the contracted states (`fem::Control::must_point_rtol`).
+    pub evaluation_residual_tolerance: f64,
+    /// Newton iterations of one attempt there.
+    pub evaluation_max_iterations: usize,
     pub muscle: MuscleMaterial,
     pub aponeurosis: AponeurosisMaterial,
     /// The labelled calibration used when the Table 4.2 B run stops before the evaluation
@@ -252,6 +257,23 @@ impl Validate for Fe {
         }
         check_effort(p, self.min_time_step, self.max_retries, self.max_iterations)?;
         in_range(p, "residual_tolerance", self.residual_tolerance, 0.0, 0.5)?;
+        in_range(
+            p,
+            "evaluation_residual_tolerance",
+            self.evaluation_residual_tolerance,
+            0.0,
+            0.5,
+        )?;
+        if self.evaluation_max_iterations == 0 || self.evaluation_max_iterations > 1000 {
+            return Err(Check::fail(
+                p,
+                "evaluation_max_iterations",
+                format!(
+                    "an iteration count in [1, 1000], got {}",
+                    self.evaluation_max_iterations
+                ),
+            ));
+        }
         self.muscle.validate(&format!("{p}.muscle"))?;
         self.aponeurosis.validate(&format!("{p}.aponeurosis"))?;
         match &self.calibration {
