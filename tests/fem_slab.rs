@@ -79,3 +79,41 @@ fn same_bytes_for_any_thread_count() {
     }
     assert_eq!(a.element_stress, b.element_stress);
 }
+
+#[test]
+fn must_points_meet_their_tighter_residual_criterion() {
+    // A loose residual criterion on the path (rtol 1e-2, displacement and energy criteria off)
+    // and a tight one where the must-point curve lands steps (t = 0.5, 1): those steps end at
+    // |R|² ≤ 1e-14 |R0|², the steps between at the loose criterion.
+    let mut model = pennate_slab(&SlabParams {
+        kind: ElementKind::Hex8,
+        ..SlabParams::default()
+    });
+    model.control.dtol = 0.0;
+    model.control.etol = 0.0;
+    model.control.polish_iter = 0;
+    model.control.rtol = 1e-2;
+    model.control.must_point_rtol = 1e-14;
+    model.control.must_point_max_iter = 50;
+    let mut steps = Vec::new();
+    solve(&model, &mut |s| steps.push(s.clone())).unwrap();
+    let ratio = |s: &StepResult| {
+        let (first, last) = (s.history.first().unwrap(), s.history.last().unwrap());
+        last.residual_norm2 / first.residual_norm2
+    };
+    let must: Vec<&StepResult> = steps
+        .iter()
+        .filter(|s| (s.time - 0.5).abs() < 1e-12 || (s.time - 1.0).abs() < 1e-12)
+        .collect();
+    assert_eq!(must.len(), 2);
+    for s in &must {
+        assert!(ratio(s) <= 1e-14, "t = {}: {:e}", s.time, ratio(s));
+    }
+    assert!(
+        steps
+            .iter()
+            .skip(1)
+            .any(|s| !must.iter().any(|m| m.step == s.step) && ratio(s) > 1e-14),
+        "the steps between should stop at the loose criterion"
+    );
+}
