@@ -82,6 +82,26 @@ pub fn in_range(prefix: &str, key: &str, value: f64, lo: f64, hi: f64) -> Result
     }
 }
 
+/// `lo <= value <= hi` for a count, else a failed check on `prefix.key` expecting "`what` in
+/// [lo, hi]" (`what` names the count: "a cell count", "an iteration count").
+pub fn count_in(
+    prefix: &str,
+    key: &str,
+    value: usize,
+    (lo, hi): (usize, usize),
+    what: &str,
+) -> Result<(), Check> {
+    if (lo..=hi).contains(&value) {
+        Ok(())
+    } else {
+        Err(Check::fail(
+            prefix,
+            key,
+            format!("{what} in [{lo}, {hi}], got {value}"),
+        ))
+    }
+}
+
 /// Parses `text` (the contents of `file`) into `T`, then validates it. Serde's messages are turned
 /// into an [`InputError`] naming the key it stopped at.
 pub fn parse<T: DeserializeOwned + Validate>(file: &Path, text: &str) -> Result<T, InputError> {

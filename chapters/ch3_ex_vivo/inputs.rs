@@ -3,7 +3,7 @@
 //! outline), the mesh, the tractography of §3.3.3, the sampling regions of Figure 3.2B, and the
 //! two experiments beyond the text (guide-angle sweep and calibration).
 
-use crate::inputs::{in_range, positive, Check, Validate};
+use crate::inputs::{count_in, in_range, positive, Check, Validate};
 use serde::{Deserialize, Serialize};
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -165,13 +165,7 @@ impl Validate for Mesh {
             ("cells_across", self.cells_across, 4),
             ("cells_through", self.cells_through, 2),
         ] {
-            if n < min || n > 2000 {
-                return Err(Check::fail(
-                    p,
-                    key,
-                    format!("a cell count in [{min}, 2000], got {n}"),
-                ));
-            }
+            count_in(p, key, n, (min, 2000), "a cell count")?;
         }
         if self.convergence_scales.len() != 3 {
             return Err(Check::fail(

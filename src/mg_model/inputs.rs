@@ -8,7 +8,7 @@ use super::contraction::FeSpec;
 use super::relaxed::{Boundary, RunSpec};
 use crate::chapter::{read_chapter_file, Context};
 use crate::geometry::mg::MgParams;
-use crate::inputs::{in_range, positive, Check, Validate};
+use crate::inputs::{count_in, in_range, positive, Check, Validate};
 use serde::{Deserialize, Serialize};
 
 /// The folder under `chapters/` that holds the model's `inputs.toml`.
@@ -170,13 +170,7 @@ impl Validate for Mesh {
             ("fine_thickness_cells", self.fine_thickness_cells, 2, 200),
             ("aponeurosis_cells", self.aponeurosis_cells, 1, 20),
         ] {
-            if n < lo || n > hi {
-                return Err(Check::fail(
-                    p,
-                    key,
-                    format!("a cell count in [{lo}, {hi}], got {n}"),
-                ));
-            }
+            count_in(p, key, n, (lo, hi), "a cell count")?;
         }
         Ok(())
     }
@@ -248,13 +242,13 @@ impl Validate for Fe {
             0.0,
             100.0,
         )?;
-        if self.time_steps == 0 || self.time_steps > 10_000 {
-            return Err(Check::fail(
-                p,
-                "time_steps",
-                format!("a step count in [1, 10000], got {}", self.time_steps),
-            ));
-        }
+        count_in(
+            p,
+            "time_steps",
+            self.time_steps,
+            (1, 10_000),
+            "a step count",
+        )?;
         check_effort(p, self.min_time_step, self.max_retries, self.max_iterations)?;
         in_range(p, "residual_tolerance", self.residual_tolerance, 0.0, 0.5)?;
         in_range(
@@ -264,16 +258,13 @@ impl Validate for Fe {
             0.0,
             0.5,
         )?;
-        if self.evaluation_max_iterations == 0 || self.evaluation_max_iterations > 1000 {
-            return Err(Check::fail(
-                p,
-                "evaluation_max_iterations",
-                format!(
-                    "an iteration count in [1, 1000], got {}",
-                    self.evaluation_max_iterations
-                ),
-            ));
-        }
+        count_in(
+            p,
+            "evaluation_max_iterations",
+            self.evaluation_max_iterations,
+            (1, 1000),
+            "an iteration count",
+        )?;
         self.muscle.validate(&format!("{p}.muscle"))?;
         self.aponeurosis.validate(&format!("{p}.aponeurosis"))?;
         match &self.calibration {
@@ -298,13 +289,13 @@ fn check_effort(
             format!("at most 50 cut-backs, got {retries}"),
         ));
     }
-    if iterations == 0 || iterations > 200 {
-        return Err(Check::fail(
-            p,
-            "max_iterations",
-            format!("an iteration count in [1, 200], got {iterations}"),
-        ));
-    }
+    count_in(
+        p,
+        "max_iterations",
+        iterations,
+        (1, 200),
+        "an iteration count",
+    )?;
     Ok(())
 }
 
