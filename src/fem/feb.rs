@@ -984,39 +984,8 @@ fn read_material(
             Material::Coupled { parts }
         }
     };
-    // One activation scalar per material: a muscle constituent, or prescribed active
-    // contractions that share one load curve.
-    let (muscles, curves): (usize, Vec<Option<usize>>) = match &mat {
-        Material::Uncoupled { parts, .. } => (
-            parts
-                .iter()
-                .filter(|p| matches!(p, DevMaterial::Muscle(_)))
-                .count(),
-            parts
-                .iter()
-                .filter_map(|p| match p {
-                    DevMaterial::PrescribedActive(a) => Some(a.t0.curve),
-                    _ => None,
-                })
-                .collect(),
-        ),
-        Material::Coupled { parts } => (
-            0,
-            parts
-                .iter()
-                .filter_map(|p| match p {
-                    CoupledMaterial::PrescribedActive(a) => Some(a.t0.curve),
-                    _ => None,
-                })
-                .collect(),
-        ),
-    };
-    if muscles + curves.len().min(1) > 1 || curves.windows(2).any(|w| w[0] != w[1]) {
-        return cx.err(
-            m,
-            "a mixture may have one muscle material, or prescribed active contractions on one \
-             load curve, not both or several",
-        );
+    if let Err(message) = mat.check_activation() {
+        return cx.err(m, message);
     }
     if let Some(axes) = own_axes {
         orientation.axes.insert(0, axes);

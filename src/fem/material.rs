@@ -372,6 +372,45 @@ impl Material {
         found.unwrap_or(0.0)
     }
 
+    /// Whether [`Material::activation`]'s one scalar serves every activated constituent: at most
+    /// one muscle material, or prescribed active contractions that share one load curve, not
+    /// both. An error names what does not fit.
+    pub fn check_activation(&self) -> Result<(), String> {
+        let (muscles, curves): (usize, Vec<Option<usize>>) = match self {
+            Material::Uncoupled { parts, .. } => (
+                parts
+                    .iter()
+                    .filter(|p| matches!(p, DevMaterial::Muscle(_)))
+                    .count(),
+                parts
+                    .iter()
+                    .filter_map(|p| match p {
+                        DevMaterial::PrescribedActive(a) => Some(a.t0.curve),
+                        _ => None,
+                    })
+                    .collect(),
+            ),
+            Material::Coupled { parts } => (
+                0,
+                parts
+                    .iter()
+                    .filter_map(|p| match p {
+                        CoupledMaterial::PrescribedActive(a) => Some(a.t0.curve),
+                        _ => None,
+                    })
+                    .collect(),
+            ),
+        };
+        if muscles + curves.len().min(1) > 1 || curves.windows(2).any(|w| w[0] != w[1]) {
+            return Err(
+                "a mixture may have one muscle material, or prescribed active \
+                        contractions on one load curve, not both or several"
+                    .into(),
+            );
+        }
+        Ok(())
+    }
+
     /// Bulk modulus of an uncoupled material, `None` for a coupled one.
     pub fn bulk_modulus(&self) -> Option<f64> {
         match self {

@@ -65,14 +65,24 @@ fn writable_active(a: &PrescribedActive) -> Vec<PrescribedActive> {
     }
 }
 
-fn active_part(s: &mut String, a: &PrescribedActive, fibre: &str, indent: &str) -> &'static str {
+/// Writes a prescribed active contraction's parameters; returns its FEBio type name, with the
+/// "uncoupled " prefix for the constituent of an uncoupled material.
+fn active_part(
+    s: &mut String,
+    a: &PrescribedActive,
+    uncoupled: bool,
+    fibre: &str,
+    indent: &str,
+) -> &'static str {
     let _ = writeln!(s, "{indent}{}", param_tag("T0", &a.t0));
-    match a.shape {
-        ActiveShape::Isotropic => "prescribed isotropic active contraction",
-        _ => {
-            let _ = writeln!(s, "{indent}{fibre}");
-            "prescribed fiber active contraction"
-        }
+    if a.shape != ActiveShape::Isotropic {
+        let _ = writeln!(s, "{indent}{fibre}");
+    }
+    match (a.shape, uncoupled) {
+        (ActiveShape::Isotropic, false) => "prescribed isotropic active contraction",
+        (ActiveShape::Isotropic, true) => "uncoupled prescribed isotropic active contraction",
+        (_, false) => "prescribed fiber active contraction",
+        (_, true) => "uncoupled prescribed fiber active contraction",
     }
 }
 
@@ -139,12 +149,7 @@ fn dev_part(s: &mut String, p: &DevMaterial, fibre: &str, indent: &str) -> &'sta
             }
             "Ogden"
         }
-        DevMaterial::PrescribedActive(a) => match active_part(s, a, fibre, indent) {
-            "prescribed isotropic active contraction" => {
-                "uncoupled prescribed isotropic active contraction"
-            }
-            _ => "uncoupled prescribed fiber active contraction",
-        },
+        DevMaterial::PrescribedActive(a) => active_part(s, a, true, fibre, indent),
     }
 }
 
@@ -183,7 +188,7 @@ fn coupled_part(s: &mut String, p: &CoupledMaterial, fibre: &str, indent: &str) 
             fiber_exp_linear(s, f, fibre, indent);
             "fiber-exp-linear"
         }
-        CoupledMaterial::PrescribedActive(a) => active_part(s, a, fibre, indent),
+        CoupledMaterial::PrescribedActive(a) => active_part(s, a, false, fibre, indent),
         CoupledMaterial::FiberExpPow { fiber, lam0 } => {
             let _ = writeln!(
                 s,
