@@ -95,6 +95,16 @@ pub fn quadrature(kind: ElementKind) -> Vec<(Vec<Vector3<f64>>, f64)> {
     }
 }
 
+/// The rule of [`quadrature`], built once per element kind.
+fn rule(kind: ElementKind) -> &'static [(Vec<Vector3<f64>>, f64)] {
+    static TET4: std::sync::OnceLock<Vec<(Vec<Vector3<f64>>, f64)>> = std::sync::OnceLock::new();
+    static HEX8: std::sync::OnceLock<Vec<(Vec<Vector3<f64>>, f64)>> = std::sync::OnceLock::new();
+    match kind {
+        ElementKind::Tet4 => TET4.get_or_init(|| quadrature(kind)),
+        ElementKind::Hex8 => HEX8.get_or_init(|| quadrature(kind)),
+    }
+}
+
 /// Shape functions of a point given in natural coordinates (used to carry points with the mesh).
 pub fn shape_functions(kind: ElementKind, xi: &Vector3<f64>) -> Vec<f64> {
     match kind {
@@ -131,7 +141,7 @@ fn kinematics(
     xcur: &[Vector3<f64>],
 ) -> Result<Vec<Point>, Inverted> {
     let mut out = Vec::new();
-    for (grads, w) in quadrature(kind) {
+    for (grads, w) in rule(kind) {
         let mut j0 = Matrix3::zeros();
         let mut jc = Matrix3::zeros();
         for a in 0..grads.len() {
@@ -151,8 +161,8 @@ fn kinematics(
             f,
             j,
             grad_x,
-            dv: det0 * j * w,
-            dv0: det0 * w,
+            dv: det0 * j * *w,
+            dv0: det0 * *w,
         });
     }
     Ok(out)
@@ -169,15 +179,14 @@ fn material_block(ga: &Vector3<f64>, cb: &nalgebra::Matrix6x3<f64>) -> Matrix3<f
     })
 }
 
-fn b_matrix(g: &Vector3<f64>) -> nalgebra::Matrix6x3<f64> {
-    nalgebra::Matrix6x3::new(
-        g.x, 0.0, 0.0, //
-        0.0, g.y, 0.0, //
-        0.0, 0.0, g.z, //
-        g.y, g.x, 0.0, //
-        0.0, g.z, g.y, //
-        g.z, 0.0, g.x,
-    )
+/// `c B_b` for the Voigt tangent `c` (order xx, yy, zz, xy, yz, xz) and the strain-displacement
+/// matrix `B_b` of the gradient `g`, whose columns have three nonzeros each.
+fn c_times_b(c: &nalgebra::Matrix6<f64>, g: &Vector3<f64>) -> nalgebra::Matrix6x3<f64> {
+    nalgebra::Matrix6x3::from_fn(|r, k| match k {
+        0 => c[(r, 0)] * g.x + c[(r, 3)] * g.y + c[(r, 5)] * g.z,
+        1 => c[(r, 1)] * g.y + c[(r, 3)] * g.x + c[(r, 4)] * g.z,
+        _ => c[(r, 2)] * g.z + c[(r, 4)] * g.y + c[(r, 5)] * g.x,
+    })
 }
 
 /// Internal force, stiffness (if `with_stiffness`) and mean stress of one element.
@@ -235,17 +244,30 @@ pub fn evaluate(
             }
         }
         if with_stiffness {
+            // The tangent has the major symmetry (hyperelastic), so K_ba = K_abᵀ: the blocks
+            // b ≥ a are computed and mirrored.
             let cb: Vec<nalgebra::Matrix6x3<f64>> =
-                p.grad_x.iter().map(|g| c * b_matrix(g)).collect();
+                p.grad_x.iter().map(|g| c_times_b(&c, g)).collect();
             for a in 0..n {
                 let sga = sigma * p.grad_x[a];
-                for b in 0..n {
+                for b in a..n {
                     let geo = p.grad_x[b].dot(&sga);
                     let kab = material_block(&p.grad_x[a], &cb[b]) + Matrix3::identity() * geo;
                     for i in 0..3 {
                         for k in 0..3 {
                             stiffness[(3 * a + i, 3 * b + k)] += kab[(i, k)] * p.dv;
                         }
+                    }
+                }
+            }
+        }
+    }
+    if with_stiffness {
+        for a in 0..n {
+            for b in 0..a {
+                for i in 0..3 {
+                    for k in 0..3 {
+                        stiffness[(3 * a + i, 3 * b + k)] = stiffness[(3 * b + k, 3 * a + i)];
                     }
                 }
             }

@@ -305,7 +305,9 @@ pub struct Control {
     /// at the must points (the times `dtmax_curve` lands steps on, where results are read), so
     /// those states are equilibria to a tighter tolerance than the path between them (0 = off).
     pub must_point_rtol: f64,
-    /// Most Newton iterations of an attempt at a must point when `must_point_rtol` is set.
+    /// Most Newton iterations of an attempt at a must point when `must_point_rtol` is set; an
+    /// attempt that has not met the path's criteria (`rtol`) after `max_iter` iterations stops
+    /// there (the extra iterations tighten a converging state, they do not rescue a failing one).
     pub must_point_max_iter: usize,
 }
 

@@ -12,11 +12,16 @@
 //!
 //! Indefinite stiffness (active stress ≫ shear modulus): when the direction from `LBLᵀ`/LU is not
 //! one of descent (`Δu·R ≤ 0`) or the line search collapses (`s < 0.5`, `|r(s)| > lstol |r(0)|`,
-//! `|R|²` not halved), the iteration takes the damped Newton (Levenberg–Marquardt) direction
-//! `(K + μ D) Δu = R`, `D = diag|K_ii|`, with the smallest `μ ≥ μ_min` that makes Cholesky
-//! succeed, so `Δu` descends the potential energy; its line search brackets the root of
-//! `r(s) = Δu·R(u + sΔu)` on `[0, 1]` (Illinois rule), and `μ_min` falls tenfold after a full
-//! step and rises tenfold otherwise. Positive definite iterations are untouched (FEBio's path).
+//! `|R|²` not halved), the iteration takes the modified Newton direction `Δu = M⁻¹ R`,
+//! `M = P L |B| Lᵀ Pᵀ`: the symmetric indefinite factorisation `K = P L B Lᵀ Pᵀ` the Newton
+//! direction came from, with the eigenvalues of each 1×1 / 2×2 block of `B` replaced by their
+//! absolute values (Cheng & Higham 1998; no second factorisation). `M` is positive definite, so
+//! `Δu` descends the potential energy, and along the directions of negative curvature of `K` it
+//! goes downhill at the curvature's own scale instead of being damped. Its line search brackets
+//! the root of `r(s) = Δu·R(u + sΔu)` on `[0, 1]` (Illinois rule). Measured on chapter 4's
+//! calibrated contraction (`examples/mg_fe_study.rs`): 98.7 s with the damped Newton
+//! (Levenberg–Marquardt) direction `(K + μD)Δu = R` this replaced, 58 s with it. Positive
+//! definite iterations are untouched (FEBio's path).
 //!
 //! Pseudo-transient continuation (opt-in, `Control::viscosity` = η > 0; beyond FEBio, labelled):
 //! every iteration takes the viscously regularised direction `(K + μ_k D) Δu = R`, `D = diag|K_ii|`,
@@ -56,6 +61,10 @@ use super::sparse::{Factorisation, SparseSystem};
 use super::{FemError, Material};
 use nalgebra::{Matrix3, Vector3};
 use rayon::prelude::*;
+
+/// Floor of the modified Newton direction's eigenvalues, relative to the largest
+/// ([`SparseSystem::solve_modified`]).
+const MODIFIED_FLOOR: f64 = 1e-8;
 
 /// The residual criterion `|R1|² ≤ VISCOUS_RTOL |R0|²` required with viscous regularisation.
 pub const VISCOUS_RTOL: f64 = 1e-3;
@@ -166,9 +175,9 @@ pub(super) struct Problem<'m> {
     system: Option<SparseSystem>,
     /// Number of element stiffness entries in the pattern (the `n_eq` diagonal ones follow).
     element_entries: usize,
-    /// Smallest shift tried by the damped Newton direction (adapted between iterations).
+    /// Smallest shift tried by the viscously damped direction (set per iteration).
     damping: f64,
-    /// The shift of the last damped Newton direction (where its search starts next time).
+    /// The shift of the last damped direction (where its search starts next time).
     last_shift: Option<f64>,
     last_factorisation: Factorisation,
 }
@@ -338,6 +347,18 @@ impl<'m> Problem<'m> {
 
     /// Internal forces, stiffness values (pattern order), predictor `K_fp Δu_p` and element stress.
     fn assemble(&self, u: &[f64], du_p: Option<&[f64]>, t: f64) -> Result<Assembled, Failure> {
+        self.assemble_with(u, du_p, t, true)
+    }
+
+    /// [`Problem::assemble`], without the stiffness (no values, zero diagonal, no predictor)
+    /// unless `with_stiffness`: the residual of a line-search trial.
+    fn assemble_with(
+        &self,
+        u: &[f64],
+        du_p: Option<&[f64]>,
+        t: f64,
+        with_stiffness: bool,
+    ) -> Result<Assembled, Failure> {
         let model = self.model;
         let cv = model.curve_values(t);
         let acts: Vec<f64> = self.materials.iter().map(|m| m.activation(&cv)).collect();
@@ -371,7 +392,7 @@ impl<'m> Problem<'m> {
                         &xcur,
                         &e.fibre,
                         acts[e.material],
-                        true,
+                        with_stiffness,
                     )
                     .map_err(|inv| Failure::Inverted(inv.j))
                 })
@@ -385,7 +406,7 @@ impl<'m> Problem<'m> {
                         out.f_int[3 * n + d] += r.force[3 * a + d];
                     }
                 }
-                for (i, eq) in eqs.iter().enumerate() {
+                for (i, eq) in eqs.iter().enumerate().filter(|_| with_stiffness) {
                     if let Some(row) = *eq {
                         for (j, col) in eqs.iter().enumerate() {
                             if let Some(c) = *col {
@@ -410,7 +431,9 @@ impl<'m> Problem<'m> {
                 out.j.push(r.j);
             }
         }
-        out.values.resize(out.values.len() + self.n_eq, 0.0);
+        if with_stiffness {
+            out.values.resize(out.values.len() + self.n_eq, 0.0);
+        }
         Ok(out)
     }
 
@@ -513,6 +536,8 @@ impl<'m> Problem<'m> {
         history: &mut Vec<IterationRecord>,
     ) -> Result<Assembled, Failure> {
         let c = self.control_at(t);
+        let path = &self.model.control;
+        let (path_rtol, path_max_iter) = (path.rtol, path.max_iter);
         let f_ext = self.external(t);
         let up_new = self.prescribed_values(t);
         let du_p: Vec<f64> = self
@@ -590,7 +615,7 @@ impl<'m> Problem<'m> {
                 self.line_search(u, &du, r_start, &f_ext, t, &c)
             };
             // An indefinite stiffness can give a direction that is not one of descent or along
-            // which the line search stalls: then take the damped Newton direction instead.
+            // which the line search stalls: then take the modified Newton direction instead.
             let stalled = match &search {
                 Ok((s, _, r1, met)) => {
                     r_start <= 0.0 || (!met && *s < 0.5 && dot(r1, r1) > 0.5 * dot(&r_ref, &r_ref))
@@ -598,15 +623,35 @@ impl<'m> Problem<'m> {
                 Err(_) => true,
             };
             if indefinite && stalled && c.viscosity <= 0.0 {
-                if let Some(damped) = self.damped_direction(&state, &r_ref) {
+                let mut collapsed = true;
+                if let Some(modified) = self.modified_direction(&r_ref) {
                     u.copy_from_slice(&base);
-                    du = damped;
+                    du = modified;
                     r_start = dot(&du, &r_ref);
                     search = self.bracketing_line_search(u, &du, r_start, &f_ext, t, &c);
-                    // Levenberg–Marquardt rule: more damping after a short step, less after a full one.
-                    match &search {
-                        Ok((s, ..)) if *s >= 0.999 => self.damping = (self.damping * 0.1).max(1e-6),
-                        _ => self.damping = (self.damping * 10.0).min(1e3),
+                    // Near-zero eigenvalues can make the modified step far too long: its line
+                    // search had to halve it ten times (s < 10⁻³) before no element inverted, or
+                    // every trial inverts one.
+                    collapsed = match &search {
+                        Ok((s, _, _, met)) => r_start <= 0.0 || (!met && *s < 1e-3),
+                        Err(_) => true,
+                    };
+                }
+                // Then (or without a usable factor) the damped Newton (Levenberg–Marquardt)
+                // direction.
+                if collapsed {
+                    if let Some(damped) = self.damped_direction(&state, &r_ref) {
+                        u.copy_from_slice(&base);
+                        du = damped;
+                        r_start = dot(&du, &r_ref);
+                        search = self.bracketing_line_search(u, &du, r_start, &f_ext, t, &c);
+                        // More damping after a short step, less after a full one.
+                        match &search {
+                            Ok((s, ..)) if *s >= 0.999 => {
+                                self.damping = (self.damping * 0.1).max(1e-6)
+                            }
+                            _ => self.damping = (self.damping * 10.0).min(1e3),
+                        }
                     }
                 }
             }
@@ -636,6 +681,18 @@ impl<'m> Problem<'m> {
             let ok_r = rtol <= 0.0 || norm_r1 <= rtol * norm_ri;
             let ok_d = c.dtol <= 0.0 || norm_u <= c.dtol * c.dtol * norm_big_u;
             let ok_e = c.etol <= 0.0 || norm_e1 <= c.etol * norm_ei;
+            let ok_path = path_rtol <= 0.0 || norm_r1 <= path_rtol * norm_ri;
+            if !converged
+                && iter + 1 >= path_max_iter
+                && c.max_iter > path_max_iter
+                && !(ok_path && ok_d && ok_e)
+            {
+                return Err(Failure::Diverged(format!(
+                    "the path's criteria not met in {path_max_iter} iterations (of {} for the \
+                     must point's tighter residual criterion)",
+                    c.max_iter
+                )));
+            }
             if converged || (ok_r && ok_d && ok_e) || norm_r1 < c.min_residual {
                 converged = true;
                 if polish >= c.polish_iter || norm_r1 < c.min_residual {
@@ -655,7 +712,24 @@ impl<'m> Problem<'m> {
         )))
     }
 
-    /// The damped Newton direction `(K + μ D) Δu = R`, `D = diag(|K_ii|)`, with the smallest
+    /// The modified Newton direction `Δu = M⁻¹ R`, `M = P L |B| Lᵀ Pᵀ` from the symmetric
+    /// indefinite factorisation `K = P L B Lᵀ Pᵀ` the last Newton direction came from, with the
+    /// eigenvalues of `B`'s blocks replaced by their absolute values
+    /// ([`SparseSystem::resolve_modified`], no new factorisation): a descent direction of the
+    /// potential energy that follows the negative curvature of `K` instead of damping it. `None`
+    /// unless that direction came from an accepted `LBLᵀ` factorisation: one that failed its
+    /// accuracy check (pivoting within supernodes only, the Newton direction then came from LU)
+    /// gives no useful `M`.
+    fn modified_direction(&mut self, rhs: &[f64]) -> Option<Vec<f64>> {
+        if self.last_factorisation != Factorisation::Lblt {
+            return None;
+        }
+        let sys = self.system.as_mut()?;
+        sys.resolve_modified(rhs, MODIFIED_FLOOR).map(|(x, _)| x)
+    }
+
+    /// The damped direction of pseudo-transient continuation, `(K + μ D) Δu = R`,
+    /// `D = diag(|K_ii|)`, with the smallest
     /// shift of the ladder `μ_k = μ_min·10^k` (`μ_min` the adapted [`Problem::damping`],
     /// `μ_k ≤ 10⁴`) for which the shifted stiffness is positive definite (Cholesky succeeds): a
     /// descent direction of the potential energy. `None` if no shift works.
@@ -728,18 +802,27 @@ impl<'m> Problem<'m> {
     ) -> Result<(f64, Assembled, Vec<f64>, bool), Failure> {
         let base = u.to_vec();
         let tol = if c.lstol > 0.0 { c.lstol } else { 0.9 };
-        let eval = |u: &mut [f64], s: f64| -> Result<(Assembled, Vec<f64>, f64), Failure> {
-            u.copy_from_slice(&base);
-            self.add_free(u, du, s);
-            let a = self.assemble(u, None, t)?;
-            let r = self.residual(f_ext, &a);
-            let rs = dot(du, &r);
-            Ok((a, r, rs))
+        // Trials after the first are residuals only; the trial returned gets its stiffness.
+        let eval =
+            |u: &mut [f64], s: f64, full: bool| -> Result<(Assembled, Vec<f64>, f64), Failure> {
+                u.copy_from_slice(&base);
+                self.add_free(u, du, s);
+                let a = self.assemble_with(u, None, t, full)?;
+                let r = self.residual(f_ext, &a);
+                let rs = dot(du, &r);
+                Ok((a, r, rs))
+            };
+        let with_stiffness = |u: &[f64], a: Assembled| -> Result<Assembled, Failure> {
+            if a.values.is_empty() {
+                self.assemble(u, None, t)
+            } else {
+                Ok(a)
+            }
         };
         let mut hi = 1.0;
         let mut last = None;
-        for _ in 0..10 {
-            match eval(u, hi) {
+        for k in 0..10 {
+            match eval(u, hi, k == 0) {
                 Ok(v) => {
                     last = Some(v);
                     break;
@@ -753,18 +836,18 @@ impl<'m> Problem<'m> {
             return Err(Failure::Inverted(0.0));
         };
         if r_hi >= 0.0 || r_hi.abs() <= tol * r0 {
-            return Ok((hi, a, r, true));
+            return Ok((hi, with_stiffness(u, a)?, r, true));
         }
         let (mut lo, mut r_lo) = (0.0, r0);
         let mut s = hi;
         let mut side = 0i8;
         for _ in 0..8 {
             s = (lo * r_hi - hi * r_lo) / (r_hi - r_lo);
-            let (a_s, r_s, rs) = eval(u, s)?;
+            let (a_s, r_s, rs) = eval(u, s, false)?;
             a = a_s;
             r = r_s;
             if rs.abs() <= tol * r0 {
-                return Ok((s, a, r, true));
+                return Ok((s, with_stiffness(u, a)?, r, true));
             }
             if rs > 0.0 {
                 lo = s;
@@ -782,7 +865,7 @@ impl<'m> Problem<'m> {
                 side = -1;
             }
         }
-        Ok((s, a, r, false))
+        Ok((s, with_stiffness(u, a)?, r, false))
     }
 
     fn line_search(

@@ -13,7 +13,10 @@
 //! one thread was as fast as two); the LU fallback uses faer's global parallelism.
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::solvers::SolveCore;
-use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, SymbolicCholesky};
+use faer::perm::PermRef;
+use faer::sparse::linalg::cholesky::{
+    factorize_symbolic_cholesky, IntranodeLbltRef, SymbolicCholesky, SymbolicCholeskyRaw,
+};
 use faer::sparse::linalg::solvers::{Lu, SymbolicLu};
 use faer::sparse::{Argsort, Pair, SparseColMat, SymbolicSparseColMat};
 use faer::{Conj, Mat, Par, Side};
@@ -51,6 +54,19 @@ pub struct SparseSystem {
     cholesky: Option<SymbolicCholesky<usize>>,
     work: Option<Workspace>,
     lu: Option<SymbolicLu<usize>>,
+    /// The workspace holds the `LBLᵀ` factors of `matrix` (`L`; `B` as factorised, or modified
+    /// with `blocks` keeping the original).
+    lblt_held: bool,
+    /// `B` of the held `LBLᵀ` factors as factorised, saved when it is first modified.
+    blocks: Option<Blocks>,
+}
+
+/// The block-diagonal `B` of an `LBLᵀ` factorisation: where its diagonal lies in the factor's
+/// values, the diagonal, and the subdiagonal (nonzero at the first column of a 2×2 block).
+struct Blocks {
+    positions: Vec<usize>,
+    diag: Vec<f64>,
+    subdiag: Vec<f64>,
 }
 
 impl std::fmt::Debug for SparseSystem {
@@ -93,6 +109,8 @@ impl SparseSystem {
             cholesky: None,
             work: None,
             lu: None,
+            lblt_held: false,
+            blocks: None,
         })
     }
 
@@ -117,6 +135,7 @@ impl SparseSystem {
         }
         self.matrix = SparseColMat::new_from_argsort(self.symbolic.clone(), &self.argsort, values)
             .map_err(|e| format!("{e:?}"))?;
+        self.lblt_held = false;
         Ok(())
     }
 
@@ -192,6 +211,7 @@ impl SparseSystem {
             _ => unreachable!("prepared above"),
         };
         let par = Par::Seq;
+        self.lblt_held = false;
         let Ok(llt) = sym.factorize_numeric_llt(
             &mut work.l_values,
             self.matrix.as_ref(),
@@ -227,6 +247,8 @@ impl SparseSystem {
             MemStack::new(&mut work.scratch),
             Default::default(),
         );
+        self.lblt_held = true;
+        self.blocks = None;
         let mut x = Mat::from_fn(self.n, 1, |i, _| rhs[i]);
         lblt.solve_in_place_with_conj(Conj::No, x.as_mut(), par, MemStack::new(&mut work.scratch));
         let out: Vec<f64> = (0..self.n).map(|i| x[(i, 0)]).collect();
@@ -244,5 +266,201 @@ impl SparseSystem {
             (out.iter().all(|v| v.is_finite()) && err <= 1e-8 * scale.max(f64::MIN_POSITIVE))
                 .then_some(out),
         )
+    }
+
+    /// A descent direction for an indefinite `K`: `x = M⁻¹ b` with `M = P L |B| Lᵀ Pᵀ`, the
+    /// symmetric indefinite factorisation `K = P L B Lᵀ Pᵀ` with each 1×1 and 2×2 block of `B`
+    /// replaced by its absolute value (eigenvalues `λ → max(|λ|, δ)`, `δ = floor · max|λ|`),
+    /// the eigenvalue-modified factorisation of Cheng & Higham (1998). `M` is positive definite,
+    /// so `bᵀx > 0`; where `K` is positive definite (and `δ` below its pivots) `M = K`. Returns
+    /// the direction and the number of negative eigenvalues of `B` (the inertia of `K`), `None`
+    /// if the answer is not finite.
+    pub fn solve_modified(
+        &mut self,
+        values: &[f64],
+        rhs: &[f64],
+        floor: f64,
+    ) -> Result<Option<(Vec<f64>, usize)>, String> {
+        self.fill(values)?;
+        self.prepare()?;
+        let (sym, work) = match (&self.cholesky, &mut self.work) {
+            (Some(s), Some(w)) => (s, w),
+            _ => unreachable!("prepared above"),
+        };
+        let _ = sym.factorize_numeric_intranode_lblt(
+            &mut work.l_values,
+            &mut work.subdiag,
+            &mut work.perm_fwd,
+            &mut work.perm_inv,
+            self.matrix.as_ref(),
+            Side::Lower,
+            Par::Seq,
+            MemStack::new(&mut work.scratch),
+            Default::default(),
+        );
+        self.lblt_held = true;
+        self.blocks = None;
+        Ok(self.resolve_modified(rhs, floor))
+    }
+
+    /// [`SparseSystem::solve_modified`] with the `LBLᵀ` factors of the matrix last filled that
+    /// the last solve left (no new factorisation: only `B` changes, so any floor can follow any
+    /// other); `None` when there are none (Cholesky succeeded since) or the answer is not finite.
+    pub fn resolve_modified(&mut self, rhs: &[f64], floor: f64) -> Option<(Vec<f64>, usize)> {
+        if !self.lblt_held {
+            return None;
+        }
+        let (sym, work) = match (&self.cholesky, &mut self.work) {
+            (Some(s), Some(w)) => (s, w),
+            _ => return None,
+        };
+        let blocks = self
+            .blocks
+            .get_or_insert_with(|| original_blocks(sym, &work.l_values, &work.subdiag));
+        let (pos, lv, sd) = (&blocks.positions, &mut work.l_values, &mut work.subdiag);
+        sd.copy_from_slice(&blocks.subdiag);
+        let mut big = 0.0f64;
+        let mut j = 0;
+        while j < self.n {
+            if sd[j] == 0.0 {
+                big = big.max(blocks.diag[j].abs());
+                j += 1;
+            } else {
+                let (a, b, c) = (blocks.diag[j], sd[j], blocks.diag[j + 1]);
+                big = big.max(0.5 * (a + c).abs() + (0.25 * (a - c) * (a - c) + b * b).sqrt());
+                j += 2;
+            }
+        }
+        let delta = floor * big.max(f64::MIN_POSITIVE);
+        let mut negative = 0;
+        let mut j = 0;
+        while j < self.n {
+            if sd[j] == 0.0 {
+                let d = blocks.diag[j];
+                negative += usize::from(d < 0.0);
+                lv[pos[j]] = d.abs().max(delta);
+                j += 1;
+            } else {
+                // [[a, b], [b, c]] = Q diag(λ1, λ2) Qᵀ, rebuilt with max(|λ|, δ).
+                let (a, b, c) = (blocks.diag[j], sd[j], blocks.diag[j + 1]);
+                let mean = 0.5 * (a + c);
+                let radius = (0.25 * (a - c) * (a - c) + b * b).sqrt();
+                let (l1, l2) = (mean + radius, mean - radius);
+                negative += usize::from(l1 < 0.0) + usize::from(l2 < 0.0);
+                let theta = 0.5 * (2.0 * b).atan2(a - c);
+                let (cs, sn) = (theta.cos(), theta.sin());
+                let (m1, m2) = (l1.abs().max(delta), l2.abs().max(delta));
+                lv[pos[j]] = m1 * cs * cs + m2 * sn * sn;
+                lv[pos[j + 1]] = m1 * sn * sn + m2 * cs * cs;
+                sd[j] = (m1 - m2) * cs * sn;
+                j += 2;
+            }
+        }
+        let perm = PermRef::new_checked(&work.perm_fwd, &work.perm_inv, self.n);
+        let factor = IntranodeLbltRef::new(sym, &work.l_values, &work.subdiag, perm);
+        let mut x = Mat::from_fn(self.n, 1, |i, _| rhs[i]);
+        factor.solve_in_place_with_conj(
+            Conj::No,
+            x.as_mut(),
+            Par::Seq,
+            MemStack::new(&mut work.scratch),
+        );
+        let out: Vec<f64> = (0..self.n).map(|i| x[(i, 0)]).collect();
+        out.iter().all(|v| v.is_finite()).then_some((out, negative))
+    }
+}
+
+/// `B` of freshly computed `LBLᵀ` factors (`l_values`, `subdiag`) of the structure `sym`.
+fn original_blocks(sym: &SymbolicCholesky<usize>, l_values: &[f64], subdiag: &[f64]) -> Blocks {
+    let n = subdiag.len();
+    let (positions, subdiag): (Vec<usize>, Vec<f64>) = match sym.raw() {
+        SymbolicCholeskyRaw::Supernodal(sn) => {
+            let mut d = Vec::with_capacity(n);
+            for s in 0..sn.n_supernodes() {
+                let (start, end) = (sn.supernode_begin()[s], sn.supernode_end()[s]);
+                let ncols = end - start;
+                let nrows = ncols + sn.nnz_per_super()[s];
+                let base = sn.col_ptr_for_val()[s];
+                d.extend((0..ncols).map(|j| base + j * nrows + j));
+            }
+            (d, subdiag.to_vec())
+        }
+        // An LDLᵀ without pivoting: 1×1 blocks only.
+        SymbolicCholeskyRaw::Simplicial(sp) => (
+            (0..n)
+                .map(|j| {
+                    (sp.col_ptr()[j]..sp.col_ptr()[j + 1])
+                        .find(|&p| sp.row_idx()[p] == j)
+                        .expect("the diagonal is in the pattern")
+                })
+                .collect(),
+            vec![0.0; n],
+        ),
+    };
+    let diag = positions.iter().map(|&p| l_values[p]).collect();
+    Blocks {
+        positions,
+        diag,
+        subdiag,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A symmetric tridiagonal-plus-coupling matrix with the given diagonal, as pattern entries
+    /// (both triangles) and values.
+    fn system(diag: &[f64]) -> (SparseSystem, Vec<f64>, nalgebra::DMatrix<f64>) {
+        let n = diag.len();
+        let mut entries = Vec::new();
+        let mut values = Vec::new();
+        let mut dense = nalgebra::DMatrix::zeros(n, n);
+        for i in 0..n {
+            entries.push((i, i));
+            values.push(diag[i]);
+            dense[(i, i)] = diag[i];
+            if i + 1 < n {
+                let off = 0.3 + 0.1 * i as f64;
+                entries.extend([(i, i + 1), (i + 1, i)]);
+                values.extend([off, off]);
+                dense[(i, i + 1)] = off;
+                dense[(i + 1, i)] = off;
+            }
+        }
+        (SparseSystem::new(n, &entries).unwrap(), values, dense)
+    }
+
+    #[test]
+    fn the_modified_factorisation_is_the_matrix_itself_where_it_is_positive_definite() {
+        let (mut sys, values, dense) = system(&[4.0, 3.0, 5.0, 2.5, 6.0, 3.5]);
+        let b: Vec<f64> = (0..6).map(|i| 1.0 + i as f64).collect();
+        let (x, negative) = sys.solve_modified(&values, &b, 1e-8).unwrap().unwrap();
+        assert_eq!(negative, 0);
+        let kx = &dense * nalgebra::DVector::from_vec(x);
+        for (a, e) in kx.iter().zip(&b) {
+            assert!((a - e).abs() < 1e-12, "{a} vs {e}");
+        }
+    }
+
+    #[test]
+    fn the_modified_factorisation_gives_a_descent_direction_and_the_inertia() {
+        let diag = [2.0, -3.0, 1.5, -0.5, 4.0, -2.0, 0.1];
+        let (mut sys, values, dense) = system(&diag);
+        let negatives = dense
+            .clone()
+            .symmetric_eigen()
+            .eigenvalues
+            .iter()
+            .filter(|l| **l < 0.0)
+            .count();
+        assert!(negatives >= 2, "the test matrix is indefinite");
+        for k in 0..7 {
+            let b: Vec<f64> = (0..7).map(|i| ((i + k) as f64).sin() + 0.2).collect();
+            let (x, negative) = sys.solve_modified(&values, &b, 1e-8).unwrap().unwrap();
+            assert_eq!(negative, negatives, "Sylvester's law of inertia");
+            let slope: f64 = x.iter().zip(&b).map(|(a, c)| a * c).sum();
+            assert!(slope > 0.0, "bᵀx = {slope} for b #{k}");
+        }
     }
 }

@@ -88,10 +88,33 @@ pub fn isochoric_projection(
     let i = Matrix3::identity();
     let proj = identity4() - identity_outer() / 3.0;
     let sd = dev(s_bar);
-    let c = double_contract(&double_contract(&proj, c_bar), &proj)
-        + proj * (2.0 / 3.0 * s_bar.trace())
+    let c = project(c_bar) + proj * (2.0 / 3.0 * s_bar.trace())
         - (outer(&sd, &i) + outer(&i, &sd)) * (2.0 / 3.0);
     (sd, c)
+}
+
+/// `ℙ:c:ℙ` with `ℙ = 𝕀 − ⅓ I⊗I`, expanded (`𝕀:c = c:𝕀 = c` for a minor-symmetric `c`):
+/// `c − ⅓ (I⊗(I:c) + (c:I)⊗I) + ⅑ (I:c:I) I⊗I`, where in Voigt components `(I:c)_q` is the sum
+/// of the normal rows of column `q`, `(c:I)_p` that of the normal columns of row `p`, and
+/// `I:c:I` the sum of the normal block. The same as `double_contract` twice, without its 6×6
+/// products.
+pub fn project(c: &Matrix6<f64>) -> Matrix6<f64> {
+    let col_sums = Vector6::from_fn(|q, _| c[(0, q)] + c[(1, q)] + c[(2, q)]);
+    let row_sums = Vector6::from_fn(|p, _| c[(p, 0)] + c[(p, 1)] + c[(p, 2)]);
+    let total = col_sums[0] + col_sums[1] + col_sums[2];
+    Matrix6::from_fn(|p, q| {
+        let mut v = c[(p, q)];
+        if p < 3 {
+            v -= col_sums[q] / 3.0;
+        }
+        if q < 3 {
+            v -= row_sums[p] / 3.0;
+        }
+        if p < 3 && q < 3 {
+            v += total / 9.0;
+        }
+        v
+    })
 }
 
 /// Double contraction of fourth-order tensors, `(A : B)_ijkl = A_ijmn B_mnkl`: in Voigt tensor
@@ -132,6 +155,17 @@ mod tests {
         assert!(
             (contract(&odot(&Matrix3::identity(), &Matrix3::identity()), &a) - a).norm() < 1e-14
         );
+    }
+
+    #[test]
+    fn the_expanded_projection_is_the_double_contraction() {
+        let b = Matrix3::new(2.0, 0.3, 0.1, 0.3, 1.0, -0.4, 0.1, -0.4, 3.0);
+        let a = Matrix3::new(0.5, -0.2, 0.7, -0.2, 1.5, 0.1, 0.7, 0.1, -0.8);
+        // Minor-symmetric, not major-symmetric.
+        let c = odot(&b, &a) * 1.3 + outer(&a, &b) + outer(&b, &Matrix3::identity()) * 0.4;
+        let proj = identity4() - identity_outer() / 3.0;
+        let expected = double_contract(&double_contract(&proj, &c), &proj);
+        assert!((project(&c) - expected).norm() < 1e-13 * expected.norm());
     }
 
     #[test]
