@@ -17,11 +17,17 @@
 //! direction came from, with the eigenvalues of each 1×1 / 2×2 block of `B` replaced by their
 //! absolute values (Cheng & Higham 1998; no second factorisation). `M` is positive definite, so
 //! `Δu` descends the potential energy, and along the directions of negative curvature of `K` it
-//! goes downhill at the curvature's own scale instead of being damped. Its line search brackets
-//! the root of `r(s) = Δu·R(u + sΔu)` on `[0, 1]` (Illinois rule). Measured on chapter 4's
-//! calibrated contraction (`examples/mg_fe_study.rs`): 98.7 s with the damped Newton
-//! (Levenberg–Marquardt) direction `(K + μD)Δu = R` this replaced, 58 s with it. Positive
-//! definite iterations are untouched (FEBio's path).
+//! goes downhill at the curvature's own scale instead of being damped. Where that factorisation
+//! failed its accuracy check (the Newton direction then came from LU), or the modified step is
+//! far too long (near-zero eigenvalues: its line search ends below s = 10⁻³), the damped Newton
+//! (Levenberg–Marquardt) direction `(K + μ D) Δu = R`, `D = diag|K_ii|`, with the smallest
+//! `μ ≥ μ_min` that makes Cholesky succeed, is taken instead (`μ_min` falls tenfold after a full
+//! step and rises tenfold otherwise). Both line searches bracket the root of
+//! `r(s) = Δu·R(u + sΔu)` on `[0, 1]` (Illinois rule), with residual-only trials after the first.
+//! Measured on chapter 4's calibrated contraction (`examples/mg_fe_study.rs g=0.2 rtol=1e-3`,
+//! 2-core machine): 98.7 s with the damped Newton direction alone, 41-48 s with the modified one
+//! first (199 Newton iterations, no cut-back). Positive definite iterations are untouched
+//! (FEBio's path).
 //!
 //! Pseudo-transient continuation (opt-in, `Control::viscosity` = η > 0; beyond FEBio, labelled):
 //! every iteration takes the viscously regularised direction `(K + μ_k D) Δu = R`, `D = diag|K_ii|`,
