@@ -168,6 +168,20 @@ fn kinematics(
     Ok(out)
 }
 
+/// Whether the element is inverted at the current positions `xcur` (`det ∂x/∂ξ ≤ 0`, or not a
+/// number, at an integration point), without the rest of [`evaluate`]: a cheap test of a
+/// line-search trial. The reference element is checked by `evaluate`.
+pub fn is_inverted(kind: ElementKind, xcur: &[Vector3<f64>]) -> bool {
+    rule(kind).iter().any(|(grads, _)| {
+        let mut jc = Matrix3::zeros();
+        for (x, g) in xcur.iter().zip(grads) {
+            jc += x * g.transpose();
+        }
+        let det = jc.determinant();
+        det.is_nan() || det <= 0.0
+    })
+}
+
 /// `Bᵀ (c B_b)` for the node pair (a, b), `K_ab[i][k] = Σ_jl ∇_j N_a c_ijkl ∇_l N_b`, with
 /// `cb = c B_b` precomputed per node; `B_aᵀ` has three nonzeros per row.
 fn material_block(ga: &Vector3<f64>, cb: &nalgebra::Matrix6x3<f64>) -> Matrix3<f64> {

@@ -61,7 +61,7 @@
 //! diverges, exceeds `max_iter`, meets a singular stiffness or inverts an element (`J ≤ 0`).
 //! After `max_retries` cut-backs of one step, or below `dtmin`, the solve stops with
 //! [`FemError::NoConvergence`] holding the step, time and residual history.
-use super::element::{evaluate, ElementResult};
+use super::element::{evaluate, is_inverted, ElementResult};
 use super::model::{ElementKind, Model};
 use super::sparse::{Factorisation, SparseSystem};
 use super::{FemError, Material};
@@ -349,6 +349,19 @@ impl<'m> Problem<'m> {
             }
         }
         v
+    }
+
+    /// Whether some element is inverted at `u` ([`is_inverted`]).
+    fn any_inverted(&self, u: &[f64]) -> bool {
+        let model = self.model;
+        self.elems.par_iter().any(|e| {
+            let xcur: Vec<Vector3<f64>> = e
+                .nodes
+                .iter()
+                .map(|&n| model.nodes[n] + Vector3::new(u[3 * n], u[3 * n + 1], u[3 * n + 2]))
+                .collect();
+            is_inverted(e.kind, &xcur)
+        })
     }
 
     /// Internal forces, stiffness values (pattern order), predictor `K_fp Δu_p` and element stress.
@@ -813,6 +826,9 @@ impl<'m> Problem<'m> {
             |u: &mut [f64], s: f64, full: bool| -> Result<(Assembled, Vec<f64>, f64), Failure> {
                 u.copy_from_slice(&base);
                 self.add_free(u, du, s);
+                if !full && self.any_inverted(u) {
+                    return Err(Failure::Inverted(0.0));
+                }
                 let a = self.assemble_with(u, None, t, full)?;
                 let r = self.residual(f_ext, &a);
                 let rs = dot(du, &r);
