@@ -228,27 +228,39 @@ impl SparseSystem {
         Ok(Some((0..self.n).map(|i| x[(i, 0)]).collect()))
     }
 
-    /// Symmetric indefinite solve; `None` if the factors give a non-finite answer.
-    fn solve_lblt(&mut self, rhs: &[f64]) -> Result<Option<Vec<f64>>, String> {
+    /// The `LBLᵀ` factors of the matrix into the workspace (held for [`Self::resolve_modified`]).
+    fn factorize_lblt(&mut self) -> Result<(), String> {
         self.prepare()?;
         let (sym, work) = match (&self.cholesky, &mut self.work) {
             (Some(s), Some(w)) => (s, w),
             _ => unreachable!("prepared above"),
         };
-        let par = Par::Seq;
-        let lblt = sym.factorize_numeric_intranode_lblt(
+        let _ = sym.factorize_numeric_intranode_lblt(
             &mut work.l_values,
             &mut work.subdiag,
             &mut work.perm_fwd,
             &mut work.perm_inv,
             self.matrix.as_ref(),
             Side::Lower,
-            par,
+            Par::Seq,
             MemStack::new(&mut work.scratch),
             Default::default(),
         );
         self.lblt_held = true;
         self.blocks = None;
+        Ok(())
+    }
+
+    /// Symmetric indefinite solve; `None` if the factors give a non-finite answer.
+    fn solve_lblt(&mut self, rhs: &[f64]) -> Result<Option<Vec<f64>>, String> {
+        self.factorize_lblt()?;
+        let (sym, work) = match (&self.cholesky, &mut self.work) {
+            (Some(s), Some(w)) => (s, w),
+            _ => unreachable!("factorised above"),
+        };
+        let par = Par::Seq;
+        let perm = PermRef::new_checked(&work.perm_fwd, &work.perm_inv, self.n);
+        let lblt = IntranodeLbltRef::new(sym, &work.l_values, &work.subdiag, perm);
         let mut x = Mat::from_fn(self.n, 1, |i, _| rhs[i]);
         lblt.solve_in_place_with_conj(Conj::No, x.as_mut(), par, MemStack::new(&mut work.scratch));
         let out: Vec<f64> = (0..self.n).map(|i| x[(i, 0)]).collect();
@@ -282,24 +294,7 @@ impl SparseSystem {
         floor: f64,
     ) -> Result<Option<(Vec<f64>, usize)>, String> {
         self.fill(values)?;
-        self.prepare()?;
-        let (sym, work) = match (&self.cholesky, &mut self.work) {
-            (Some(s), Some(w)) => (s, w),
-            _ => unreachable!("prepared above"),
-        };
-        let _ = sym.factorize_numeric_intranode_lblt(
-            &mut work.l_values,
-            &mut work.subdiag,
-            &mut work.perm_fwd,
-            &mut work.perm_inv,
-            self.matrix.as_ref(),
-            Side::Lower,
-            Par::Seq,
-            MemStack::new(&mut work.scratch),
-            Default::default(),
-        );
-        self.lblt_held = true;
-        self.blocks = None;
+        self.factorize_lblt()?;
         Ok(self.resolve_modified(rhs, floor))
     }
 
