@@ -181,7 +181,8 @@ pub(super) struct Problem<'m> {
     system: Option<SparseSystem>,
     /// Number of element stiffness entries in the pattern (the `n_eq` diagonal ones follow).
     element_entries: usize,
-    /// Smallest shift tried by the viscously damped direction (set per iteration).
+    /// Smallest shift tried by the damped direction (set per iteration by the viscous
+    /// continuation; adapted by the Levenberg–Marquardt fallback of the modified direction).
     damping: f64,
     /// The shift of the last damped direction (where its search starts next time).
     last_shift: Option<f64>,
@@ -747,8 +748,8 @@ impl<'m> Problem<'m> {
         sys.resolve_modified(rhs, MODIFIED_FLOOR).map(|(x, _)| x)
     }
 
-    /// The damped direction of pseudo-transient continuation, `(K + μ D) Δu = R`,
-    /// `D = diag(|K_ii|)`, with the smallest
+    /// The damped direction `(K + μ D) Δu = R` (pseudo-transient continuation, and the fallback
+    /// of the modified Newton direction), `D = diag(|K_ii|)`, with the smallest
     /// shift of the ladder `μ_k = μ_min·10^k` (`μ_min` the adapted [`Problem::damping`],
     /// `μ_k ≤ 10⁴`) for which the shifted stiffness is positive definite (Cholesky succeeds): a
     /// descent direction of the potential energy. `None` if no shift works.
