@@ -54,19 +54,8 @@ pub struct SparseSystem {
     cholesky: Option<SymbolicCholesky<usize>>,
     work: Option<Workspace>,
     lu: Option<SymbolicLu<usize>>,
-    /// The workspace holds the `LBLᵀ` factors of `matrix` (`L`; `B` as factorised, or modified
-    /// with `blocks` keeping the original).
+    /// The workspace holds the unmodified `LBLᵀ` factors of `matrix`.
     lblt_held: bool,
-    /// `B` of the held `LBLᵀ` factors as factorised, saved when it is first modified.
-    blocks: Option<Blocks>,
-}
-
-/// The block-diagonal `B` of an `LBLᵀ` factorisation: where its diagonal lies in the factor's
-/// values, the diagonal, and the subdiagonal (nonzero at the first column of a 2×2 block).
-struct Blocks {
-    positions: Vec<usize>,
-    diag: Vec<f64>,
-    subdiag: Vec<f64>,
 }
 
 impl std::fmt::Debug for SparseSystem {
@@ -110,7 +99,6 @@ impl SparseSystem {
             work: None,
             lu: None,
             lblt_held: false,
-            blocks: None,
         })
     }
 
@@ -247,7 +235,6 @@ impl SparseSystem {
             Default::default(),
         );
         self.lblt_held = true;
-        self.blocks = None;
         Ok(())
     }
 
@@ -299,56 +286,58 @@ impl SparseSystem {
     }
 
     /// [`SparseSystem::solve_modified`] with the `LBLᵀ` factors of the matrix last filled that
-    /// the last solve left (no new factorisation: only `B` changes, so any floor can follow any
-    /// other); `None` when there are none (Cholesky succeeded since) or the answer is not finite.
+    /// the last solve left (no new factorisation; `B` is modified in place, so once per
+    /// factorisation); `None` when there are none (Cholesky succeeded since, or they were used
+    /// already) or the answer is not finite.
     pub fn resolve_modified(&mut self, rhs: &[f64], floor: f64) -> Option<(Vec<f64>, usize)> {
         if !self.lblt_held {
             return None;
         }
+        self.lblt_held = false;
         let (sym, work) = match (&self.cholesky, &mut self.work) {
             (Some(s), Some(w)) => (s, w),
             _ => return None,
         };
-        let blocks = self
-            .blocks
-            .get_or_insert_with(|| original_blocks(sym, &work.l_values, &work.subdiag));
-        let (pos, lv, sd) = (&blocks.positions, &mut work.l_values, &mut work.subdiag);
-        sd.copy_from_slice(&blocks.subdiag);
-        let mut big = 0.0f64;
+        let pos = diagonal_positions(sym);
+        let (lv, sd) = (&mut work.l_values, &mut work.subdiag);
+        if matches!(sym.raw(), SymbolicCholeskyRaw::Simplicial(_)) {
+            // An LDLᵀ without pivoting: 1×1 blocks only.
+            sd.fill(0.0);
+        }
+        // The eigenvalues of each block of B: (first column, λ1, λ2 or None for a 1×1 block).
+        let mut blocks = Vec::with_capacity(self.n);
         let mut j = 0;
         while j < self.n {
             if sd[j] == 0.0 {
-                big = big.max(blocks.diag[j].abs());
+                blocks.push((j, lv[pos[j]], None));
                 j += 1;
             } else {
-                let (a, b, c) = (blocks.diag[j], sd[j], blocks.diag[j + 1]);
-                big = big.max(0.5 * (a + c).abs() + (0.25 * (a - c) * (a - c) + b * b).sqrt());
+                let (a, b, c) = (lv[pos[j]], sd[j], lv[pos[j + 1]]);
+                let mean = 0.5 * (a + c);
+                let radius = (0.25 * (a - c) * (a - c) + b * b).sqrt();
+                blocks.push((j, mean + radius, Some(mean - radius)));
                 j += 2;
             }
         }
+        let big = blocks.iter().fold(0.0f64, |m, &(_, l1, l2)| {
+            m.max(l1.abs()).max(l2.map_or(0.0, f64::abs))
+        });
         let delta = floor * big.max(f64::MIN_POSITIVE);
         let mut negative = 0;
-        let mut j = 0;
-        while j < self.n {
-            if sd[j] == 0.0 {
-                let d = blocks.diag[j];
-                negative += usize::from(d < 0.0);
-                lv[pos[j]] = d.abs().max(delta);
-                j += 1;
-            } else {
-                // [[a, b], [b, c]] = Q diag(λ1, λ2) Qᵀ, rebuilt with max(|λ|, δ).
-                let (a, b, c) = (blocks.diag[j], sd[j], blocks.diag[j + 1]);
-                let mean = 0.5 * (a + c);
-                let radius = (0.25 * (a - c) * (a - c) + b * b).sqrt();
-                let (l1, l2) = (mean + radius, mean - radius);
-                negative += usize::from(l1 < 0.0) + usize::from(l2 < 0.0);
-                let theta = 0.5 * (2.0 * b).atan2(a - c);
-                let (cs, sn) = (theta.cos(), theta.sin());
-                let (m1, m2) = (l1.abs().max(delta), l2.abs().max(delta));
-                lv[pos[j]] = m1 * cs * cs + m2 * sn * sn;
-                lv[pos[j + 1]] = m1 * sn * sn + m2 * cs * cs;
-                sd[j] = (m1 - m2) * cs * sn;
-                j += 2;
+        for (j, l1, l2) in blocks {
+            negative += usize::from(l1 < 0.0) + usize::from(l2.is_some_and(|l| l < 0.0));
+            match l2 {
+                None => lv[pos[j]] = l1.abs().max(delta),
+                Some(l2) => {
+                    // [[a, b], [b, c]] = Q diag(λ1, λ2) Qᵀ, rebuilt with max(|λ|, δ).
+                    let (a, b, c) = (lv[pos[j]], sd[j], lv[pos[j + 1]]);
+                    let theta = 0.5 * (2.0 * b).atan2(a - c);
+                    let (cs, sn) = (theta.cos(), theta.sin());
+                    let (m1, m2) = (l1.abs().max(delta), l2.abs().max(delta));
+                    lv[pos[j]] = m1 * cs * cs + m2 * sn * sn;
+                    lv[pos[j + 1]] = m1 * sn * sn + m2 * cs * cs;
+                    sd[j] = (m1 - m2) * cs * sn;
+                }
             }
         }
         let perm = PermRef::new_checked(&work.perm_fwd, &work.perm_inv, self.n);
@@ -365,12 +354,11 @@ impl SparseSystem {
     }
 }
 
-/// `B` of freshly computed `LBLᵀ` factors (`l_values`, `subdiag`) of the structure `sym`.
-fn original_blocks(sym: &SymbolicCholesky<usize>, l_values: &[f64], subdiag: &[f64]) -> Blocks {
-    let n = subdiag.len();
-    let (positions, subdiag): (Vec<usize>, Vec<f64>) = match sym.raw() {
+/// Where the diagonal of `B` lies in the factor values of the structure `sym`, per column.
+fn diagonal_positions(sym: &SymbolicCholesky<usize>) -> Vec<usize> {
+    match sym.raw() {
         SymbolicCholeskyRaw::Supernodal(sn) => {
-            let mut d = Vec::with_capacity(n);
+            let mut d = Vec::with_capacity(sym.nrows());
             for s in 0..sn.n_supernodes() {
                 let (start, end) = (sn.supernode_begin()[s], sn.supernode_end()[s]);
                 let ncols = end - start;
@@ -378,25 +366,15 @@ fn original_blocks(sym: &SymbolicCholesky<usize>, l_values: &[f64], subdiag: &[f
                 let base = sn.col_ptr_for_val()[s];
                 d.extend((0..ncols).map(|j| base + j * nrows + j));
             }
-            (d, subdiag.to_vec())
+            d
         }
-        // An LDLᵀ without pivoting: 1×1 blocks only.
-        SymbolicCholeskyRaw::Simplicial(sp) => (
-            (0..n)
-                .map(|j| {
-                    (sp.col_ptr()[j]..sp.col_ptr()[j + 1])
-                        .find(|&p| sp.row_idx()[p] == j)
-                        .expect("the diagonal is in the pattern")
-                })
-                .collect(),
-            vec![0.0; n],
-        ),
-    };
-    let diag = positions.iter().map(|&p| l_values[p]).collect();
-    Blocks {
-        positions,
-        diag,
-        subdiag,
+        SymbolicCholeskyRaw::Simplicial(sp) => (0..sym.nrows())
+            .map(|j| {
+                (sp.col_ptr()[j]..sp.col_ptr()[j + 1])
+                    .find(|&p| sp.row_idx()[p] == j)
+                    .expect("the diagonal is in the pattern")
+            })
+            .collect(),
     }
 }
 
