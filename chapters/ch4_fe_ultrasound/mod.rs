@@ -129,8 +129,11 @@ pub fn compute(ctx: &Context, inputs: Inputs, model: MgModel) -> Result<Results,
     let thin_params = mi
         .geometry
         .with_mid_thickness(inputs.thin_variant.mid_thickness_mm);
-    let main = geometry::measure(&model.solid, probe.length_mm, probe.width_mm);
-    let thin = geometry::measure(&solid(ctx, &thin_params)?, probe.length_mm, probe.width_mm);
+    let thin_solid = solid(ctx, &thin_params)?;
+    let (main, thin) = rayon::join(
+        || geometry::measure(&model.solid, probe.length_mm, probe.width_mm),
+        || geometry::measure(&thin_solid, probe.length_mm, probe.width_mm),
+    );
     ctx.say("  mesh, fibre field and tracts, origin/insertion zones (beyond the text)");
     let zones_bc = mi.zones();
     let zones = cached_run(

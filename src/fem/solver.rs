@@ -27,7 +27,14 @@
 //! Measured on chapter 4's calibrated contraction (`examples/mg_fe_study.rs g=0.2 rtol=1e-3`,
 //! 2-core machine): 98.7 s with the damped Newton direction alone, 41-48 s with the modified one
 //! first (199 Newton iterations, no cut-back). Positive definite iterations are untouched
-//! (FEBio's path).
+//! (FEBio's path). Two economies leave the path as it is (the same directions and forces, to
+//! the bit): after an indefinite stiffness the next is factorised by `LBLᵀ` first, Cholesky only
+//! if `B` has no negative eigenvalue (`SparseSystem::solve_with`; in the calibrated run 63 of 79
+//! failed Cholesky attempts, ≈ 47 ms each, are skipped, for 16 `LBLᵀ` factorisations, ≈ 99 ms
+//! each, that find the stiffness positive definite again), and the search along an indefinite
+//! Newton direction, which is usually discarded for the modified one (74 of 79 there), assembles
+//! residuals only (123 fewer stiffness assemblies, ≈ 26 ms each, for 160 more residuals, ≈ 9 ms);
+//! a trial returned without its stiffness gets it before the next direction.
 //!
 //! Pseudo-transient continuation (opt-in, `Control::viscosity` = η > 0; beyond FEBio, labelled):
 //! every iteration takes the viscously regularised direction `(K + μ_k D) Δu = R`, `D = diag|K_ii|`,
@@ -515,10 +522,13 @@ impl<'m> Problem<'m> {
             .sum()
     }
 
+    /// `K x = R`; after an indefinite stiffness (an accepted `LBLᵀ`) the next is expected to be
+    /// indefinite too, and `LBLᵀ` is tried before Cholesky ([`SparseSystem::solve_with`]).
     fn linear_solve(&mut self, values: &[f64], rhs: &[f64]) -> Result<Vec<f64>, Failure> {
+        let indefinite_first = self.last_factorisation == Factorisation::Lblt;
         match self.system.as_mut() {
             Some(sys) => sys
-                .solve(values, rhs)
+                .solve_with(values, rhs, indefinite_first)
                 .map(|(x, f)| {
                     self.last_factorisation = f;
                     x
@@ -629,10 +639,12 @@ impl<'m> Problem<'m> {
                     .ok_or_else(|| Failure::Diverged("no positive definite shift".into()))?;
                 r_start = dot(&du, &r_ref);
             }
+            // Where the stiffness is indefinite the search along the Newton direction usually
+            // stalls and is discarded for the modified direction: its trials are residuals only.
             let mut search = if c.viscosity > 0.0 {
                 self.bracketing_line_search(u, &du, r_start, &f_ext, t, &c)
             } else {
-                self.line_search(u, &du, r_start, &f_ext, t, &c)
+                self.line_search(u, &du, r_start, &f_ext, t, &c, !indefinite)
             };
             // An indefinite stiffness can give a direction that is not one of descent or along
             // which the line search stalls: then take the modified Newton direction instead.
@@ -720,6 +732,9 @@ impl<'m> Problem<'m> {
                 }
                 polish += 1;
             }
+            // The trial the search returned may be a residual only: its stiffness, for the next
+            // direction (and the damped one, from `state`).
+            let a1 = self.with_stiffness(u, a1, t)?;
             if c.viscosity <= 0.0 {
                 du = self.linear_solve(&a1.values, &r1)?;
             }
@@ -807,10 +822,21 @@ impl<'m> Problem<'m> {
         Some(du)
     }
 
+    /// `a`, assembled at `u`, with its stiffness: `a` itself if it has one, else `u` assembled
+    /// again (a line-search trial assembled as a residual only).
+    fn with_stiffness(&self, u: &[f64], a: Assembled, t: f64) -> Result<Assembled, Failure> {
+        if a.values.is_empty() {
+            self.assemble(u, None, t)
+        } else {
+            Ok(a)
+        }
+    }
+
     /// Line search for a descent direction (`r(0) > 0`): the full step if `r(1) ≥ 0` (the energy
     /// still falls there) or `|r(1)| ≤ lstol r(0)`; otherwise the root of `r(s)` in the bracket
     /// `[0, 1]` by the Illinois (modified regula falsi) rule, at most 8 evaluations, stopping when
-    /// `|r(s)| ≤ lstol r(0)`. Inverted elements halve the trial step.
+    /// `|r(s)| ≤ lstol r(0)`. Inverted elements halve the trial step. The trials after the first
+    /// are residuals only ([`Problem::with_stiffness`] completes the one returned when needed).
     fn bracketing_line_search(
         &self,
         u: &mut [f64],
@@ -822,7 +848,6 @@ impl<'m> Problem<'m> {
     ) -> Result<(f64, Assembled, Vec<f64>, bool), Failure> {
         let base = u.to_vec();
         let tol = if c.lstol > 0.0 { c.lstol } else { 0.9 };
-        // Trials after the first are residuals only; the trial returned gets its stiffness.
         let eval =
             |u: &mut [f64], s: f64, full: bool| -> Result<(Assembled, Vec<f64>, f64), Failure> {
                 u.copy_from_slice(&base);
@@ -835,13 +860,6 @@ impl<'m> Problem<'m> {
                 let rs = dot(du, &r);
                 Ok((a, r, rs))
             };
-        let with_stiffness = |u: &[f64], a: Assembled| -> Result<Assembled, Failure> {
-            if a.values.is_empty() {
-                self.assemble(u, None, t)
-            } else {
-                Ok(a)
-            }
-        };
         let mut hi = 1.0;
         let mut last = None;
         for k in 0..10 {
@@ -859,7 +877,7 @@ impl<'m> Problem<'m> {
             return Err(Failure::Inverted(0.0));
         };
         if r_hi >= 0.0 || r_hi.abs() <= tol * r0 {
-            return Ok((hi, with_stiffness(u, a)?, r, true));
+            return Ok((hi, a, r, true));
         }
         let (mut lo, mut r_lo) = (0.0, r0);
         let mut s = hi;
@@ -870,7 +888,7 @@ impl<'m> Problem<'m> {
             a = a_s;
             r = r_s;
             if rs.abs() <= tol * r0 {
-                return Ok((s, with_stiffness(u, a)?, r, true));
+                return Ok((s, a, r, true));
             }
             if rs > 0.0 {
                 lo = s;
@@ -888,9 +906,14 @@ impl<'m> Problem<'m> {
                 side = -1;
             }
         }
-        Ok((s, with_stiffness(u, a)?, r, false))
+        Ok((s, a, r, false))
     }
 
+    /// FEBio's line search: the full step, then at most one secant step (`s ∈ [0.01, 1]`) if
+    /// `|r(1)| > lstol r(0)`; inverted elements halve the trial step (at most five times). The
+    /// trials assemble the stiffness only if `with_stiffness` (otherwise residuals only,
+    /// [`Problem::with_stiffness`] completes the one returned when needed).
+    #[allow(clippy::too_many_arguments)]
     fn line_search(
         &self,
         u: &mut [f64],
@@ -899,6 +922,7 @@ impl<'m> Problem<'m> {
         f_ext: &[f64],
         t: f64,
         c: &super::Control,
+        with_stiffness: bool,
     ) -> Result<(f64, Assembled, Vec<f64>, bool), Failure> {
         let base = u.to_vec();
         let mut s = 1.0;
@@ -907,7 +931,7 @@ impl<'m> Problem<'m> {
         for _ in 0..8 {
             u.copy_from_slice(&base);
             self.add_free(u, du, s);
-            match self.assemble(u, None, t) {
+            match self.assemble_with(u, None, t, with_stiffness) {
                 Err(Failure::Inverted(j)) => {
                     halvings += 1;
                     if halvings > 5 {

@@ -133,18 +133,45 @@ impl SparseSystem {
         self.solve_llt(rhs)
     }
 
-    /// Solves `K x = b` (Cholesky first, LU if `K` is not positive definite).
+    /// Solves `K x = b`: Cholesky first, then `LBLᵀ` if `K` is not positive definite, LU if the
+    /// `LBLᵀ` factors are not accurate.
     pub fn solve(
         &mut self,
         values: &[f64],
         rhs: &[f64],
     ) -> Result<(Vec<f64>, Factorisation), String> {
+        self.solve_with(values, rhs, false)
+    }
+
+    /// [`SparseSystem::solve`], with `LBLᵀ` tried before Cholesky when `indefinite_first` (a
+    /// matrix expected to be indefinite, such as the next stiffness of a Newton iteration whose
+    /// last one was: the Cholesky attempt would fail after part of its work). Its answer is
+    /// taken when `B` has a negative eigenvalue (then, by Sylvester's law of inertia, so has `K`
+    /// and Cholesky would fail); otherwise the solve goes on as [`SparseSystem::solve`], so that
+    /// either way the answer and the factorisation reported are those of `solve`.
+    pub fn solve_with(
+        &mut self,
+        values: &[f64],
+        rhs: &[f64],
+        indefinite_first: bool,
+    ) -> Result<(Vec<f64>, Factorisation), String> {
         self.fill(values)?;
+        let mut lblt_accurate = true;
+        if indefinite_first {
+            match self.solve_lblt(rhs)? {
+                Some((x, negative)) if negative > 0 => return Ok((x, Factorisation::Lblt)),
+                Some(_) => {}
+                None => lblt_accurate = false,
+            }
+        }
         if let Some(out) = self.solve_llt(rhs)? {
             return Ok((out, Factorisation::Llt));
         }
-        if let Some(x) = self.solve_lblt(rhs)? {
-            return Ok((x, Factorisation::Lblt));
+        // (Factorised again after `indefinite_first`: Cholesky overwrote the factors.)
+        if lblt_accurate {
+            if let Some((x, _)) = self.solve_lblt(rhs)? {
+                return Ok((x, Factorisation::Lblt));
+            }
         }
         let k = &self.matrix;
         if self.lu.is_none() {
@@ -238,8 +265,9 @@ impl SparseSystem {
         Ok(())
     }
 
-    /// Symmetric indefinite solve; `None` if the factors give a non-finite answer.
-    fn solve_lblt(&mut self, rhs: &[f64]) -> Result<Option<Vec<f64>>, String> {
+    /// Symmetric indefinite solve and the number of negative eigenvalues of `B`; `None` if the
+    /// factors give a non-finite or inaccurate answer.
+    fn solve_lblt(&mut self, rhs: &[f64]) -> Result<Option<(Vec<f64>, usize)>, String> {
         self.factorize_lblt()?;
         let (sym, work) = match (&self.cholesky, &mut self.work) {
             (Some(s), Some(w)) => (s, w),
@@ -261,10 +289,44 @@ impl SparseSystem {
             .sum::<f64>()
             .sqrt();
         let scale: f64 = rhs.iter().map(|b| b * b).sum::<f64>().sqrt();
-        Ok(
-            (out.iter().all(|v| v.is_finite()) && err <= 1e-8 * scale.max(f64::MIN_POSITIVE))
-                .then_some(out),
-        )
+        if !(out.iter().all(|v| v.is_finite()) && err <= 1e-8 * scale.max(f64::MIN_POSITIVE)) {
+            return Ok(None);
+        }
+        let negative = self
+            .b_blocks()
+            .iter()
+            .map(|&(_, l1, l2)| usize::from(l1 < 0.0) + usize::from(l2.is_some_and(|l| l < 0.0)))
+            .sum();
+        Ok(Some((out, negative)))
+    }
+
+    /// The blocks of `B` in the held `LBLᵀ` factors with their eigenvalues: (first column, λ1,
+    /// λ2 or `None` for a 1×1 block).
+    fn b_blocks(&mut self) -> Vec<(usize, f64, Option<f64>)> {
+        let (Some(sym), Some(work)) = (&self.cholesky, &mut self.work) else {
+            return Vec::new();
+        };
+        let pos = diagonal_positions(sym);
+        let (lv, sd) = (&work.l_values, &mut work.subdiag);
+        if matches!(sym.raw(), SymbolicCholeskyRaw::Simplicial(_)) {
+            // An LDLᵀ without pivoting: 1×1 blocks only.
+            sd.fill(0.0);
+        }
+        let mut blocks = Vec::with_capacity(self.n);
+        let mut j = 0;
+        while j < self.n {
+            if sd[j] == 0.0 {
+                blocks.push((j, lv[pos[j]], None));
+                j += 1;
+            } else {
+                let (a, b, c) = (lv[pos[j]], sd[j], lv[pos[j + 1]]);
+                let mean = 0.5 * (a + c);
+                let radius = (0.25 * (a - c) * (a - c) + b * b).sqrt();
+                blocks.push((j, mean + radius, Some(mean - radius)));
+                j += 2;
+            }
+        }
+        blocks
     }
 
     /// A descent direction for an indefinite `K`: `x = M⁻¹ b` with `M = P L |B| Lᵀ Pᵀ`, the
@@ -294,31 +356,13 @@ impl SparseSystem {
             return None;
         }
         self.lblt_held = false;
+        let blocks = self.b_blocks();
         let (sym, work) = match (&self.cholesky, &mut self.work) {
             (Some(s), Some(w)) => (s, w),
             _ => return None,
         };
         let pos = diagonal_positions(sym);
         let (lv, sd) = (&mut work.l_values, &mut work.subdiag);
-        if matches!(sym.raw(), SymbolicCholeskyRaw::Simplicial(_)) {
-            // An LDLᵀ without pivoting: 1×1 blocks only.
-            sd.fill(0.0);
-        }
-        // The eigenvalues of each block of B: (first column, λ1, λ2 or None for a 1×1 block).
-        let mut blocks = Vec::with_capacity(self.n);
-        let mut j = 0;
-        while j < self.n {
-            if sd[j] == 0.0 {
-                blocks.push((j, lv[pos[j]], None));
-                j += 1;
-            } else {
-                let (a, b, c) = (lv[pos[j]], sd[j], lv[pos[j + 1]]);
-                let mean = 0.5 * (a + c);
-                let radius = (0.25 * (a - c) * (a - c) + b * b).sqrt();
-                blocks.push((j, mean + radius, Some(mean - radius)));
-                j += 2;
-            }
-        }
         let big = blocks.iter().fold(0.0f64, |m, &(_, l1, l2)| {
             m.max(l1.abs()).max(l2.map_or(0.0, f64::abs))
         });
@@ -402,6 +446,29 @@ mod tests {
             }
         }
         (SparseSystem::new(n, &entries).unwrap(), values, dense)
+    }
+
+    #[test]
+    fn trying_lblt_first_gives_the_answer_and_factorisation_of_the_plain_solve() {
+        for diag in [
+            vec![4.0, 3.0, 5.0, 2.5, 6.0, 3.5],
+            vec![2.0, -3.0, 1.5, -0.5, 4.0, -2.0, 0.1],
+        ] {
+            let (mut sys, values, _) = system(&diag);
+            let b: Vec<f64> = (0..diag.len()).map(|i| 1.0 + i as f64).collect();
+            let (plain, kind) = sys.solve(&values, &b).unwrap();
+            let (first, kind_first) = sys.solve_with(&values, &b, true).unwrap();
+            assert_eq!(kind, kind_first);
+            let expected = if diag.iter().all(|d| *d > 0.0) {
+                Factorisation::Llt
+            } else {
+                Factorisation::Lblt
+            };
+            assert_eq!(kind, expected);
+            for (a, c) in plain.iter().zip(&first) {
+                assert_eq!(a.to_bits(), c.to_bits());
+            }
+        }
     }
 
     #[test]

@@ -333,12 +333,21 @@ impl MgSolid {
         }
     }
 
-    /// All the dimensions of Table 4.2 A, measured from the solid.
+    /// All the dimensions of Table 4.2 A, measured from the solid (the parts side by side).
     pub fn dimensions(&self) -> Dimensions {
+        let (muscle, (superficial, deep)) = rayon::join(
+            || self.part_dimensions(Region::Muscle),
+            || {
+                rayon::join(
+                    || self.part_dimensions(Region::SuperficialApo),
+                    || self.part_dimensions(Region::DeepApo),
+                )
+            },
+        );
         Dimensions {
-            muscle: self.part_dimensions(Region::Muscle),
-            superficial: self.part_dimensions(Region::SuperficialApo),
-            deep: self.part_dimensions(Region::DeepApo),
+            muscle,
+            superficial,
+            deep,
         }
     }
 }
