@@ -8,7 +8,11 @@
 //! factorisation (AMD ordering, supernodal) and the numeric workspace (factor values, scratch
 //! memory) are allocated once and reused; when `K_ff` is not positive definite (near an
 //! instability) the same symbolic structure serves a symmetric indefinite `LBLᵀ` factorisation
-//! (Bunch–Kaufman pivoting within supernodes), and sparse LU is the last resort. Cholesky and
+//! (Bunch–Kaufman pivoting within supernodes), and sparse LU is the last resort; a matrix
+//! expected to be indefinite is given to `LBLᵀ` first, whose inertia says whether Cholesky
+//! could succeed (`SparseSystem::solve_with`). An AMD ordering measured against a level-set
+//! nested dissection on chapter 4's stiffness (12,510 dofs): 5.0 M factor entries and 85 ms per
+//! Cholesky against 6.3-7.2 M and 106-126 ms, so AMD stays. Cholesky and
 //! `LBLᵀ` run sequentially so that results are the same bytes for any thread count (on two cores
 //! one thread was as fast as two); the LU fallback uses faer's global parallelism.
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
