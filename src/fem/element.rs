@@ -135,6 +135,15 @@ struct Point {
     dv0: f64,
 }
 
+/// `∂x/∂ξ = Σ_a x_a ⊗ ∂N_a/∂ξ` of the nodal positions `x` at a point with gradients `grads`.
+fn jacobian(x: &[Vector3<f64>], grads: &[Vector3<f64>]) -> Matrix3<f64> {
+    let mut j = Matrix3::zeros();
+    for (xa, g) in x.iter().zip(grads) {
+        j += xa * g.transpose();
+    }
+    j
+}
+
 fn kinematics(
     kind: ElementKind,
     xref: &[Vector3<f64>],
@@ -142,12 +151,8 @@ fn kinematics(
 ) -> Result<Vec<Point>, Inverted> {
     let mut out = Vec::new();
     for (grads, w) in rule(kind) {
-        let mut j0 = Matrix3::zeros();
-        let mut jc = Matrix3::zeros();
-        for a in 0..grads.len() {
-            j0 += xref[a] * grads[a].transpose();
-            jc += xcur[a] * grads[a].transpose();
-        }
+        let j0 = jacobian(xref, grads);
+        let jc = jacobian(xcur, grads);
         let det0 = j0.determinant();
         let j0_inv = j0.try_inverse().ok_or(Inverted { j: 0.0 })?;
         let f = jc * j0_inv;
@@ -173,11 +178,7 @@ fn kinematics(
 /// line-search trial. The reference element is checked by `evaluate`.
 pub fn is_inverted(kind: ElementKind, xcur: &[Vector3<f64>]) -> bool {
     rule(kind).iter().any(|(grads, _)| {
-        let mut jc = Matrix3::zeros();
-        for (x, g) in xcur.iter().zip(grads) {
-            jc += x * g.transpose();
-        }
-        let det = jc.determinant();
+        let det = jacobian(xcur, grads).determinant();
         det.is_nan() || det <= 0.0
     })
 }

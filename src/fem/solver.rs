@@ -359,17 +359,19 @@ impl<'m> Problem<'m> {
         v
     }
 
+    /// The current positions of the nodes of `e` at the displacements `u`.
+    fn current_positions(&self, e: &Elem, u: &[f64]) -> Vec<Vector3<f64>> {
+        e.nodes
+            .iter()
+            .map(|&n| self.model.nodes[n] + Vector3::new(u[3 * n], u[3 * n + 1], u[3 * n + 2]))
+            .collect()
+    }
+
     /// Whether some element is inverted at `u` ([`is_inverted`]).
     fn any_inverted(&self, u: &[f64]) -> bool {
-        let model = self.model;
-        self.elems.par_iter().any(|e| {
-            let xcur: Vec<Vector3<f64>> = e
-                .nodes
-                .iter()
-                .map(|&n| model.nodes[n] + Vector3::new(u[3 * n], u[3 * n + 1], u[3 * n + 2]))
-                .collect();
-            is_inverted(e.kind, &xcur)
-        })
+        self.elems
+            .par_iter()
+            .any(|e| is_inverted(e.kind, &self.current_positions(e, u)))
     }
 
     /// Internal forces, stiffness values (pattern order), predictor `K_fp Δu_p` and element stress.
@@ -405,13 +407,7 @@ impl<'m> Problem<'m> {
                 .par_iter()
                 .map(|e| {
                     let xref: Vec<Vector3<f64>> = e.nodes.iter().map(|&n| model.nodes[n]).collect();
-                    let xcur: Vec<Vector3<f64>> = e
-                        .nodes
-                        .iter()
-                        .map(|&n| {
-                            model.nodes[n] + Vector3::new(u[3 * n], u[3 * n + 1], u[3 * n + 2])
-                        })
-                        .collect();
+                    let xcur = self.current_positions(e, u);
                     evaluate(
                         e.kind,
                         &self.materials[e.material],
