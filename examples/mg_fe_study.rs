@@ -9,8 +9,9 @@
 //! failure the residual history and the ten smallest `J` of the last converged state.
 //!
 //! Usage: `cargo run --release --example mg_fe_study -- key=value ...`, keys:
-//! - `fibres=described|zones` the as-described Laplace field or the origin/insertion zones;
-//! - `kind=hex8|tet4` HEX8 three-field or TET4 (six Kuhn tetrahedra per cell, [`to_tet4`]);
+//! - `fibres=described|zones` the as-described fibre field (`[fibres] formulation`) or the
+//!   origin/insertion zones;
+//! - `kind=hex8|tet4` HEX8 three-field or TET4 (six Kuhn tetrahedra per cell; default `[fe] element`);
 //! - `cell=6 tcells=6` in-plane cell size (mm) and muscle layers through the thickness;
 //! - `path=together|disp_first|act_first` the load path ([`load_path`]);
 //! - `mtj=apo` the distal displacement on the aponeurosis end only ([`distal_on_aponeurosis`]);
@@ -25,9 +26,9 @@
 //!
 //! Measured on 2 shared cores (chapter mesh: 4,322 nodes, 3,300 HEX8), see the branch report.
 use fascicle::fem::locate::PointLocator;
-use fascicle::fem::{solve, ElementBlock, ElementKind, LoadCurve, Model, StepResult};
-use fascicle::mesh::grid::KUHN_TETS;
+use fascicle::fem::{solve, LoadCurve, Model, StepResult};
 use fascicle::mg_model::contraction::{build, FeSpec};
+use fascicle::mg_model::inputs::FeElement;
 use fascicle::mg_model::relaxed::{self as model, Boundary, RunSpec};
 use fascicle::mg_model::ModelInputs as Inputs;
 use nalgebra::Vector3;
@@ -76,25 +77,6 @@ fn load_path(model: &mut Model, path: &str) {
 
 /// Builder change 2 (element kind): every HEX8 cell split into its six Kuhn tetrahedra
 /// (`mesh::grid::KUHN_TETS`, conforming on the structured grid), each inheriting the cell's fibre.
-fn to_tet4(model: &mut Model) {
-    for b in &mut model.blocks {
-        let mut conn = Vec::new();
-        let mut fib = Vec::new();
-        for (c, f) in b.connectivity.iter().zip(&b.fibres) {
-            for t in KUHN_TETS {
-                conn.push(t.iter().map(|&k| c[k]).collect());
-                fib.push(*f);
-            }
-        }
-        *b = ElementBlock {
-            kind: ElementKind::Tet4,
-            connectivity: conn,
-            fibres: fib,
-            ..b.clone()
-        };
-    }
-}
-
 /// Builder change 3 (the MTJ boundary condition): the distal displacement `(0, −a, p)·lc(t)` is
 /// prescribed only on the `DistalEnd` nodes that belong to an aponeurosis element (the deep
 /// aponeurosis' end, where the tendon pulls: the MTJ); the muscle belly's distal end face is
@@ -169,6 +151,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     fe.min_time_step = arg(&args, "dtmin", 1e-3);
     fe.max_retries = arg(&args, "retries", 5);
     fe.max_iterations = arg(&args, "iter", 25);
+    match args.get("kind").map(String::as_str) {
+        Some("tet4") => fe.element = FeElement::Tet4,
+        Some("hex8") => fe.element = FeElement::Hex8,
+        _ => {}
+    }
     let dtmax = arg(&args, "dtmax", 0.05);
     let spec = FeSpec {
         run: run_spec(&inputs, boundary, cell, tcells),
@@ -184,9 +171,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         &mut model,
         args.get("path").map(String::as_str).unwrap_or("together"),
     );
-    if args.get("kind").map(String::as_str) == Some("tet4") {
-        to_tet4(&mut model);
-    }
     if let Some(s) = args.get("step0").and_then(|v| v.parse().ok()) {
         model.control.step_size = s;
         model.control.time_steps = (1.0f64 / s).round() as usize;

@@ -223,14 +223,36 @@ fn trans_iso_mooney_rivlin_with_local_fibres_is_the_vector_fibre_model() {
     .unwrap();
     assert!(s[(0, 0)] > matrix_only.element_stress[0][(0, 0)] + 1.0);
     // FEBio's older form: `<fiber type="user"/>` with the directions in
-    // `<ElementData type="fiber">`.
+    // `<ElementData type="fiber">` on the part (FEBio 4 finds the domain of the set's name).
     let user = cube(&trans_iso("<fiber type=\"user\"/>"), Sets::Surfaces, 1.12);
-    let with_data = user.replace(
+    let fibre_data = |set: &str| {
+        user.replace(
+            "\t<Boundary>",
+            &format!("\t<MeshData>\n\t\t<ElementData type=\"fiber\" elem_set=\"{set}\">\n\t\t\t<e lid=\"1\">2,0,0</e>\n\t\t</ElementData>\n\t</MeshData>\n\t<Boundary>"),
+        )
+    };
+    assert_eq!(
+        last_step(&fibre_data("part")).unwrap().displacements,
+        vector.displacements
+    );
+    // An element set that is not a part is refused, as FEBio 4 refuses it.
+    assert!(
+        matches!(&last_step(&fibre_data("all")), Err(FemError::Input { tag, message, .. }) if tag == "ElementData" && message.contains("part")),
+        "{:?}",
+        last_step(&fibre_data("all"))
+    );
+    // It replaces the material's own fibre generator, as FEBio's ParseMaterialFibers does.
+    let over_vector = cube(
+        &trans_iso("<fiber type=\"vector\"><vector>0,1,0</vector></fiber>"),
+        Sets::Surfaces,
+        1.12,
+    )
+    .replace(
         "\t<Boundary>",
-        "\t<MeshData>\n\t\t<ElementData type=\"fiber\" elem_set=\"all\">\n\t\t\t<e lid=\"1\">2,0,0</e>\n\t\t</ElementData>\n\t</MeshData>\n\t<Boundary>",
+        "\t<MeshData>\n\t\t<ElementData type=\"fiber\" elem_set=\"part\">\n\t\t\t<e lid=\"1\">1,0,0</e>\n\t\t</ElementData>\n\t</MeshData>\n\t<Boundary>",
     );
     assert_eq!(
-        last_step(&with_data).unwrap().displacements,
+        last_step(&over_vector).unwrap().displacements,
         vector.displacements
     );
     let missing = last_step(&user);
@@ -348,5 +370,140 @@ fn written_active_contractions_read_back_to_the_same_answer() {
             assert!((a - b).norm() < 1e-12, "{active}");
         }
         assert!((direct.element_stress[0] - back.element_stress[0]).norm() < 1e-12);
+    }
+}
+
+/// `text` with a logfile of `entries`.
+fn with_log(text: &str, entries: &str) -> String {
+    text.replace(
+        "</febio_spec>",
+        &format!("\t<Output>\n\t\t<logfile>\n{entries}\t\t</logfile>\n\t</Output>\n</febio_spec>"),
+    )
+}
+
+/// `text` with `data` as its MeshData (after MeshDomains, as FEBio 4 requires).
+fn with_mesh_data(text: &str, data: &str) -> String {
+    text.replace(
+        "\t<Boundary>",
+        &format!("\t<MeshData>\n{data}\t</MeshData>\n\t<Boundary>"),
+    )
+}
+
+#[test]
+fn part_names_work_wherever_febio_takes_an_element_set() {
+    // The case: a logfile element_data names a part (FEBio 4 makes every named part an
+    // element set of its name).
+    let text = cube(SVK, Sets::Surfaces, 1.1).replace("name=\"part\"", "name=\"Muscle\"");
+    let logged = with_log(
+        &text,
+        "\t\t\t<element_data data=\"sx;J\" delim=\",\" elem_set=\"Muscle\" file=\"s.txt\"/>\n\t\t\t<node_data data=\"ux\" delim=\",\" node_set=\"cube\" file=\"u.txt\"/>\n",
+    );
+    let feb = parse_feb(&logged, "cube.feb").unwrap();
+    assert_eq!(feb.logs[0].items, vec![0]);
+    assert_eq!(feb.logs[0].set.as_deref(), Some("Muscle"));
+    // A named node list is a node set of its name.
+    assert_eq!(feb.logs[1].items, (0..8).collect::<Vec<_>>());
+    // Written back, the part name stays and the file is FEBio input.
+    let written = fascicle::fem::write_feb(&feb.model, &feb.logs);
+    assert!(written.contains("elem_set=\"Muscle\""));
+    let v = fascicle::fem::feb::schema::check(&written, "written.feb");
+    assert!(v.is_empty(), "{v:?}");
+    assert_eq!(parse_feb(&written, "written.feb").unwrap().logs, feb.logs);
+    // `@elem_set:` takes a part as it takes an element set.
+    let by_part = text.replace("node_set=\"@surface:x0\"", "node_set=\"@elem_set:Muscle\"");
+    let by_set = text.replace("node_set=\"@surface:x0\"", "node_set=\"@elem_set:all\"");
+    let nodes = |t: &str| {
+        parse_feb(t, "cube.feb").unwrap().model.fixed[0]
+            .nodes
+            .clone()
+    };
+    assert_eq!(nodes(&by_part), (0..8).collect::<Vec<_>>());
+    assert_eq!(nodes(&by_part), nodes(&by_set));
+    // An undefined name is still an error naming it.
+    let bad = with_log(
+        &text,
+        "\t\t\t<element_data data=\"J\" elem_set=\"muscle\" file=\"s.txt\"/>\n",
+    );
+    match parse_feb(&bad, "cube.feb") {
+        Err(FemError::Input { tag, message, .. }) => {
+            assert_eq!(tag, "element_data");
+            assert!(message.contains("'muscle'"), "{message}");
+        }
+        other => panic!("expected an input error, got {other:?}"),
+    }
+    // FEBio refuses a second element set of a part's name, and so does the reader.
+    let twice = text.replace("<ElementSet name=\"all\">", "<ElementSet name=\"Muscle\">");
+    assert!(matches!(
+        parse_feb(&twice, "cube.feb"),
+        Err(FemError::Input { tag, .. }) if tag == "ElementSet"
+    ));
+}
+
+#[test]
+fn febio_4_vec3_maps_give_the_fibres_of_map_fibres() {
+    let vector = last_step(&cube(
+        &trans_iso("<fiber type=\"vector\"><vector>1,0,0</vector></fiber>"),
+        Sets::Surfaces,
+        1.12,
+    ))
+    .unwrap();
+    let mapped = cube(
+        &trans_iso("<fiber type=\"map\">dirs</fiber>"),
+        Sets::Surfaces,
+        1.12,
+    );
+    // FEBio 4's form, over an element set or over the part itself.
+    for set in ["all", "part"] {
+        let text = with_mesh_data(
+            &mapped,
+            &format!("\t\t<ElementData name=\"dirs\" elem_set=\"{set}\" data_type=\"vec3\">\n\t\t\t<e lid=\"1\">1,0,0</e>\n\t\t</ElementData>\n"),
+        );
+        assert_eq!(
+            last_step(&text).unwrap().displacements,
+            vector.displacements,
+            "{set}"
+        );
+    }
+    // The forms FEBio 4 refuses are refused with what to write: `type="vec3"`, a map that
+    // leaves elements out, MeshData before MeshDomains; and a missing data_type is a scalar map.
+    let refused = |data: &str, text: &str, words: &str| {
+        let with = with_mesh_data(text, data);
+        match parse_feb(&with, "cube.feb") {
+            Err(FemError::Input { message, .. }) => {
+                assert!(message.contains(words), "{message}")
+            }
+            other => panic!("expected an input error for {data}, got {other:?}"),
+        }
+    };
+    refused(
+        "\t\t<ElementData type=\"vec3\" name=\"dirs\" elem_set=\"all\">\n\t\t\t<e lid=\"1\">1,0,0</e>\n\t\t</ElementData>\n",
+        &mapped,
+        "data_type=\"vec3\"",
+    );
+    refused(
+        "\t\t<ElementData name=\"dirs\" elem_set=\"all\">\n\t\t\t<e lid=\"1\">1,0,0</e>\n\t\t</ElementData>\n",
+        &mapped,
+        "scalar",
+    );
+    refused(
+        "\t\t<ElementData name=\"dirs\" elem_set=\"all\" data_type=\"vec3\">\n\t\t</ElementData>\n",
+        &mapped,
+        "gives 0 values for the 1 elements",
+    );
+    let early = mapped.replace(
+        "\t<MeshDomains>",
+        "\t<MeshData>\n\t</MeshData>\n\t<MeshDomains>",
+    );
+    let early = early.replacen(
+        "\t<MeshData>\n\t</MeshData>",
+        "\t<MeshData>\n\t\t<ElementData name=\"dirs\" elem_set=\"all\" data_type=\"vec3\">\n\t\t\t<e lid=\"1\">1,0,0</e>\n\t\t</ElementData>\n\t</MeshData>",
+        1,
+    );
+    match parse_feb(&early, "cube.feb") {
+        Err(FemError::Input { tag, message, .. }) => {
+            assert_eq!(tag, "MeshData");
+            assert!(message.contains("after MeshDomains"), "{message}");
+        }
+        other => panic!("expected an input error, got {other:?}"),
     }
 }

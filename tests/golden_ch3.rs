@@ -39,26 +39,28 @@ fn chapter3_goldens_and_published_bounds() {
         (30.455..=30.525).contains(&pcsa),
         "Eq. 2 cadaver PCSA {pcsa} within 30.46-30.52"
     );
-    // "Our 3D MG model recapitulated the ex vivo fiber length and PCSA well" (§3.1): checked on the
-    // calibrated variant, whose guides §3.5 says were placed to match the fibre length; the
-    // as-described model does not meet it (see the report).
-    let fl = v("ch3.calibrated.fiber_length_mean_mm");
+    // "Our 3D MG model recapitulated the ex vivo fiber length and PCSA well" (§3.1), on the
+    // as-described model.
+    let fl = v("ch3.model.fiber_length_mean_mm");
     assert!(
         (51.86 - 5.38..=51.86 + 5.38).contains(&fl),
-        "calibrated FL {fl} within the cadaver mean ± SD"
+        "model FL {fl} within the cadaver mean ± SD"
     );
-    let model_pcsa = v("ch3.calibrated.pcsa_cm2");
+    let model_pcsa = v("ch3.model.pcsa_cm2");
     assert!(
         (model_pcsa - 30.52).abs() <= 0.10 * 30.52,
-        "calibrated PCSA {model_pcsa} within 10 % of 30.52"
+        "model PCSA {model_pcsa} within 10 % of 30.52"
     );
+    // "...but not the pennation angle or volume as closely": the fibres are less pennate than
+    // the cadaver's 18.33 ± 2.36°.
+    assert!(v("ch3.model.pennation_fibres_deg") < 18.33 - 2.36);
     assert_eq!(
         v("ch3.model.parts"),
         3.0,
         "two cuts divide the model into three parts (§3.3.2)"
     );
     // §3.5: "fibers that span less than 1/5th of the muscle".
-    assert!(v("ch3.calibrated.fiber_length_mean_mm") / v("ch3.input.muscle_length_mm") < 0.2);
+    assert!(v("ch3.model.fiber_length_mean_mm") / v("ch3.input.muscle_length_mm") < 0.2);
 
     // Regression goldens.
     let path = golden::golden_path("ch3");

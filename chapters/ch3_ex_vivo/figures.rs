@@ -287,21 +287,21 @@ fn comparison(r: &Results) -> Result<Figure, ChapterError> {
             c.fiber_length_mean_mm,
             51.67,
             v("ch3.model.fiber_length_mean_mm"),
-            v("ch3.calibrated.fiber_length_mean_mm"),
+            v("ch3.published_angle.fiber_length_mean_mm"),
         ),
         (
             "pennation (°)",
             c.pennation_mean_deg,
             11.96,
             v("ch3.model.pennation_deg"),
-            v("ch3.calibrated.guide_angle_deg"),
+            v("ch3.published_angle.guide_angle_deg"),
         ),
         (
             "PCSA (cm²)",
             r.cadaver_pcsa_cm2,
             28.99,
             v("ch3.model.pcsa_cm2"),
-            v("ch3.calibrated.pcsa_cm2"),
+            v("ch3.published_angle.pcsa_cm2"),
         ),
     ];
     let mut chart = Chart::new(
@@ -313,7 +313,7 @@ fn comparison(r: &Results) -> Result<Figure, ChapterError> {
     );
     chart.x_categories = rows.iter().map(|r| r.0.to_string()).collect();
     let mut csv =
-        String::from("quantity,cadaver,published_model,reproduced_model,calibrated_model\n");
+        String::from("quantity,cadaver,published_model,reproduced_model,guides_at_printed_angle\n");
     for (k, (name, cad, publ, repro, calib)) in rows.iter().enumerate() {
         let _ = writeln!(csv, "{name},{cad:.4},{publ:.4},{repro:.4},{calib:.4}");
         for (j, (val, color)) in [(publ, GREY), (repro, ORANGE), (calib, GREEN)]
@@ -337,10 +337,13 @@ fn comparison(r: &Results) -> Result<Figure, ChapterError> {
     chart.legend = vec![
         ("published model".into(), GREY),
         ("reproduced model".into(), ORANGE),
-        ("calibrated model (beyond the text)".into(), GREEN),
+        (
+            "guides at the printed 11.96° (second reading)".into(),
+            GREEN,
+        ),
         ("cadaver = 100 %".into(), RED),
     ];
-    Ok(figure(&chart, "ch3_fig3_3_comparison", "Volume, fibre length, pennation (the guides' angle) and PCSA of the published, reproduced and calibrated models as percentages of the cadaver's (Table 1, §3.4.2; the cadaver volume and PCSA from Equations 3 and 2).", csv, false, COMMAND, &[INPUTS])?)
+    Ok(figure(&chart, "ch3_fig3_3_comparison", "Volume, fibre length, pennation (the guides' angle) and PCSA of the published model, the reproduced one and the reproduced one with the guides at the printed 11.96°, as percentages of the cadaver's (Table 1, §3.4.2; the cadaver volume and PCSA from Equations 3 and 2).", csv, false, COMMAND, &[INPUTS])?)
 }
 
 fn tradeoff(r: &Results, pennation: bool) -> Result<Figure, ChapterError> {
@@ -379,7 +382,7 @@ fn tradeoff(r: &Results, pennation: bool) -> Result<Figure, ChapterError> {
         .guide_angles_deg
         .iter()
         .copied()
-        .fold(r.calibrated_angle_deg, f64::max)
+        .fold(r.published_angle.guide_angle_deg, f64::max)
         + 2.0;
     let mut chart = Chart::new(
         title,
@@ -415,7 +418,10 @@ fn tradeoff(r: &Results, pennation: bool) -> Result<Figure, ChapterError> {
         size: 6,
     });
     chart.marks.push(Mark::Points {
-        points: vec![(r.calibrated_angle_deg, pick(&r.calibrated_arch))],
+        points: vec![(
+            r.published_angle.guide_angle_deg,
+            pick(&r.published_angle_arch),
+        )],
         color: GREEN,
         size: 6,
     });
@@ -424,7 +430,7 @@ fn tradeoff(r: &Results, pennation: bool) -> Result<Figure, ChapterError> {
         ("sweep (coarser mesh)".into(), BLUE),
         ("published model".into(), GREY),
         ("reproduced, as described".into(), ORANGE),
-        ("calibrated (beyond the text)".into(), GREEN),
+        ("guides at the printed angle".into(), GREEN),
     ];
     let mut csv = String::from("series,guide_angle_deg,value\n");
     for (g, v) in &pts {
@@ -439,9 +445,9 @@ fn tradeoff(r: &Results, pennation: bool) -> Result<Figure, ChapterError> {
     );
     let _ = writeln!(
         csv,
-        "calibrated,{:.6},{:.6}",
-        r.calibrated_angle_deg,
-        pick(&r.calibrated_arch)
+        "guides_at_printed_angle,{:.6},{:.6}",
+        r.published_angle.guide_angle_deg,
+        pick(&r.published_angle_arch)
     );
     Ok(figure(&chart, id, "Beyond the text: at uniform thickness, steeper guides raise the pennation and shorten the fibres (§3.5). The grey band is the cadaver's mean ± SD.", csv, false, COMMAND, &[INPUTS])?)
 }

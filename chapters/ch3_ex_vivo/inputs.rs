@@ -1,8 +1,9 @@
 //! Chapter 3's inputs (`inputs.toml`), typed per concern and validated on load: the cadaver
 //! measurements of Table 1 and §3.3.1, the model construction of §3.3.2 (with the reconstructed
 //! outline), the mesh, the tractography of §3.3.3, the sampling regions of Figure 3.2B, and the
-//! two experiments beyond the text (guide-angle sweep and calibration).
+//! experiments beyond the text (guide-angle sweep, the guides at the printed angle).
 
+use crate::flow::Formulation;
 use crate::inputs::{count_in, in_range, positive, Check, Validate};
 use serde::{Deserialize, Serialize};
 
@@ -12,10 +13,11 @@ pub struct Inputs {
     pub cadaver: Cadaver,
     pub model: Model,
     pub mesh: Mesh,
+    pub fibres: Fibres,
     pub tracts: Tracts,
     pub regions: Regions,
     pub sweep: Sweep,
-    pub calibration: Calibration,
+    pub published_angle: PublishedAngle,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -53,6 +55,17 @@ pub struct Mesh {
 /// The `[tracts]` table (shared with every chapter that traces fascicles).
 pub use crate::tract::TractInputs as Tracts;
 
+/// The fibre field of §3.3.3 (`crate::flow::formulation`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Fibres {
+    pub formulation: Formulation,
+    /// Relative residual of the potential's conjugate gradients.
+    pub tolerance: f64,
+    /// The stokes formulation's Brinkman friction (dimensionless).
+    pub stokes_friction: f64,
+}
+
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Regions {
@@ -67,11 +80,11 @@ pub struct Sweep {
     pub mesh_scale: f64,
 }
 
+/// The second reading of the cut rule: the guides at the printed model pennation.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct Calibration {
-    pub min_angle_deg: f64,
-    pub max_angle_deg: f64,
+pub struct PublishedAngle {
+    pub guide_angle_deg: f64,
 }
 
 impl Validate for Cadaver {
@@ -181,6 +194,13 @@ impl Validate for Mesh {
     }
 }
 
+impl Validate for Fibres {
+    fn validate(&self, p: &str) -> Result<(), Check> {
+        in_range(p, "tolerance", self.tolerance, 1e-14, 1e-3)?;
+        in_range(p, "stokes_friction", self.stokes_friction, 1e-12, 1e-2)
+    }
+}
+
 impl Validate for Regions {
     fn validate(&self, p: &str) -> Result<(), Check> {
         in_range(p, "length_fraction", self.length_fraction, 0.01, 1.0)?;
@@ -200,18 +220,9 @@ impl Validate for Sweep {
     }
 }
 
-impl Validate for Calibration {
+impl Validate for PublishedAngle {
     fn validate(&self, p: &str) -> Result<(), Check> {
-        in_range(p, "min_angle_deg", self.min_angle_deg, 1.0, 80.0)?;
-        in_range(p, "max_angle_deg", self.max_angle_deg, 1.0, 80.0)?;
-        if self.min_angle_deg >= self.max_angle_deg {
-            return Err(Check::fail(
-                p,
-                "min_angle_deg",
-                "a value below max_angle_deg",
-            ));
-        }
-        Ok(())
+        in_range(p, "guide_angle_deg", self.guide_angle_deg, 1.0, 80.0)
     }
 }
 
@@ -220,9 +231,10 @@ impl Validate for Inputs {
         self.cadaver.validate("cadaver")?;
         self.model.validate("model")?;
         self.mesh.validate("mesh")?;
+        self.fibres.validate("fibres")?;
         self.tracts.validate("tracts")?;
         self.regions.validate("regions")?;
         self.sweep.validate("sweep")?;
-        self.calibration.validate("calibration")
+        self.published_angle.validate("published_angle")
     }
 }

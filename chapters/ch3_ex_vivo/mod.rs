@@ -4,12 +4,15 @@
 //! 1. the cadaver's volume and PCSA from Table 1 (Equations 3 and 2);
 //! 2. the CAD-style solid: the reconstructed outline extruded to 11.43 mm, tendons on opposite
 //!    faces, two parallel planar cuts as flow guides (§3.3.2);
-//! 3. the fibre field by a Laplace solve and streamlines from the mid-frontal plane (§3.3.3);
+//! 3. the fibre field (the formulation of `[fibres]`: by default a uniform flux in through the
+//!    proximal tendon and out through the distal one) and streamlines from the mid-frontal plane
+//!    (§3.3.3);
 //! 4. the model's architecture: fibre lengths in the three sampling regions, pennation (the guides'
 //!    angle to the coronal face, and from the fibres), volume (Equation 4), PCSA (Equation 2),
 //!    Lf/Lm, range, mode and distribution (§3.4);
-//! 5. beyond the text: mesh convergence, the guide-angle trade-off §3.5 discusses, and a
-//!    calibrated variant (guide angle chosen to best match the cadaver), labelled as such.
+//! 5. beyond the text: every fibre-field formulation side by side, the guides placed at the
+//!    printed model pennation (11.96°, the second reading of the cut rule), mesh convergence, and
+//!    the guide-angle trade-off §3.5 discusses.
 
 mod figures;
 pub mod inputs;
@@ -17,6 +20,7 @@ pub mod model;
 pub mod solid;
 
 use crate::chapter::{ChapterEntry, ChapterError, ChapterFiles, ChapterReport, Context};
+use crate::flow::Formulation;
 use crate::report::{Cell, Registry, Table, Tolerance};
 use inputs::Inputs;
 use model::{Architecture, RunResult, RunSpec, TractSpec};
@@ -34,12 +38,18 @@ const COMMAND: &str = "cargo run --release -- build --chapter ch3";
 const INPUTS: &str = "chapters/ch3_ex_vivo/inputs.toml";
 /// Histogram bin of the fibre-length distribution (Figure 3.2C) and its mode.
 const MODE_BIN_MM: f64 = 5.0;
+/// The physiological limit of MG fascicle length (§4.3.6), reported for every formulation.
+const LONG_FIBRE_MM: f64 = 75.0;
 
 fn contents() -> Vec<(&'static str, &'static str)> {
     vec![
         (
             "table ch3.fig3_3",
-            "Figure 3.3's comparison: cadaver, published model, reproduced model, calibrated model",
+            "Figure 3.3's comparison: cadaver, published model, reproduced model, guides at the printed angle",
+        ),
+        (
+            "table ch3.formulations",
+            "the fibre-field formulations side by side",
         ),
         (
             "table ch3.regions",
@@ -88,9 +98,11 @@ pub struct Results {
     pub parts: usize,
     pub convergence: Vec<(f64, RunResult, Architecture)>,
     pub sweep: Vec<(f64, Architecture)>,
-    pub calibrated_angle_deg: f64,
-    pub calibrated: RunResult,
-    pub calibrated_arch: Architecture,
+    /// The model with every formulation of [`Formulation::ALL`] (the chosen one included).
+    pub formulations: Vec<(Formulation, RunResult, Architecture)>,
+    /// The guides turned to the printed model pennation (`[published_angle]`).
+    pub published_angle: RunResult,
+    pub published_angle_arch: Architecture,
 }
 
 fn solid_spec(inputs: &Inputs, guides: Guides) -> SolidSpec {
@@ -109,11 +121,34 @@ fn solid_spec(inputs: &Inputs, guides: Guides) -> SolidSpec {
 }
 
 fn run_spec(inputs: &Inputs, guides: Guides, scale: f64, keep_polylines: bool) -> RunSpec {
+    run_spec_with(
+        inputs,
+        guides,
+        scale,
+        keep_polylines,
+        inputs.fibres.formulation,
+    )
+}
+
+fn run_spec_with(
+    inputs: &Inputs,
+    guides: Guides,
+    scale: f64,
+    keep_polylines: bool,
+    formulation: Formulation,
+) -> RunSpec {
     let m = &inputs.mesh;
     let cells = |n: usize| ((n as f64 * scale).round() as usize).max(2);
     RunSpec {
         solid: solid_spec(inputs, guides),
         cells: [cells(m.cells_across), cells(m.cells_through)],
+        fibres: crate::flow::FieldSettings {
+            formulation,
+            tolerance: inputs.fibres.tolerance,
+            origin_potential: 1.0,
+            insertion_potential: 0.0,
+            stokes_friction: inputs.fibres.stokes_friction,
+        },
         seed_spacing_mm: inputs.tracts.seed_spacing_mm,
         tract: TractSpec::from_inputs(inputs),
         region_length_fraction: inputs.regions.length_fraction,
@@ -128,7 +163,8 @@ fn cached_run(ctx: &Context, step: &str, spec: &RunSpec) -> Result<RunResult, Ch
     // model itself.
     let key = match step {
         "ch3/sweep" => "sweep.guide_angles_deg",
-        "ch3/calibration" | "ch3/calibrated" => "calibration",
+        "ch3/published_angle" => "published_angle",
+        "ch3/formulation" => "fibres",
         _ => "model",
     };
     ctx.cache
@@ -141,13 +177,6 @@ fn cached_run(ctx: &Context, step: &str, spec: &RunSpec) -> Result<RunResult, Ch
             )),
             other => ChapterError::compute(step, other),
         })
-}
-
-/// The calibration objective: distance to the cadaver in units of its SDs.
-fn objective(inputs: &Inputs, a: &Architecture) -> f64 {
-    let c = &inputs.cadaver;
-    ((a.fiber_length_regions_mm - c.fiber_length_mean_mm) / c.fiber_length_sd_mm).powi(2)
-        + ((a.fiber_angle_regions_deg - c.pennation_mean_deg) / c.pennation_sd_deg).powi(2)
 }
 
 /// Runs the chapter's computations.
@@ -200,27 +229,34 @@ pub fn compute(ctx: &Context, inputs: Inputs) -> Result<Results, ChapterError> {
             Ok((angle, r.architecture(MODE_BIN_MM)))
         })
         .collect::<Result<Vec<_>, ChapterError>>()?;
-    ctx.say("  calibration (golden-section search on the guide angle)");
-    let eval = |angle: f64| -> Result<f64, ChapterError> {
-        let g = guides.with_angle(inputs.model.thickness_mm, angle);
-        let r = cached_run(ctx, "ch3/calibration", &run_spec(&inputs, g, 1.0, false))?;
-        let value = objective(&inputs, &r.architecture(MODE_BIN_MM));
-        // An angle whose sampling regions hold no complete tract cannot be the best match.
-        Ok(if value.is_finite() {
-            value
-        } else {
-            f64::INFINITY
+    ctx.say("  every fibre-field formulation on the as-described model");
+    let formulations = Formulation::ALL
+        .par_iter()
+        .map(|&f| {
+            let r = if f == inputs.fibres.formulation {
+                main.clone()
+            } else {
+                cached_run(
+                    ctx,
+                    "ch3/formulation",
+                    &run_spec_with(&inputs, guides, 1.0, false, f),
+                )?
+            };
+            let a = r.architecture(MODE_BIN_MM);
+            Ok((f, r, a))
         })
-    };
-    let calibrated_angle_deg = golden_section(
-        eval,
-        inputs.calibration.min_angle_deg,
-        inputs.calibration.max_angle_deg,
-        0.02,
+        .collect::<Result<Vec<_>, ChapterError>>()?;
+    ctx.say("  the guides at the printed model pennation");
+    let pg = guides.with_angle(
+        inputs.model.thickness_mm,
+        inputs.published_angle.guide_angle_deg,
+    );
+    let published_angle = cached_run(
+        ctx,
+        "ch3/published_angle",
+        &run_spec(&inputs, pg, 1.0, false),
     )?;
-    let cg = guides.with_angle(inputs.model.thickness_mm, calibrated_angle_deg);
-    let calibrated = cached_run(ctx, "ch3/calibrated", &run_spec(&inputs, cg, 1.0, false))?;
-    let calibrated_arch = calibrated.architecture(MODE_BIN_MM);
+    let published_angle_arch = published_angle.architecture(MODE_BIN_MM);
     Ok(Results {
         inputs,
         cadaver_volume_cm3,
@@ -231,40 +267,10 @@ pub fn compute(ctx: &Context, inputs: Inputs) -> Result<Results, ChapterError> {
         parts,
         convergence,
         sweep,
-        calibrated_angle_deg,
-        calibrated,
-        calibrated_arch,
+        formulations,
+        published_angle,
+        published_angle_arch,
     })
-}
-
-/// Minimises `f` on `[a, b]` by golden-section search to a bracket of `tol`; deterministic.
-fn golden_section(
-    mut f: impl FnMut(f64) -> Result<f64, ChapterError>,
-    a: f64,
-    b: f64,
-    tol: f64,
-) -> Result<f64, ChapterError> {
-    let g = 0.5 * (5f64.sqrt() - 1.0);
-    let (mut a, mut b) = (a, b);
-    let mut x1 = b - g * (b - a);
-    let mut x2 = a + g * (b - a);
-    let (mut f1, mut f2) = (f(x1)?, f(x2)?);
-    while b - a > tol {
-        if f1 <= f2 {
-            b = x2;
-            x2 = x1;
-            f2 = f1;
-            x1 = b - g * (b - a);
-            f1 = f(x1)?;
-        } else {
-            a = x1;
-            x1 = x2;
-            f1 = f2;
-            x2 = a + g * (b - a);
-            f2 = f(x2)?;
-        }
-    }
-    Ok(0.5 * (a + b))
 }
 
 /// The chapter's named quantities.
@@ -339,13 +345,13 @@ pub fn quantities(r: &Results) -> Registry {
             "ch3.input.potential_origin",
             "1",
             1.0,
-            "potential on the proximal tendon (the text's 1 Pa inlet)",
+            "the text's 1 Pa inlet at the proximal tendon (the stokes formulation's pressure, the potential formulation's value)",
         ),
         (
             "ch3.input.potential_insertion",
             "1",
             0.0,
-            "potential on the distal tendon (the text's 0 Pa outlet)",
+            "the text's 0 Pa outlet at the distal tendon (the stokes formulation's pressure, the potential formulation's value)",
         ),
         (
             "ch3.input.regions",
@@ -542,6 +548,16 @@ pub fn quantities(r: &Results) -> Registry {
         ex,
     );
     q.add(
+        "ch3.model.potential_overshoot",
+        "1",
+        m.potential_overshoot,
+        "largest excursion of the potential outside its range on the tendons, relative to it",
+        Tolerance {
+            rtol: 1e-6,
+            atol: 1e-9,
+        },
+    );
+    q.add(
         "ch3.model.seeds",
         "seeds",
         m.tracts.len() as f64,
@@ -646,62 +662,112 @@ pub fn quantities(r: &Results) -> Registry {
             sv,
         );
     }
-    let ca = &r.calibrated_arch;
+    let pa = &r.published_angle_arch;
     q.add(
-        "ch3.calibrated.guide_angle_deg",
+        "ch3.published_angle.guide_angle_deg",
         "deg",
-        r.calibrated_angle_deg,
-        "calibrated guide angle (best match to the cadaver)",
-        Tolerance {
-            rtol: 1e-4,
-            atol: 1e-3,
-        },
+        r.published_angle.guide_angle_deg,
+        "guide angle of the second reading (the printed model pennation, as an input)",
+        ex,
     );
     q.add(
-        "ch3.calibrated.fiber_length_mean_mm",
+        "ch3.published_angle.fiber_length_mean_mm",
         "mm",
-        ca.fiber_length_regions_mm,
-        "calibrated model fibre length",
-        Tolerance {
-            rtol: 1e-4,
-            atol: 1e-3,
-        },
+        pa.fiber_length_regions_mm,
+        "fibre length with the guides at the printed angle",
+        sv,
     );
     q.add(
-        "ch3.calibrated.pennation_fibres_deg",
+        "ch3.published_angle.pennation_fibres_deg",
         "deg",
-        ca.fiber_angle_regions_deg,
-        "calibrated model fibre pennation",
-        Tolerance {
-            rtol: 1e-4,
-            atol: 1e-3,
-        },
-    );
-    let cpcsa = crate::arch::pcsa_cm2(
-        r.calibrated.volume_eq4_mm3 / 1000.0,
-        r.calibrated_angle_deg.to_radians(),
-        ca.fiber_length_regions_mm,
+        pa.fiber_angle_regions_deg,
+        "fibre pennation with the guides at the printed angle",
+        sv,
     );
     q.add(
-        "ch3.calibrated.pcsa_cm2",
+        "ch3.published_angle.pcsa_cm2",
         "cm^2",
-        cpcsa,
-        "calibrated model PCSA, Eq. 2",
-        Tolerance {
-            rtol: 1e-4,
-            atol: 1e-3,
-        },
+        crate::arch::pcsa_cm2(
+            r.published_angle.volume_eq4_mm3 / 1000.0,
+            r.published_angle.guide_angle_deg.to_radians(),
+            pa.fiber_length_regions_mm,
+        ),
+        "PCSA, Eq. 2, with the guides at the printed angle",
+        sv,
     );
+    let chosen = i.fibres.formulation;
     q.add(
-        "ch3.calibrated.objective",
-        "1",
-        objective(i, ca),
-        "calibration distance to the cadaver (sum of squared SD-normalised differences)",
-        Tolerance {
-            rtol: 1e-3,
-            atol: 1e-3,
-        },
+        "ch3.fibres.formulation",
+        "index",
+        Formulation::ALL
+            .iter()
+            .position(|f| *f == chosen)
+            .unwrap_or(0) as f64,
+        &format!(
+            "fibre-field formulation (0 uniform_flux, 1 potential, 2 stokes): {}, {}",
+            chosen.key(),
+            chosen.description()
+        ),
+        ex,
     );
+    for (f, run, arch) in &r.formulations {
+        let p = format!("ch3.formulation.{}", f.key());
+        let lengths = run.complete_lengths();
+        let over = lengths.iter().filter(|l| **l > LONG_FIBRE_MM).count();
+        q.add(
+            &format!("{p}.complete_tracts"),
+            "tracts",
+            arch.complete_tracts as f64,
+            "tracts reaching both tendons",
+            ex,
+        );
+        q.add(
+            &format!("{p}.fiber_length_mean_mm"),
+            "mm",
+            arch.fiber_length_regions_mm,
+            "mean of the three regional mean fibre lengths",
+            sv,
+        );
+        q.add(
+            &format!("{p}.fiber_length_all_mean_mm"),
+            "mm",
+            arch.fiber_length_all_mean_mm,
+            "mean length of all complete tracts",
+            sv,
+        );
+        q.add(
+            &format!("{p}.fiber_length_all_sd_mm"),
+            "mm",
+            arch.fiber_length_all_sd_mm,
+            "SD of the lengths of all complete tracts",
+            sv,
+        );
+        q.add(
+            &format!("{p}.pennation_fibres_deg"),
+            "deg",
+            arch.fiber_angle_regions_deg,
+            "regional mean of the tract chords' angle to the coronal face",
+            sv,
+        );
+        q.add(
+            &format!("{p}.long_fibre_pct"),
+            "%",
+            100.0 * over as f64 / lengths.len().max(1) as f64,
+            "share of the complete tracts longer than 75 mm",
+            sv,
+        );
+        q.add(
+            &format!("{p}.pcsa_cm2"),
+            "cm^2",
+            crate::arch::pcsa_cm2(
+                run.volume_eq4_mm3 / 1000.0,
+                run.guide_angle_deg.to_radians(),
+                arch.fiber_length_regions_mm,
+            ),
+            "PCSA, Eq. 2",
+            sv,
+        );
+    }
     q
 }
 
@@ -710,7 +776,7 @@ fn tables(r: &Results) -> Vec<Table> {
         "ch3.fig3_3",
         "Figure 3.3 as a table: cadaver against models",
         "Each graded cell: reproduced against the published model value. The cadaver column holds the printed specimen values; the reproduced cadaver values come from Equations 2 and 3.",
-        &["quantity", "cadaver (printed)", "cadaver (Eq. 2-3)", "model (reproduced)", "calibrated model (beyond the text)"],
+        &["quantity", "cadaver (printed)", "cadaver (Eq. 2-3)", "model (reproduced)", "guides at the printed 11.96° (second reading)"],
     );
     fig33
         .row(
@@ -728,7 +794,7 @@ fn tables(r: &Results) -> Vec<Table> {
                 Cell::text("51.86 ± 5.38"),
                 Cell::text("(input)"),
                 Cell::graded("ch3.s3_4_2.fiber_length.model_mm"),
-                Cell::value("ch3.calibrated.fiber_length_mean_mm", 2),
+                Cell::value("ch3.published_angle.fiber_length_mean_mm", 2),
             ],
         )
         .row(
@@ -737,7 +803,7 @@ fn tables(r: &Results) -> Vec<Table> {
                 Cell::text("18.33 ± 2.36"),
                 Cell::text("(input)"),
                 Cell::graded("ch3.s3_4_2.pennation.model_deg"),
-                Cell::value("ch3.calibrated.guide_angle_deg", 2),
+                Cell::value("ch3.published_angle.guide_angle_deg", 2),
             ],
         )
         .row(
@@ -746,7 +812,7 @@ fn tables(r: &Results) -> Vec<Table> {
                 Cell::text(""),
                 Cell::text(""),
                 Cell::value("ch3.model.pennation_fibres_deg", 2),
-                Cell::value("ch3.calibrated.pennation_fibres_deg", 2),
+                Cell::value("ch3.published_angle.pennation_fibres_deg", 2),
             ],
         )
         .row(
@@ -755,7 +821,7 @@ fn tables(r: &Results) -> Vec<Table> {
                 Cell::text("30.52"),
                 Cell::graded("ch3.s3_4_2.pcsa.cadaver_cm2"),
                 Cell::graded("ch3.s3_4_2.pcsa.model_cm2"),
-                Cell::value("ch3.calibrated.pcsa_cm2", 2),
+                Cell::value("ch3.published_angle.pcsa_cm2", 2),
             ],
         )
         .row(
@@ -864,7 +930,47 @@ fn tables(r: &Results) -> Vec<Table> {
     }
     sweep.command = COMMAND.into();
     sweep.inputs = vec![INPUTS.into()];
-    vec![fig33, dist, regions, conv, sweep]
+    let mut forms = Table::new(
+        "ch3.formulations",
+        "The fibre-field formulations side by side",
+        "The as-described model (guides as read, main mesh) with each formulation of src/flow; the chosen one is marked. Fibre length and the chords' pennation are regional means (the text's definitions); graded cells compare each with the printed model value by the same rule as the headline table, but only the chosen formulation's grade counts in the chapter's grades.",
+        &[
+            "formulation",
+            "complete tracts",
+            "fibre length (mm)",
+            "all tracts: mean (mm)",
+            "all tracts: SD (mm)",
+            "fibre pennation (°)",
+            "tracts > 75 mm (%)",
+            "PCSA (cm²)",
+        ],
+    );
+    for f in Formulation::ALL {
+        let p = format!("ch3.formulation.{}", f.key());
+        let label = if f == r.inputs.fibres.formulation {
+            format!("{} (chosen)", f.key())
+        } else {
+            f.key().to_string()
+        };
+        forms.row(
+            &label,
+            vec![
+                Cell::value(format!("{p}.complete_tracts"), 0),
+                Cell::against(
+                    format!("{p}.fiber_length_mean_mm"),
+                    "ch3.s3_4_2.fiber_length.model_mm",
+                ),
+                Cell::value(format!("{p}.fiber_length_all_mean_mm"), 2),
+                Cell::value(format!("{p}.fiber_length_all_sd_mm"), 2),
+                Cell::value(format!("{p}.pennation_fibres_deg"), 2),
+                Cell::value(format!("{p}.long_fibre_pct"), 1),
+                Cell::against(format!("{p}.pcsa_cm2"), "ch3.s3_4_2.pcsa.model_cm2"),
+            ],
+        );
+    }
+    forms.command = COMMAND.into();
+    forms.inputs = vec![INPUTS.into()];
+    vec![fig33, forms, dist, regions, conv, sweep]
 }
 
 fn run(ctx: &Context) -> Result<ChapterReport, ChapterError> {
@@ -876,15 +982,15 @@ fn run(ctx: &Context) -> Result<ChapterReport, ChapterError> {
     } = ChapterFiles::<Inputs>::load(ctx, ENTRY.folder)?;
     let settings = serde_json::json!({
         "mesh_cells": [inputs.mesh.cells_across, inputs.mesh.cells_through],
-        "laplace": {"method": "Jacobi-preconditioned conjugate gradients", "relative_tolerance": 1e-10},
+        "fibres": {"formulation": inputs.fibres.formulation.key(), "method": "P1 potential, Jacobi-preconditioned conjugate gradients", "relative_tolerance": inputs.fibres.tolerance},
         "tracts": inputs.tracts,
     });
     let results = compute(ctx, inputs)?;
     let registry = quantities(&results);
     let figures = figures::all(&results)?;
     let mut settings = settings;
-    settings["laplace"]["iterations"] = serde_json::json!(results.main.laplace_iterations);
-    settings["laplace"]["relative_residual"] = serde_json::json!(results.main.laplace_residual);
+    settings["fibres"]["iterations"] = serde_json::json!(results.main.laplace_iterations);
+    settings["fibres"]["relative_residual"] = serde_json::json!(results.main.laplace_residual);
     Ok(ChapterReport {
         id: ENTRY.id.into(),
         title: ENTRY.title.into(),

@@ -7,7 +7,7 @@
 use super::inputs::Inputs;
 use super::solid::{Solid, SolidSpec, DISTAL_TENDON, PROXIMAL_TENDON};
 use crate::arch::angle_to_plane;
-use crate::flow::FibreField;
+use crate::flow::{solve_field, FieldSettings};
 use crate::tract::{trace_all, Tract, TractSettings};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -19,6 +19,8 @@ pub struct RunSpec {
     /// Cells across the width and layers through the thickness (the spacing along the muscle
     /// follows from them, see [`Solid::grid`]).
     pub cells: [usize; 2],
+    /// The fibre field's formulation and solver settings (`[fibres]`).
+    pub fibres: FieldSettings,
     pub seed_spacing_mm: f64,
     pub tract: TractSpec,
     pub region_length_fraction: f64,
@@ -102,8 +104,8 @@ pub struct RunResult {
     pub guide_angle_deg: f64,
     pub laplace_iterations: usize,
     pub laplace_residual: f64,
-    /// Largest excursion of the discrete potential outside [0, 1] (0 when the discrete maximum
-    /// principle holds).
+    /// Largest excursion of the discrete potential outside the range it takes on the tendons,
+    /// relative to that range (0 when the discrete maximum principle holds).
     pub potential_overshoot: f64,
     pub regions: Vec<RegionBox>,
     pub tracts: Vec<TractRecord>,
@@ -218,12 +220,8 @@ pub fn run(spec: &RunSpec) -> Result<RunResult, RunError> {
     );
     let mut mesh = hex.to_tets();
     mesh.label_faces(|c, n| solid.face_label(c, n));
-    let potential = crate::flow::solve_laplace(
-        &mesh,
-        &[(PROXIMAL_TENDON, 1.0), (DISTAL_TENDON, 0.0)],
-        1e-10,
-    )?;
-    let field = FibreField::with_walls(&mesh, &potential.phi, &[PROXIMAL_TENDON, DISTAL_TENDON]);
+    let solved = solve_field(&mesh, &[PROXIMAL_TENDON], &[DISTAL_TENDON], &spec.fibres)?;
+    let field = &solved.field;
     let boxes = region_boxes(
         &solid,
         spec.region_length_fraction,
@@ -233,7 +231,7 @@ pub fn run(spec: &RunSpec) -> Result<RunResult, RunError> {
         .into_iter()
         .filter(|&p| field.locate(p).is_some())
         .collect();
-    let tracts = trace_all(&field, &seeds, &spec.tract.settings());
+    let tracts = trace_all(field, &seeds, &spec.tract.settings());
     let records = seeds
         .iter()
         .zip(&tracts)
@@ -283,17 +281,36 @@ pub fn run(spec: &RunSpec) -> Result<RunResult, RunError> {
         volume_eq4_mm3: solid.volume_eq4_mm3(),
         volume_mesh_mm3: mesh.volume(),
         guide_angle_deg: s.guides.angle(s.thickness_mm).to_degrees(),
-        laplace_iterations: potential.iterations,
-        laplace_residual: potential.relative_residual,
-        potential_overshoot: potential
-            .phi
-            .iter()
-            .map(|&p| (p - 1.0).max(-p).max(0.0))
-            .fold(0.0, f64::max),
+        laplace_iterations: solved.iterations,
+        laplace_residual: solved.relative_residual,
+        potential_overshoot: overshoot(&mesh, field.phi()),
         regions: boxes,
         tracts: records,
         sagittal_vectors,
     })
+}
+
+/// The largest excursion of `phi` outside the range of its values on the tendon faces' nodes,
+/// relative to that range.
+fn overshoot(mesh: &crate::mesh::TetMesh, phi: &[f64]) -> f64 {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for face in mesh
+        .faces
+        .iter()
+        .filter(|f| f.label == PROXIMAL_TENDON || f.label == DISTAL_TENDON)
+    {
+        for &n in &face.nodes {
+            lo = lo.min(phi[n]);
+            hi = hi.max(phi[n]);
+        }
+    }
+    let range = hi - lo;
+    if !(range > 0.0) {
+        return 0.0;
+    }
+    phi.iter()
+        .map(|&p| ((p - hi).max(lo - p) / range).max(0.0))
+        .fold(0.0, f64::max)
 }
 
 /// The headline architecture of a run (§3.4.2's model values and §3.4.1's distribution).

@@ -23,6 +23,7 @@ pub mod stiffness;
 mod validation;
 
 use crate::chapter::{ChapterEntry, ChapterError, ChapterFiles, ChapterReport, Context};
+use crate::flow::Formulation;
 use crate::geometry::mg::{MgParams, MgSolid, PartDimensions};
 use crate::mg_model::imaging::Placement;
 use crate::mg_model::measure::{self as geometry};
@@ -56,6 +57,10 @@ fn contents() -> Vec<(&'static str, &'static str)> {
         (
             "table ch4.tracts",
             "tract counts and relaxed 3D architecture, both boundary conditions",
+        ),
+        (
+            "table ch4.formulations",
+            "the fibre-field formulations side by side",
         ),
         (
             "figure ch4_fig4_2d_tracts",
@@ -107,6 +112,8 @@ pub struct Results {
     pub thin_run: RunResult,
     /// The zones run on the 13 mm variant.
     pub thin_zones: RunResult,
+    /// The as-described model with every fibre-field formulation (the chosen one included).
+    pub formulations: Vec<(Formulation, RunResult)>,
     /// The simulated ultrasound at the centroid and the optimal location.
     pub us: Vec<Placement>,
     /// Beyond the text: every location of the scan, scored against Table 4.1.
@@ -157,6 +164,18 @@ pub fn compute(ctx: &Context, inputs: Inputs, model: MgModel) -> Result<Results,
         "ch4/tracts_thin_zones",
         &mi.run_spec(&thin_params, false, zones_bc, false),
     )?;
+    ctx.say("  every fibre-field formulation on the as-described model");
+    let formulations = Formulation::ALL
+        .iter()
+        .map(|&f| {
+            if f == mi.fibres.formulation {
+                return Ok((f, model.relaxed.clone()));
+            }
+            let mut spec = mi.run_spec(&mi.geometry, false, Boundary::AsDescribed, false);
+            spec.formulation = f;
+            Ok((f, cached_run(ctx, "ch4/tracts_formulation", &spec)?))
+        })
+        .collect::<Result<Vec<_>, ChapterError>>()?;
     ctx.say("  simulated ultrasound at the centroid and the optimal location (§4.3.5)");
     let u = &inputs.ultrasound;
     let us = model
@@ -186,19 +205,33 @@ pub fn compute(ctx: &Context, inputs: Inputs, model: MgModel) -> Result<Results,
         described_fine,
         thin_run,
         thin_zones,
+        formulations,
         us,
         scan,
         stiffness,
     })
 }
 
+/// Which complete tracts are physiological (≤ max FL, ≤ max PA; §4.3.6).
+pub fn physiological_mask(run: &RunResult, inputs: &ModelInputs) -> Vec<bool> {
+    let f = &inputs.filters;
+    run.complete
+        .iter()
+        .map(|t| t.length_mm <= f.max_fl_mm && t.pa_mean_deg().is_none_or(|a| a <= f.max_pa_deg))
+        .collect()
+}
+
 /// The architecture of all complete tracts and of the physiological (≤ max FL, ≤ max PA) subset.
 pub fn split(run: &RunResult, inputs: &ModelInputs) -> (Architecture, Architecture) {
-    let f = &inputs.filters;
     let all = model::architecture(run.complete.iter());
-    let phys = model::architecture(run.complete.iter().filter(|t| {
-        t.length_mm <= f.max_fl_mm && t.pa_mean_deg().is_none_or(|a| a <= f.max_pa_deg)
-    }));
+    let mask = physiological_mask(run, inputs);
+    let phys = model::architecture(
+        run.complete
+            .iter()
+            .zip(&mask)
+            .filter(|(_, keep)| **keep)
+            .map(|(t, _)| t),
+    );
     (all, phys)
 }
 
@@ -382,6 +415,20 @@ fn add_run(q: &mut Registry, prefix: &str, run: &RunResult, inputs: &ModelInputs
             "deg",
             a.pa_sd_deg,
             "pennation iii, SD",
+            sv,
+        );
+        q.add(
+            &format!("{p}.pa_chord_mean_deg"),
+            "deg",
+            a.pa_chord_mean_deg,
+            "chord pennation (Handsfield et al.: chord against the mean aponeurosis normal within 5 mm of the ends), mean",
+            sv,
+        );
+        q.add(
+            &format!("{p}.pa_chord_sd_deg"),
+            "deg",
+            a.pa_chord_sd_deg,
+            "chord pennation, SD",
             sv,
         );
     }
@@ -717,6 +764,33 @@ pub fn quantities(r: &Results) -> Registry {
     add_geometry(&mut q, "ch4.thin.geometry", &r.thin);
     add_run(&mut q, "ch4.tracts", &r.model.relaxed, i);
     add_run(&mut q, "ch4.zones", &r.zones, i);
+    for (f, run) in &r.formulations {
+        add_run(&mut q, &format!("ch4.formulation.{}", f.key()), run, i);
+        let long = run
+            .complete
+            .iter()
+            .filter(|t| t.length_mm > i.filters.max_fl_mm)
+            .count();
+        q.add(
+            &format!("ch4.formulation.{}.long_pct", f.key()),
+            "%",
+            100.0 * long as f64 / run.complete.len().max(1) as f64,
+            "share of the complete tracts longer than 75 mm",
+            Tolerance::EXACT,
+        );
+    }
+    let chosen = i.fibres.formulation;
+    q.add(
+        "ch4.fibres.formulation",
+        "index",
+        Formulation::ALL.iter().position(|f| *f == chosen).unwrap_or(0) as f64,
+        &format!(
+            "fibre-field formulation of the shared MG model (0 uniform_flux, 1 potential, 2 stokes): {}, {}",
+            chosen.key(),
+            chosen.description()
+        ),
+        Tolerance::EXACT,
+    );
     add_run(&mut q, "ch4.fine", &r.described_fine, i);
     add_run(&mut q, "ch4.thin", &r.thin_run, i);
     add_run(&mut q, "ch4.thin_zones", &r.thin_zones, i);
@@ -796,34 +870,37 @@ pub fn quantities(r: &Results) -> Registry {
         sv,
     );
     q.add("ch4.relaxed.pa_sd_deg", "deg", all.pa_sd_deg, "its SD", sv);
-    q.add(
-        "ch4.relaxed.physiological.fl_mean_mm",
-        "mm",
-        phys.fl_mean_mm,
-        "relaxed mean 3D length of the ≤ 75 mm tracts (as described)",
-        sv,
-    );
-    q.add(
-        "ch4.relaxed.physiological.fl_sd_mm",
-        "mm",
-        phys.fl_sd_mm,
-        "its SD",
-        sv,
-    );
-    q.add(
-        "ch4.relaxed.physiological.pa_mean_deg",
-        "deg",
-        phys.pa_mean_deg,
-        "relaxed mean pennation (iii) of the ≤ 75 mm tracts (as described)",
-        sv,
-    );
-    q.add(
-        "ch4.relaxed.physiological.pa_sd_deg",
-        "deg",
-        phys.pa_sd_deg,
-        "its SD",
-        sv,
-    );
+    // The ≤ 75 mm subset's means exist only where it holds a tract.
+    if phys.count > 0 {
+        q.add(
+            "ch4.relaxed.physiological.fl_mean_mm",
+            "mm",
+            phys.fl_mean_mm,
+            "relaxed mean 3D length of the ≤ 75 mm tracts (as described)",
+            sv,
+        );
+        q.add(
+            "ch4.relaxed.physiological.fl_sd_mm",
+            "mm",
+            phys.fl_sd_mm,
+            "its SD",
+            sv,
+        );
+        q.add(
+            "ch4.relaxed.physiological.pa_mean_deg",
+            "deg",
+            phys.pa_mean_deg,
+            "relaxed mean pennation (iii) of the ≤ 75 mm tracts (as described)",
+            sv,
+        );
+        q.add(
+            "ch4.relaxed.physiological.pa_sd_deg",
+            "deg",
+            phys.pa_sd_deg,
+            "its SD",
+            sv,
+        );
+    }
     let fe = &r.model.fe;
     q.add(
         "ch4.fe.nodes",
@@ -926,26 +1003,48 @@ fn add_contracted(q: &mut Registry, r: &Results) {
                 crate::arch::polyline_length(&points)
             })
             .collect();
-        let (m, sd) = model::mean_sd(&lengths);
-        q.add(
-            &format!("ch4.{name}.fl_mean_mm"),
-            "mm",
-            m,
-            "mean 3D length of the deformed complete tracts",
-            sv,
-        );
-        q.add(&format!("ch4.{name}.fl_sd_mm"), "mm", sd, "its SD", sv);
-        // Definition iii over the tracts where both or one end angle formed, as relaxed.
-        let formed: Vec<f64> = angles.iter().flatten().copied().collect();
-        let (m, sd) = model::mean_sd(&formed);
-        q.add(
-            &format!("ch4.{name}.pa_mean_deg"),
-            "deg",
-            m,
-            "mean 3D pennation (definition iii) of the deformed complete tracts",
-            sv,
-        );
-        q.add(&format!("ch4.{name}.pa_sd_deg"), "deg", sd, "its SD", sv);
+        // The physiological subset is the relaxed one (≤ 75 mm, ≤ 90° when relaxed), followed
+        // into the contracted state (the same fascicles, as §4.4.1 compares them).
+        let kept = physiological_mask(&r.model.relaxed, &r.model.inputs);
+        for (set, keep) in [("", None), (".physiological", Some(&kept))] {
+            let chosen = |k: usize| keep.is_none_or(|m| m.get(k).copied().unwrap_or(false));
+            let l: Vec<f64> = (0..lengths.len())
+                .filter(|&k| chosen(k))
+                .map(|k| lengths[k])
+                .collect();
+            if l.is_empty() {
+                continue;
+            }
+            let (m, sd) = model::mean_sd(&l);
+            q.add(
+                &format!("ch4.{name}{set}.fl_mean_mm"),
+                "mm",
+                m,
+                "mean 3D length of the deformed complete tracts",
+                sv,
+            );
+            q.add(&format!("ch4.{name}{set}.fl_sd_mm"), "mm", sd, "its SD", sv);
+            // Definition iii over the tracts where both or one end angle formed, as relaxed.
+            let formed: Vec<f64> = (0..angles.len())
+                .filter(|&k| chosen(k))
+                .filter_map(|k| angles[k])
+                .collect();
+            let (m, sd) = model::mean_sd(&formed);
+            q.add(
+                &format!("ch4.{name}{set}.pa_mean_deg"),
+                "deg",
+                m,
+                "mean 3D pennation (definition iii) of the deformed complete tracts",
+                sv,
+            );
+            q.add(
+                &format!("ch4.{name}{set}.pa_sd_deg"),
+                "deg",
+                sd,
+                "its SD",
+                sv,
+            );
+        }
     }
 }
 
@@ -1099,6 +1198,8 @@ fn add_us(q: &mut Registry, prefix: &str, placements: &[Placement]) {
 /// What the tables need to know: the published ids (a cell is graded only where one is printed).
 struct TableContext {
     published_ids: std::collections::BTreeSet<String>,
+    /// The shared model's fibre-field formulation.
+    formulation: Formulation,
     /// Whether the contracted states come from the labelled calibration.
     calibrated: bool,
 }
@@ -1271,6 +1372,54 @@ fn tables(r: &TableContext) -> Vec<Table> {
     );
     tr.command = COMMAND.into();
     tr.inputs = vec![INPUTS.into(), MODEL_INPUTS.into()];
+    let mut forms = Table::new(
+        "ch4.formulations",
+        "The fibre-field formulations side by side (§4.3.2)",
+        "The as-described model (whole interfaces as origin and insertion, main mesh) with each formulation of src/flow; the chosen one is marked. The ≤ 75 mm subset is the one §4.4.1's 57.0 ± 13.5 mm and 15.9 ± 5.3° describe; graded cells compare each formulation with the printed value by the headline rule, and only the chosen formulation's grades count in the chapter's grades.",
+        &[
+            "formulation",
+            "complete tracts",
+            "tracts > 75 mm (%)",
+            "FL, all (mm)",
+            "FL SD, all (mm)",
+            "FL, ≤ 75 mm (mm)",
+            "FL SD, ≤ 75 mm (mm)",
+            "PA iii, ≤ 75 mm (°)",
+            "PA SD, ≤ 75 mm (°)",
+            "chord PA, ≤ 75 mm (°)",
+        ],
+    );
+    for f in Formulation::ALL {
+        let p = format!("ch4.formulation.{}", f.key());
+        let label = if f == r.formulation {
+            format!("{} (chosen)", f.key())
+        } else {
+            f.key().to_string()
+        };
+        let none = "— (no tract ≤ 75 mm)";
+        forms.row(
+            &label,
+            vec![
+                Cell::against(format!("{p}.count"), "ch4.s4_4_1.n_complete_tracts"),
+                Cell::against(format!("{p}.long_pct"), "ch4.s4_4_1.pct_excluded"),
+                Cell::value(format!("{p}.all.fl_mean_mm"), 2),
+                Cell::value(format!("{p}.all.fl_sd_mm"), 2),
+                Cell::against(
+                    format!("{p}.physiological.fl_mean_mm"),
+                    "ch4.s4_4_1.fl.relaxed_mm",
+                ),
+                Cell::value_or(format!("{p}.physiological.fl_sd_mm"), 2, none),
+                Cell::against(
+                    format!("{p}.physiological.pa_mean_deg"),
+                    "ch4.s4_4_1.pa.relaxed_deg",
+                ),
+                Cell::value_or(format!("{p}.physiological.pa_sd_deg"), 2, none),
+                Cell::value_or(format!("{p}.physiological.pa_chord_mean_deg"), 2, none),
+            ],
+        );
+    }
+    forms.command = COMMAND.into();
+    forms.inputs = vec![INPUTS.into(), MODEL_INPUTS.into()];
     let mut t43 = Table::new(
         "ch4.table4_3",
         "Table 4.3: simulated ultrasound at the centroid [0,0] and the optimal location [15,5]",
@@ -1364,7 +1513,7 @@ fn tables(r: &TableContext) -> Vec<Table> {
     );
     fe.command = COMMAND.into();
     fe.inputs = vec![INPUTS.into(), MODEL_INPUTS.into()];
-    vec![geo, mesh, tr, t43, fe]
+    vec![geo, mesh, tr, forms, t43, fe]
 }
 
 fn run(ctx: &Context) -> Result<ChapterReport, ChapterError> {
@@ -1405,6 +1554,7 @@ fn run(ctx: &Context) -> Result<ChapterReport, ChapterError> {
         tables: {
             let mut t = tables(&TableContext {
                 published_ids: published.number.iter().map(|n| n.id.clone()).collect(),
+                formulation: results.model.inputs.fibres.formulation,
                 calibrated: results.model.is_calibrated(),
             });
             t.push(validation::table(&results));

@@ -10,12 +10,20 @@
 //! (uncoupled) solid mixture; fibres and material axes as `orientation` reads them), `Mesh` (Nodes, Elements
 //! tet4/hex8 in several parts, NodeSet, ElementSet, Surface and Edge facets, which conditions
 //! reference as `@surface:NAME`, `@edge:NAME`, like `@elem_set:NAME`), `MeshDomains`
-//! (SolidDomain), `MeshData` (ElementData `vec3` fibre maps used by `<fiber type="map">`),
-//! `Boundary` (zero and prescribed displacement), `Loads` (nodal_load), `LoadData` (load curves:
-//! linear, step, smooth, smooth step; constant, extrapolated, repeated or offset-repeated
-//! extension) and `Output` (logfile node_data / element_data; plotfile ignored). Anything else, an
-//! unknown attribute, a malformed number or a reference to a missing node is an error naming the
-//! file, line and tag. Node ids must be 1..n in order, element ids 1..m in order over the parts.
+//! (SolidDomain), `MeshData` (after MeshDomains, as FEBio 4 requires: ElementData
+//! `data_type="vec3"` maps used by `<fiber type="map">`, and `type="fiber"` part fibres; see
+//! `mesh_data`), `Boundary` (zero and prescribed displacement), `Loads` (nodal_load), `LoadData`
+//! (load curves: linear, step, smooth, smooth step; constant, extrapolated, repeated or
+//! offset-repeated extension) and `Output` (logfile node_data / element_data; plotfile ignored).
+//! Anything else, an unknown attribute, a malformed number or a reference to a missing node is an
+//! error naming the file, line and tag. Node ids must be 1..n in order, element ids 1..m in order
+//! over the parts.
+//!
+//! Names resolve as in FEBio 4's mesh reader (`FEBioMeshSection4`, `FEBModel::BuildPart`): every
+//! named `<Elements>` part is also an element set of its name, so a part name works wherever an
+//! element set does (MeshData and logfile `elem_set`, `@elem_set:NAME`); a named `<Nodes>` list is
+//! also a node set; a second node set, element set (parts included) or surface of one name is an
+//! error. `schema` checks a file against FEBio 4's reader rules independently of this reader.
 use super::material::{
     ActiveShape, CoupledMaterial, DevMaterial, FiberExpLinear, FiberExpPow, Material, Ogden,
     PrescribedActive,
@@ -28,11 +36,13 @@ use super::muscle::MuscleParams;
 use super::xml::{parse, XmlNode};
 use super::FemError;
 use nalgebra::Vector3;
-use orientation::{block_fibres, read_axes, read_fibre, Orientation, USER_FIBRES};
+use orientation::{block_fibres, read_axes, read_fibre, FibreSource, Orientation};
 use std::collections::BTreeMap;
 use std::path::Path;
 
+mod mesh_data;
 mod orientation;
+pub mod schema;
 
 /// What a logfile line records.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -198,6 +208,8 @@ type FibreMap = (usize, Vec<(usize, Vector3<f64>)>);
 /// Material as read, before the domains assign it.
 struct MaterialDef {
     name: String,
+    /// The `type` attribute (FEBio's class name).
+    ty: String,
     material: Material,
     orientation: Orientation,
 }
@@ -225,7 +237,10 @@ pub fn parse_feb(text: &str, file: &str) -> Result<FebFile, FemError> {
         );
     }
     let mut model = Model::default();
-    let mut facet_sets = FacetSets::new();
+    let mut sets = MeshSets::default();
+    let mut domains_read = false;
+    // Parts whose material fibre an `<ElementData type="fiber">` replaces, and its line.
+    let mut part_fibres: BTreeMap<String, usize> = BTreeMap::new();
     let mut mats: Vec<MaterialDef> = Vec::new();
     let mut curve_ids: BTreeMap<usize, usize> = BTreeMap::new();
     let mut fibre_maps: BTreeMap<String, FibreMap> = BTreeMap::new();
@@ -354,14 +369,16 @@ pub fn parse_feb(text: &str, file: &str) -> Result<FebFile, FemError> {
                     let (material, orientation) = read_material(&cx, m, &param)?;
                     mats.push(MaterialDef {
                         name,
+                        ty: cx.attr(m, "type")?.to_string(),
                         material,
                         orientation,
                     });
                 }
             }
-            "Mesh" => read_mesh(&cx, sec, &mut model, &mut facet_sets)?,
+            "Mesh" => read_mesh(&cx, sec, &mut model, &mut sets)?,
             "MeshDomains" => {
                 cx.allow_attrs(sec, &[])?;
+                domains_read = true;
                 for d in &sec.children {
                     if d.tag != "SolidDomain" {
                         return cx.err(d, "unsupported domain, expected <SolidDomain>");
@@ -382,50 +399,36 @@ pub fn parse_feb(text: &str, file: &str) -> Result<FebFile, FemError> {
             }
             "MeshData" => {
                 cx.allow_attrs(sec, &[])?;
+                if !sec.children.is_empty() && !domains_read {
+                    return cx.err(
+                        sec,
+                        "MeshData must come after MeshDomains (FEBio 4 reads it against the \
+                         domains)",
+                    );
+                }
                 for d in &sec.children {
                     if d.tag != "ElementData" {
                         return cx.err(d, "unsupported mesh data, expected <ElementData>");
                     }
-                    cx.allow_attrs(d, &["name", "elem_set", "type"])?;
-                    // `vec3` maps are named; `fiber` data (FEBio's older form) feed the fibres
-                    // of `<fiber type="user">`.
-                    let name = match cx.attr(d, "type")? {
-                        "vec3" => cx.attr(d, "name")?.to_string(),
-                        "fiber" => USER_FIBRES.to_string(),
-                        _ => {
-                            return cx.err(
-                                d,
-                                "unsupported ElementData type, expected \"vec3\" or \"fiber\"",
-                            )
-                        }
+                    let parts = mesh_data::Parts {
+                        model: &model,
+                        material_types: mats.iter().map(|m| m.ty.as_str()).collect(),
                     };
-                    let set = cx.attr(d, "elem_set")?;
-                    let elems = match model.element_sets.get(set) {
-                        Some(e) => e.clone(),
-                        None => match block_elements(&model, set) {
-                            Some(e) => e,
-                            None => {
-                                return cx.err(d, format!("no element set or part named '{set}'"))
+                    match mesh_data::read_element_data(&cx, d, &parts)? {
+                        mesh_data::ElementData::Map(name, vals) => {
+                            let entry = fibre_maps.entry(name).or_insert((d.line, Vec::new()));
+                            entry.1.extend(vals);
+                        }
+                        mesh_data::ElementData::PartFibres(part, vals) => {
+                            if part_fibres.insert(part.clone(), d.line).is_some() {
+                                return cx.err(
+                                    d,
+                                    format!("the fibres of part '{part}' are given twice"),
+                                );
                             }
-                        },
-                    };
-                    let mut vals = Vec::new();
-                    for e in &d.children {
-                        if e.tag != "e" {
-                            return cx.err(e, "expected <e lid=\"n\">");
+                            fibre_maps.insert(mesh_data::part_key(&part), (d.line, vals));
                         }
-                        cx.allow_attrs(e, &["lid"])?;
-                        let lid = cx.int(e, cx.attr(e, "lid")?)?;
-                        if lid == 0 || lid > elems.len() {
-                            return cx.err(
-                                e,
-                                format!("lid {lid} outside the set of {} elements", elems.len()),
-                            );
-                        }
-                        vals.push((elems[lid - 1], cx.vec3(e, &e.text)?));
                     }
-                    let entry = fibre_maps.entry(name).or_insert((d.line, Vec::new()));
-                    entry.1.extend(vals);
                 }
             }
             "Boundary" => {
@@ -435,7 +438,7 @@ pub fn parse_feb(text: &str, file: &str) -> Result<FebFile, FemError> {
                         return cx.err(bc, "expected <bc>");
                     }
                     cx.allow_attrs(bc, &["name", "node_set", "type"])?;
-                    let nodes = node_set(&cx, bc, &model, &facet_sets, cx.attr(bc, "node_set")?)?;
+                    let nodes = node_set(&cx, bc, &model, &sets, cx.attr(bc, "node_set")?)?;
                     match cx.attr(bc, "type")? {
                         "zero displacement" => {
                             let mut dofs = [false; 3];
@@ -513,7 +516,7 @@ pub fn parse_feb(text: &str, file: &str) -> Result<FebFile, FemError> {
                     if cx.attr(l, "type")? != "nodal_force" {
                         return cx.err(l, "unsupported nodal load type, expected \"nodal_force\"");
                     }
-                    let nodes = node_set(&cx, l, &model, &facet_sets, cx.attr(l, "node_set")?)?;
+                    let nodes = node_set(&cx, l, &model, &sets, cx.attr(l, "node_set")?)?;
                     let mut load = NodalLoad {
                         nodes,
                         force: Vector3::zeros(),
@@ -548,7 +551,7 @@ pub fn parse_feb(text: &str, file: &str) -> Result<FebFile, FemError> {
                         "logfile" => {
                             cx.allow_attrs(o, &[])?;
                             for d in &o.children {
-                                logs.push(read_log(&cx, d, &model, &facet_sets)?);
+                                logs.push(read_log(&cx, d, &model, &sets)?);
                             }
                         }
                         _ => return cx.err(o, "unsupported output, expected plotfile or logfile"),
@@ -569,11 +572,23 @@ pub fn parse_feb(text: &str, file: &str) -> Result<FebFile, FemError> {
                 message: format!("part '{}' has no SolidDomain with a material", b.name),
             });
         };
-        b.fibres = block_fibres(&def.orientation, b, offset, &model.nodes, &fibre_maps).map_err(
+        // As FEBio 4's `ParseMaterialFibers`, `<ElementData type="fiber">` on a part replaces its
+        // material's fibre generator (the material axes still rotate it).
+        let mut orientation = def.orientation.clone();
+        let data_line = part_fibres.get(&b.name).copied();
+        if let Some(line) = data_line {
+            orientation.fibre = FibreSource::Map(mesh_data::part_key(&b.name), line);
+        }
+        b.fibres = block_fibres(&orientation, b, offset, &model.nodes, &fibre_maps).map_err(
             |(line, message)| FemError::Input {
                 file: file.into(),
                 line,
-                tag: "fiber".into(),
+                tag: if Some(line) == data_line {
+                    "ElementData"
+                } else {
+                    "fiber"
+                }
+                .into(),
                 message,
             },
         )?;
@@ -584,6 +599,7 @@ pub fn parse_feb(text: &str, file: &str) -> Result<FebFile, FemError> {
     Ok(FebFile { model, logs })
 }
 
+/// The global elements of the part `name`, `None` if there is no such part.
 fn block_elements(model: &Model, name: &str) -> Option<Vec<usize>> {
     let mut offset = 0;
     for b in &model.blocks {
@@ -595,23 +611,51 @@ fn block_elements(model: &Model, name: &str) -> Option<Vec<usize>> {
     None
 }
 
-/// The nodes of the `<Surface>` and `<Edge>` sets, by FEBio's references `@surface:NAME` and
-/// `@edge:NAME` (sorted, each node once).
-type FacetSets = BTreeMap<String, Vec<usize>>;
+/// The elements an `elem_set` attribute names: an `<ElementSet>`, or a part. FEBio 4's mesh
+/// reader (`FEBioMeshSection4::ParseElementSection`) makes every named `<Elements>` part an
+/// element set of that name, so a part resolves wherever FEBio looks an element set up with
+/// `FEMesh::FindElementSet` (MeshData `elem_set`, logfile `element_data`, `@elem_set:` node sets;
+/// FEBio also body loads and plot variables, which this reader does not read).
+fn element_set(
+    cx: &Ctx,
+    node: &XmlNode,
+    model: &Model,
+    name: &str,
+) -> Result<Vec<usize>, FemError> {
+    if let Some(e) = model.element_sets.get(name) {
+        return Ok(e.clone());
+    }
+    match block_elements(model, name) {
+        Some(e) => Ok(e),
+        None => cx.err(
+            node,
+            format!("element set '{name}' is not defined in Mesh (no ElementSet or Elements part of that name)"),
+        ),
+    }
+}
 
-/// The nodes a `node_set` attribute names: a `<NodeSet>`, or FEBio 4's `@surface:NAME`,
-/// `@edge:NAME` and `@elem_set:NAME` (the nodes of those facets or elements).
+/// Node lists defined in `<Mesh>` besides the `<NodeSet>`s.
+#[derive(Default)]
+struct MeshSets {
+    /// The nodes of the `<Surface>` and `<Edge>` sets, by FEBio's references `@surface:NAME` and
+    /// `@edge:NAME` (sorted, each node once).
+    facets: BTreeMap<String, Vec<usize>>,
+    /// The nodes of each named `<Nodes>` list: FEBio 4 makes it a node set of that name.
+    nodes: BTreeMap<String, Vec<usize>>,
+}
+
+/// The nodes a `node_set` attribute names: a `<NodeSet>` or named `<Nodes>` list, or FEBio 4's
+/// `@surface:NAME`, `@edge:NAME` and `@elem_set:NAME` (the nodes of those facets or elements;
+/// the element set may be a part, as in FEBio's `FEModelBuilder::FindNodeSet`).
 fn node_set(
     cx: &Ctx,
     node: &XmlNode,
     model: &Model,
-    facet_sets: &FacetSets,
+    sets: &MeshSets,
     name: &str,
 ) -> Result<Vec<usize>, FemError> {
     if let Some(set) = name.strip_prefix("@elem_set:") {
-        let Some(elems) = model.element_sets.get(set) else {
-            return cx.err(node, format!("element set '{set}' is not defined in Mesh"));
-        };
+        let elems = element_set(cx, node, model, set)?;
         let connectivity: Vec<&Vec<usize>> =
             model.blocks.iter().flat_map(|b| &b.connectivity).collect();
         let mut nodes: Vec<usize> = elems
@@ -623,7 +667,7 @@ fn node_set(
         return Ok(nodes);
     }
     if name.starts_with("@surface:") || name.starts_with("@edge:") {
-        return match facet_sets.get(name) {
+        return match sets.facets.get(name) {
             Some(s) => Ok(s.clone()),
             None => cx.err(
                 node,
@@ -631,7 +675,7 @@ fn node_set(
             ),
         };
     }
-    match model.node_sets.get(name) {
+    match model.node_sets.get(name).or_else(|| sets.nodes.get(name)) {
         Some(s) => Ok(s.clone()),
         None => cx.err(node, format!("node set '{name}' is not defined in Mesh")),
     }
@@ -998,14 +1042,23 @@ fn read_mesh(
     cx: &Ctx,
     sec: &XmlNode,
     model: &mut Model,
-    facet_sets: &mut FacetSets,
+    sets: &mut MeshSets,
 ) -> Result<(), FemError> {
     cx.allow_attrs(sec, &[])?;
     let mut next_elem = 1;
+    // FEBio 4 (FEBioMeshSection4) refuses a second node set, element set (a part is one) or
+    // surface of the same name.
+    let node_set_taken = |model: &Model, sets: &MeshSets, name: &str| {
+        model.node_sets.contains_key(name) || sets.nodes.contains_key(name)
+    };
+    let element_set_taken = |model: &Model, name: &str| {
+        model.element_sets.contains_key(name) || model.blocks.iter().any(|b| b.name == name)
+    };
     for ch in &sec.children {
         match ch.tag.as_str() {
             "Nodes" => {
                 cx.allow_attrs(ch, &["name"])?;
+                let first = model.nodes.len();
                 for n in &ch.children {
                     if n.tag != "node" {
                         return cx.err(n, "expected <node>");
@@ -1023,6 +1076,14 @@ fn read_mesh(
                     }
                     model.nodes.push(cx.vec3(n, &n.text)?);
                 }
+                // A named node list is also a node set (FEBioMeshSection4::ParseNodeSection).
+                if let Some(name) = ch.attr("name") {
+                    if node_set_taken(model, sets, name) {
+                        return cx.err(ch, format!("node set '{name}' is already defined"));
+                    }
+                    sets.nodes
+                        .insert(name.to_string(), (first..model.nodes.len()).collect());
+                }
             }
             "Elements" => {
                 cx.allow_attrs(ch, &["type", "name"])?;
@@ -1037,6 +1098,15 @@ fn read_mesh(
                     }
                 };
                 let name = cx.attr(ch, "name")?.to_string();
+                if element_set_taken(model, &name) {
+                    return cx.err(
+                        ch,
+                        format!(
+                            "part '{name}' is already defined as a part or element set (FEBio 4 \
+                             makes every part an element set of its name)"
+                        ),
+                    );
+                }
                 let mut conn = Vec::new();
                 for e in &ch.children {
                     if e.tag != "elem" {
@@ -1080,17 +1150,29 @@ fn read_mesh(
             "NodeSet" => {
                 cx.allow_attrs(ch, &["name"])?;
                 cx.no_children(ch)?;
+                let name = cx.attr(ch, "name")?;
+                if node_set_taken(model, sets, name) {
+                    return cx.err(ch, format!("node set '{name}' is already defined"));
+                }
                 let mut set = Vec::new();
                 for n in cx.ints(ch, &ch.text)? {
                     set.push(cx.node_index(ch, n, model.nodes.len())?);
                 }
-                model
-                    .node_sets
-                    .insert(cx.attr(ch, "name")?.to_string(), set);
+                model.node_sets.insert(name.to_string(), set);
             }
             "ElementSet" => {
                 cx.allow_attrs(ch, &["name"])?;
                 cx.no_children(ch)?;
+                let name = cx.attr(ch, "name")?;
+                if element_set_taken(model, name) {
+                    return cx.err(
+                        ch,
+                        format!(
+                            "element set '{name}' is already defined as an element set or part \
+                             (FEBio 4 makes every part an element set of its name)"
+                        ),
+                    );
+                }
                 let total = next_elem - 1;
                 let mut set = Vec::new();
                 for n in cx.ints(ch, &ch.text)? {
@@ -1102,9 +1184,10 @@ fn read_mesh(
                     }
                     set.push(n - 1);
                 }
-                model
-                    .element_sets
-                    .insert(cx.attr(ch, "name")?.to_string(), set);
+                if set.is_empty() {
+                    return cx.err(ch, format!("element set '{name}' is empty"));
+                }
+                model.element_sets.insert(name.to_string(), set);
             }
             "Surface" | "Edge" => {
                 cx.allow_attrs(ch, &["name"])?;
@@ -1146,7 +1229,13 @@ fn read_mesh(
                 }
                 set.sort_unstable();
                 set.dedup();
-                facet_sets.insert(format!("@{prefix}:{}", cx.attr(ch, "name")?), set);
+                let key = format!("@{prefix}:{}", cx.attr(ch, "name")?);
+                if sets.facets.insert(key, set).is_some() {
+                    return cx.err(
+                        ch,
+                        format!("{} '{}' is already defined", ch.tag, cx.attr(ch, "name")?),
+                    );
+                }
             }
             _ => return cx.err(ch, "unsupported Mesh element"),
         }
@@ -1154,12 +1243,7 @@ fn read_mesh(
     Ok(())
 }
 
-fn read_log(
-    cx: &Ctx,
-    d: &XmlNode,
-    model: &Model,
-    facet_sets: &FacetSets,
-) -> Result<LogRequest, FemError> {
+fn read_log(cx: &Ctx, d: &XmlNode, model: &Model, sets: &MeshSets) -> Result<LogRequest, FemError> {
     let (target, vars, set_attr): (LogTarget, &[&str], &str) = match d.tag.as_str() {
         "node_data" => (LogTarget::Node, &NODE_VARS, "node_set"),
         "element_data" => (LogTarget::Element, &ELEMENT_VARS, "elem_set"),
@@ -1190,11 +1274,23 @@ fn read_log(
     let items = match (&set, target) {
         (None, LogTarget::Node) => (0..model.nodes.len()).collect(),
         (None, LogTarget::Element) => (0..model.element_count()).collect(),
-        (Some(s), LogTarget::Node) => node_set(cx, d, model, facet_sets, s)?,
-        (Some(s), LogTarget::Element) => match model.element_sets.get(s) {
-            Some(e) => e.clone(),
-            None => return cx.err(d, format!("element set '{s}' is not defined in Mesh")),
+        // FEBioOutputSection::ParseLogfile: FEMesh::FindNodeSet, by name only (no `@surface:`
+        // forms): a NodeSet or a named node list.
+        (Some(s), LogTarget::Node) => match model.node_sets.get(s).or_else(|| sets.nodes.get(s)) {
+            Some(n) => n.clone(),
+            None => {
+                return cx.err(
+                    d,
+                    format!(
+                        "node set '{s}' is not defined in Mesh (FEBio 4 looks a logfile node set \
+                         up by name: a NodeSet or a named Nodes list)"
+                    ),
+                )
+            }
         },
+        // FEBioOutputSection::ParseLogfile looks the set up with FEMesh::FindElementSet, which
+        // holds the parts too.
+        (Some(s), LogTarget::Element) => element_set(cx, d, model, s)?,
     };
     let file = cx.attr(d, "file")?.to_string();
     if file.contains('/') || file.contains('\\') || file.starts_with('.') {

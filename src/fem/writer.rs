@@ -3,16 +3,26 @@
 //! stress, J and fibre direction (§4.3.3).
 //!
 //! In the `.feb` output every boundary condition and load gets its own node set, and every
-//! material that carries fibres gets an element set and a `vec3` ElementData fibre map, so
-//! per-element fibre directions survive the round trip. Numbers are written in Rust's shortest
-//! round-trip form, so reading the file back reproduces every value exactly. `max_iter` and
-//! `polish_iter` are fascicle settings with no FEBio equivalent and are not written.
+//! material that carries fibres gets an element set and a `vec3` ElementData fibre map
+//! (`<ElementData name="fibre_mK" elem_set="@fibres_mK" data_type="vec3">`, read by
+//! `<fiber type="map">fibre_mK</fiber>`), so per-element fibre directions survive the round trip.
+//! Numbers are written in Rust's shortest round-trip form, so reading the file back reproduces
+//! every value exactly. `max_iter` and `polish_iter` are fascicle settings with no FEBio
+//! equivalent and are not written.
+//!
+//! The file is FEBio 4 input as FEBio's own reader (FEBioXML) takes it, which
+//! `feb::schema::check` verifies: `type` on ElementData names a generator there, so the map's
+//! kind is `data_type`; sections FEBio cannot read empty (`LoadData` without curves, an
+//! `Elements` part without elements, an empty `ElementSet`) are left out; MeshData follows
+//! MeshDomains; and no two node sets or element sets share a name (a part is an element set of
+//! its name, a named `Nodes` list a node set).
 use super::feb::{LogRequest, LogTarget};
 use super::material::{
     ActiveShape, CoupledMaterial, DevMaterial, FiberExpLinear, Material, PrescribedActive,
 };
 use super::model::{ElementKind, Extend, Interpolation, Model, Param};
 use super::solver::StepResult;
+use std::collections::BTreeMap;
 use std::fmt::Write;
 
 fn num(x: f64) -> String {
@@ -281,6 +291,44 @@ fn id_list(items: &[usize]) -> String {
         .join(",")
 }
 
+/// The name for a set the writer makes, `base` with `items`, among the sets `written` so far:
+/// `base` itself, unless a set of that name with other items is written (then `base_2`,
+/// `base_3`, ...); and whether it is still to be written (not when the very set is, as in a model
+/// read back from a written file).
+fn set_name(
+    base: String,
+    items: &[usize],
+    written: &mut BTreeMap<String, Vec<usize>>,
+) -> (String, bool) {
+    let mut name = base.clone();
+    let mut k = 1;
+    loop {
+        match written.get(&name) {
+            Some(w) if w[..] == *items => return (name, false),
+            Some(_) => {
+                k += 1;
+                name = format!("{base}_{k}");
+            }
+            None => {
+                written.insert(name.clone(), items.to_vec());
+                return (name, true);
+            }
+        }
+    }
+}
+
+/// The global elements of the part `name` (`None` if there is none).
+fn part_elements(model: &Model, name: &str) -> Option<Vec<usize>> {
+    let mut offset = 0;
+    for b in &model.blocks {
+        if b.name == name {
+            return Some((offset..offset + b.connectivity.len()).collect());
+        }
+        offset += b.connectivity.len();
+    }
+    None
+}
+
 /// The model (and optional logfile requests) as FEBio 4.0 input.
 pub fn write_feb(model: &Model, logs: &[LogRequest]) -> String {
     let c = &model.control;
@@ -311,7 +359,34 @@ pub fn write_feb(model: &Model, logs: &[LogRequest]) -> String {
         let fibre = format!("<fiber type=\"map\">fibre_m{}</fiber>", k + 1);
         s.push_str(&material_xml(k, &name, m, &fibre));
     }
-    s.push_str("\t</Material>\n\t<Mesh>\n\t\t<Nodes name=\"nodes\">\n");
+    // Logfile sets the model does not hold as sets (a named node list, a surface's nodes, an
+    // element set made of parts) are written as sets of their own, so that FEBio, which looks
+    // logfile sets up by name, finds them.
+    let mut log_node_sets: BTreeMap<&str, &[usize]> = BTreeMap::new();
+    let mut log_element_sets: BTreeMap<&str, &[usize]> = BTreeMap::new();
+    for l in logs {
+        let Some(name) = l.set.as_deref() else {
+            continue;
+        };
+        match l.target {
+            LogTarget::Node if !model.node_sets.contains_key(name) => {
+                log_node_sets.entry(name).or_insert(&l.items);
+            }
+            LogTarget::Element
+                if !model.element_sets.contains_key(name)
+                    && part_elements(model, name).is_none_or(|e| e.is_empty()) =>
+            {
+                log_element_sets.entry(name).or_insert(&l.items);
+            }
+            _ => {}
+        }
+    }
+    // FEBio makes a named node list a node set: name it only where no node set has the name.
+    if model.node_sets.contains_key("nodes") || log_node_sets.contains_key("nodes") {
+        s.push_str("\t</Material>\n\t<Mesh>\n\t\t<Nodes>\n");
+    } else {
+        s.push_str("\t</Material>\n\t<Mesh>\n\t\t<Nodes name=\"nodes\">\n");
+    }
     for (i, x) in model.nodes.iter().enumerate() {
         let _ = writeln!(
             s,
@@ -326,7 +401,8 @@ pub fn write_feb(model: &Model, logs: &[LogRequest]) -> String {
     let mut eid = 0;
     let mut mat_elems: Vec<Vec<(usize, nalgebra::Vector3<f64>)>> =
         vec![Vec::new(); model.materials.len()];
-    for b in &model.blocks {
+    // FEBio cannot read a part without elements (nor give it a domain): it is left out.
+    for b in model.blocks.iter().filter(|b| !b.connectivity.is_empty()) {
         let _ = writeln!(
             s,
             "\t\t<Elements type=\"{}\" name=\"{}\">",
@@ -342,39 +418,65 @@ pub fn write_feb(model: &Model, logs: &[LogRequest]) -> String {
         }
         s.push_str("\t\t</Elements>\n");
     }
-    for (name, set) in &model.node_sets {
-        let _ = writeln!(
-            s,
-            "\t\t<NodeSet name=\"{}\">{}</NodeSet>",
-            xml_escape(name),
-            id_list(set)
-        );
+    // Every node set and element set once, under a name no other set of its kind has (FEBio
+    // refuses a second one; the node list and the parts count).
+    let mut node_names: BTreeMap<String, Vec<usize>> = BTreeMap::new();
+    if !(model.node_sets.contains_key("nodes") || log_node_sets.contains_key("nodes")) {
+        node_names.insert("nodes".into(), (0..model.nodes.len()).collect());
     }
-    for (k, bc) in model.fixed.iter().enumerate() {
-        let _ = writeln!(
-            s,
-            "\t\t<NodeSet name=\"@fixed{}\">{}</NodeSet>",
-            k + 1,
-            id_list(&bc.nodes)
-        );
+    for (name, set) in model
+        .node_sets
+        .iter()
+        .map(|(n, s)| (n.as_str(), &s[..]))
+        .chain(log_node_sets.iter().map(|(n, s)| (*n, *s)))
+    {
+        if node_names.insert(name.to_string(), set.to_vec()).is_none() {
+            let _ = writeln!(
+                s,
+                "\t\t<NodeSet name=\"{}\">{}</NodeSet>",
+                xml_escape(name),
+                id_list(set)
+            );
+        }
     }
-    for (k, bc) in model.prescribed.iter().enumerate() {
-        let _ = writeln!(
-            s,
-            "\t\t<NodeSet name=\"@prescribed{}\">{}</NodeSet>",
-            k + 1,
-            id_list(&bc.nodes)
-        );
+    let mut own_node_set = |s: &mut String, base: String, nodes: &[usize]| -> String {
+        let (name, fresh) = set_name(base, nodes, &mut node_names);
+        if fresh {
+            let _ = writeln!(
+                s,
+                "\t\t<NodeSet name=\"{}\">{}</NodeSet>",
+                xml_escape(&name),
+                id_list(nodes)
+            );
+        }
+        name
+    };
+    let fixed_sets: Vec<String> = (model.fixed.iter().enumerate())
+        .map(|(k, bc)| own_node_set(&mut s, format!("@fixed{}", k + 1), &bc.nodes))
+        .collect();
+    let prescribed_sets: Vec<String> = (model.prescribed.iter().enumerate())
+        .map(|(k, bc)| own_node_set(&mut s, format!("@prescribed{}", k + 1), &bc.nodes))
+        .collect();
+    let load_sets: Vec<String> = (model.loads.iter().enumerate())
+        .map(|(k, l)| own_node_set(&mut s, format!("@load{}", k + 1), &l.nodes))
+        .collect();
+    let mut element_names: BTreeMap<String, Vec<usize>> = BTreeMap::new();
+    for b in model.blocks.iter().filter(|b| !b.connectivity.is_empty()) {
+        let elems = part_elements(model, &b.name).unwrap_or_default();
+        element_names.entry(b.name.clone()).or_insert(elems);
     }
-    for (k, l) in model.loads.iter().enumerate() {
-        let _ = writeln!(
-            s,
-            "\t\t<NodeSet name=\"@load{}\">{}</NodeSet>",
-            k + 1,
-            id_list(&l.nodes)
-        );
-    }
-    for (name, set) in &model.element_sets {
+    for (name, set) in model
+        .element_sets
+        .iter()
+        .map(|(n, s)| (n.as_str(), &s[..]))
+        .chain(log_element_sets.iter().map(|(n, s)| (*n, *s)))
+    {
+        // FEBio refuses an empty element set, and one named like a part (a part is an element
+        // set of its name): one that is the part itself is the part.
+        if set.is_empty() || element_names.contains_key(name) {
+            continue;
+        }
+        element_names.insert(name.to_string(), set.to_vec());
         let _ = writeln!(
             s,
             "\t\t<ElementSet name=\"{}\">{}</ElementSet>",
@@ -382,19 +484,24 @@ pub fn write_feb(model: &Model, logs: &[LogRequest]) -> String {
             id_list(set)
         );
     }
+    let mut fibre_sets: Vec<Option<String>> = vec![None; mat_elems.len()];
     for (k, elems) in mat_elems.iter().enumerate() {
         if has_fibre(&model.materials[k]) && !elems.is_empty() {
             let ids: Vec<usize> = elems.iter().map(|e| e.0).collect();
-            let _ = writeln!(
-                s,
-                "\t\t<ElementSet name=\"@fibres_m{}\">{}</ElementSet>",
-                k + 1,
-                id_list(&ids)
-            );
+            let (name, fresh) = set_name(format!("@fibres_m{}", k + 1), &ids, &mut element_names);
+            if fresh {
+                let _ = writeln!(
+                    s,
+                    "\t\t<ElementSet name=\"{}\">{}</ElementSet>",
+                    xml_escape(&name),
+                    id_list(&ids)
+                );
+            }
+            fibre_sets[k] = Some(name);
         }
     }
     s.push_str("\t</Mesh>\n\t<MeshDomains>\n");
-    for b in &model.blocks {
+    for b in model.blocks.iter().filter(|b| !b.connectivity.is_empty()) {
         let mat = model
             .material_names
             .get(b.material)
@@ -409,11 +516,12 @@ pub fn write_feb(model: &Model, logs: &[LogRequest]) -> String {
     }
     s.push_str("\t</MeshDomains>\n\t<MeshData>\n");
     for (k, elems) in mat_elems.iter().enumerate() {
-        if has_fibre(&model.materials[k]) && !elems.is_empty() {
+        if let Some(set) = &fibre_sets[k] {
             let _ = writeln!(
                 s,
-                "\t\t<ElementData type=\"vec3\" name=\"fibre_m{0}\" elem_set=\"@fibres_m{0}\">",
-                k + 1
+                "\t\t<ElementData name=\"fibre_m{}\" elem_set=\"{}\" data_type=\"vec3\">",
+                k + 1,
+                xml_escape(set)
             );
             for (lid, (_, f)) in elems.iter().enumerate() {
                 let _ = writeln!(
@@ -433,20 +541,22 @@ pub fn write_feb(model: &Model, logs: &[LogRequest]) -> String {
         let d = |b: bool| if b { 1 } else { 0 };
         let _ = write!(
             s,
-            "\t\t<bc name=\"fixed{0}\" node_set=\"@fixed{0}\" type=\"zero displacement\">\n\t\t\t<x_dof>{1}</x_dof>\n\t\t\t<y_dof>{2}</y_dof>\n\t\t\t<z_dof>{3}</z_dof>\n\t\t</bc>\n",
+            "\t\t<bc name=\"fixed{0}\" node_set=\"{4}\" type=\"zero displacement\">\n\t\t\t<x_dof>{1}</x_dof>\n\t\t\t<y_dof>{2}</y_dof>\n\t\t\t<z_dof>{3}</z_dof>\n\t\t</bc>\n",
             k + 1,
             d(bc.dofs[0]),
             d(bc.dofs[1]),
-            d(bc.dofs[2])
+            d(bc.dofs[2]),
+            xml_escape(&fixed_sets[k])
         );
     }
     for (k, bc) in model.prescribed.iter().enumerate() {
         let _ = write!(
             s,
-            "\t\t<bc name=\"prescribed{0}\" node_set=\"@prescribed{0}\" type=\"prescribed displacement\">\n\t\t\t<dof>{1}</dof>\n\t\t\t{2}\n\t\t\t<relative>0</relative>\n\t\t</bc>\n",
+            "\t\t<bc name=\"prescribed{0}\" node_set=\"{3}\" type=\"prescribed displacement\">\n\t\t\t<dof>{1}</dof>\n\t\t\t{2}\n\t\t\t<relative>0</relative>\n\t\t</bc>\n",
             k + 1,
             ["x", "y", "z"][bc.dof.min(2)],
-            param_tag("value", &bc.value)
+            param_tag("value", &bc.value),
+            xml_escape(&prescribed_sets[k])
         );
     }
     s.push_str("\t</Boundary>\n\t<Loads>\n");
@@ -457,15 +567,20 @@ pub fn write_feb(model: &Model, logs: &[LogRequest]) -> String {
             .unwrap_or_default();
         let _ = write!(
             s,
-            "\t\t<nodal_load name=\"load{0}\" node_set=\"@load{0}\" type=\"nodal_force\">\n\t\t\t<value{1}>{2},{3},{4}</value>\n\t\t</nodal_load>\n",
+            "\t\t<nodal_load name=\"load{0}\" node_set=\"{5}\" type=\"nodal_force\">\n\t\t\t<value{1}>{2},{3},{4}</value>\n\t\t</nodal_load>\n",
             k + 1,
             lc,
             num(l.force.x),
             num(l.force.y),
-            num(l.force.z)
+            num(l.force.z),
+            xml_escape(&load_sets[k])
         );
     }
-    s.push_str("\t</Loads>\n\t<LoadData>\n");
+    s.push_str("\t</Loads>\n");
+    // FEBio reads a LoadData section as a list of at least one load controller.
+    if !model.curves.is_empty() {
+        s.push_str("\t<LoadData>\n");
+    }
     for (k, lc) in model.curves.iter().enumerate() {
         let interp = match lc.interpolation {
             Interpolation::Linear => "LINEAR",
@@ -489,7 +604,10 @@ pub fn write_feb(model: &Model, logs: &[LogRequest]) -> String {
         }
         s.push_str("\t\t\t</points>\n\t\t</load_controller>\n");
     }
-    s.push_str("\t</LoadData>\n\t<Output>\n\t\t<logfile>\n");
+    if !model.curves.is_empty() {
+        s.push_str("\t</LoadData>\n");
+    }
+    s.push_str("\t<Output>\n\t\t<logfile>\n");
     for l in logs {
         let (tag, set_attr) = match l.target {
             LogTarget::Node => ("node_data", "node_set"),

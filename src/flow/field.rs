@@ -9,6 +9,10 @@
 //! normalisation. Nodes on either side of a slit belong to different tetrahedra, so the recovered
 //! field does not leak through flow guides. The potential itself is interpolated linearly.
 //!
+//! A flow ([`FibreField::from_flow`], the Stokes formulation) brings its own nodal velocities;
+//! its directions are made tangent to the walls in the same way, and its pressure plays the
+//! potential's part.
+//!
 //! Then ([`FibreField::new`], [`FibreField::with_walls`]) the recovered directions at nodes on
 //! zero-flux faces (the slip walls and the slit walls) are made tangent to those faces, as the slip condition `u·n = 0` demands of the continuous flow:
 //! the area-weighted wall normals at the node are orthonormalised (a normal joins the basis when
@@ -141,6 +145,43 @@ impl FibreField {
     /// As [`FibreField::new`].
     pub fn with_walls(mesh: &TetMesh, phi: &[f64], dirichlet_labels: &[u32]) -> FibreField {
         Self::build(mesh, phi, Some(dirichlet_labels))
+    }
+
+    /// The field of a flow: unit `element_velocity` per tetrahedron and unit `node_velocity` at
+    /// the nodes (the flow's own nodal values, not recovered), made tangent to every boundary face
+    /// whose label is not in `openings`; `pressure` (per node, falling along the flow) serves as
+    /// the potential that tracts measure their progress by.
+    ///
+    /// # Panics
+    /// If the three slices do not have one value per tetrahedron / node of `mesh`.
+    pub fn from_flow(
+        mesh: &TetMesh,
+        element_velocity: &[Vector3<f64>],
+        node_velocity: &[Vector3<f64>],
+        pressure: &[f64],
+        openings: &[u32],
+    ) -> FibreField {
+        assert_eq!(
+            element_velocity.len(),
+            mesh.tets.len(),
+            "one velocity per tet"
+        );
+        assert_eq!(
+            node_velocity.len(),
+            mesh.nodes.len(),
+            "one velocity per node"
+        );
+        assert_eq!(pressure.len(), mesh.nodes.len(), "one pressure per node");
+        let unit = |v: &Vector3<f64>| v.try_normalize(0.0).unwrap_or_else(Vector3::zeros);
+        let mut node_directions: Vec<Vector3<f64>> = node_velocity.iter().map(unit).collect();
+        make_tangent_to_walls(mesh, openings, &mut node_directions);
+        FibreField {
+            mesh: mesh.clone(),
+            locator: PointLocator::new(mesh),
+            phi: pressure.to_vec(),
+            element_directions: element_velocity.iter().map(unit).collect(),
+            node_directions,
+        }
     }
 
     fn build(mesh: &TetMesh, phi: &[f64], dirichlet_labels: Option<&[u32]>) -> FibreField {

@@ -1,7 +1,8 @@
 //! The FE contraction of chapter 4 (§4.3.3, Table 4.2 B) and the deformed fascicles (§4.3.4).
 //!
 //! - Mesh: the hexahedral grid of the reconstructed solid (muscle and both aponeuroses sharing
-//!   interface nodes), HEX8 three-field elements (`crate::fem`).
+//!   interface nodes), as `[fe] element` says: TET4 (the grid's six Kuhn tetrahedra per cell, the
+//!   text's 4-node tetrahedra, FEBio's displacement element) or HEX8 three-field (`crate::fem`).
 //! - Muscle: uncoupled Blemker material (K, G1, G2, P1, P2, λofl, λ*, σmax of Table 4.2 B), the
 //!   fibre of each element the fibre field at its centroid (`FibreField::direction_at`).
 //! - Aponeuroses: FEBio 4's uncoupled equivalent of Table 4.2 B's neo-Hookean + fibre mixture:
@@ -27,7 +28,7 @@
 //!   material, so `n ∥ F⁻ᵀN` to first order in ε) and the angle is that of the deformed end tangent
 //!   to the plane of `n`.
 
-use super::inputs::Fe;
+use super::inputs::{Fe, FeElement};
 use super::relaxed::{fibre_field, resolution, RunError, RunResult, RunSpec};
 use crate::fem::locate::{Location, PointLocator};
 use crate::fem::{
@@ -36,6 +37,7 @@ use crate::fem::{
     StepResult,
 };
 use crate::geometry::mg::{Region, SurfaceLabel};
+use crate::mesh::grid::KUHN_TETS;
 use crate::ultrasound::{angle_to_plane, end_tangent, FascicleEnd};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -234,10 +236,23 @@ pub fn build(spec: &FeSpec) -> Result<Built, RunError> {
     let mut muscle = (Vec::new(), Vec::new());
     let mut apo = (Vec::new(), Vec::new());
     let mut fallbacks = 0;
-    for (h, nodes) in hex.hexes.iter().enumerate() {
-        let conn: Vec<usize> = nodes.to_vec();
+    // Each hexahedron as itself (HEX8) or as its six Kuhn tetrahedra (TET4, the grid's own split).
+    let cells: Vec<(usize, Vec<usize>)> = hex
+        .hexes
+        .iter()
+        .enumerate()
+        .flat_map(|(h, nodes)| match spec.fe.element {
+            FeElement::Hex8 => vec![(h, nodes.to_vec())],
+            FeElement::Tet4 => KUHN_TETS
+                .iter()
+                .map(|t| (h, t.iter().map(|&k| nodes[k]).collect()))
+                .collect(),
+        })
+        .collect();
+    for (h, conn) in cells {
         if hex.region[h] == Region::Muscle.id() {
-            let c = nodes.iter().map(|&n| hex.nodes[n]).sum::<Vector3<f64>>() / 8.0;
+            // The fibre at the element's centroid (§4.3.2: each element's nearest field vector).
+            let c = conn.iter().map(|&n| hex.nodes[n]).sum::<Vector3<f64>>() / conn.len() as f64;
             let d = field.field.direction_at(c).unwrap_or_else(|| {
                 fallbacks += 1;
                 axis
@@ -249,6 +264,10 @@ pub fn build(spec: &FeSpec) -> Result<Built, RunError> {
             apo.1.push(axis);
         }
     }
+    let kind = match spec.fe.element {
+        FeElement::Hex8 => ElementKind::Hex8,
+        FeElement::Tet4 => ElementKind::Tet4,
+    };
     let fe = &spec.fe;
     let m = &fe.muscle;
     let params = MuscleParams {
@@ -274,14 +293,14 @@ pub fn build(spec: &FeSpec) -> Result<Built, RunError> {
         blocks: vec![
             ElementBlock {
                 name: "muscle".into(),
-                kind: ElementKind::Hex8,
+                kind,
                 material: 0,
                 connectivity: muscle.0,
                 fibres: muscle.1,
             },
             ElementBlock {
                 name: "aponeuroses".into(),
-                kind: ElementKind::Hex8,
+                kind,
                 material: APONEUROSIS_MATERIAL,
                 connectivity: apo.0,
                 fibres: apo.1,

@@ -7,6 +7,7 @@
 use super::contraction::FeSpec;
 use super::relaxed::{Boundary, RunSpec};
 use crate::chapter::{read_chapter_file, Context};
+use crate::flow::Formulation;
 use crate::geometry::mg::MgParams;
 use crate::inputs::{count_in, in_range, positive, Check, Validate};
 use serde::{Deserialize, Serialize};
@@ -62,9 +63,12 @@ pub struct Mesh {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Fibres {
+    /// The fibre-field formulation of the model (`crate::flow::Formulation`).
+    pub formulation: Formulation,
     pub origin_potential: f64,
     pub insertion_potential: f64,
     pub laplace_tolerance: f64,
+    pub stokes_friction: f64,
     pub origin_fraction: f64,
     pub insertion_fraction: f64,
 }
@@ -81,6 +85,8 @@ pub struct Filters {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Fe {
+    /// The element of the contraction (§4.3.2: 4-node tetrahedra).
+    pub element: FeElement,
     pub proximal_displacement_mm: f64,
     pub anterior_displacement_mm: f64,
     pub fixed_dofs: u32,
@@ -107,6 +113,26 @@ pub struct Fe {
     /// activation (`[fe.calibration]`; absent = none).
     #[serde(default)]
     pub calibration: Option<Calibration>,
+}
+
+/// The FE element of the MG contraction.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FeElement {
+    /// Linear tetrahedra, the text's element (each grid cell split into six).
+    Tet4,
+    /// Trilinear hexahedra with the three-field (mean-dilatation) formulation.
+    Hex8,
+}
+
+impl FeElement {
+    /// The name used in inputs.toml and reports.
+    pub fn key(self) -> &'static str {
+        match self {
+            FeElement::Tet4 => "tet4",
+            FeElement::Hex8 => "hex8",
+        }
+    }
 }
 
 impl Fe {
@@ -194,6 +220,7 @@ impl Validate for Fibres {
             ));
         }
         in_range(p, "laplace_tolerance", self.laplace_tolerance, 1e-14, 1e-3)?;
+        in_range(p, "stokes_friction", self.stokes_friction, 1e-12, 1e-2)?;
         in_range(p, "origin_fraction", self.origin_fraction, 0.05, 1.0)?;
         in_range(p, "insertion_fraction", self.insertion_fraction, 0.05, 1.0)
     }
@@ -388,9 +415,11 @@ impl ModelInputs {
             },
             aponeurosis_cells: m.aponeurosis_cells,
             boundary,
+            formulation: f.formulation,
             origin_potential: f.origin_potential,
             insertion_potential: f.insertion_potential,
             laplace_tolerance: f.laplace_tolerance,
+            stokes_friction: f.stokes_friction,
             seed_spacing_mm: t.seed_spacing_mm,
             initial_step_mm: t.initial_step_mm,
             min_step_mm: t.min_step_mm,

@@ -3,23 +3,27 @@
 //!
 //! - Mesh: the structured mapped hexahedral grid of `crate::geometry::mg`, muscle and both
 //!   aponeuroses sharing nodes on the interfaces, split into six tetrahedra per cell.
-//! - Fibre field (§4.3.2): on the muscle alone, `Δφ = 0` with `φ = φ_o` on the origin surface,
-//!   `φ = φ_i` on the insertion surface and `∂φ/∂n = 0` elsewhere; fibres along `−∇φ`, made tangent
-//!   to the slip walls (`crate::flow::FibreField::new`). Two boundary conditions:
+//! - Fibre field (§4.3.2): on the muscle alone, by the formulation of `[fibres] formulation`
+//!   (`crate::flow::solve_field`): a harmonic potential with a uniform flux in through the origin
+//!   and out through the insertion (`uniform_flux`), the potential held at `φ_o` / `φ_i` there
+//!   (`potential`), or the creeping flow between 1 Pa / 0 Pa openings (`stokes`); zero flux (slip)
+//!   elsewhere; fibres along `−∇φ` or `u`, made tangent to the slip walls. Where the origin and
+//!   insertion are:
 //!   * *as described*: the whole superficial interface is the origin, the whole deep interface the
 //!     insertion;
 //!   * *origin/insertion zones* (beyond the text, labelled): only the proximal fraction `f_o` of the
 //!     superficial interface (by its proximodistal extent) and the distal fraction `f_i` of the deep
-//!     interface are held; the rest of both interfaces are slip walls.
+//!     interface; the rest of both interfaces are slip walls.
 //! - Tracts (§4.3.4): seeded on the origin surface (face centroids thinned to one per square of
 //!   `seed_spacing_mm` in the x-z plane, moved 1 µm into the muscle), traced both ways; complete
 //!   tracts run from the origin to the insertion surface. Length = arc length `Σ |p_{k+1} − p_k|`.
 //! - Pennation (§4.3.4, after Bolsterlee et al.): with unit end tangent `t` and the outward unit
 //!   normal `n` of the surface face where the tract ends, the angle to the surface is
 //!   `θ = atan2(|t·n|, |t − (t·n) n|)`: i) at the insertion to the deep aponeurosis, ii) at the
-//!   origin to the superficial aponeurosis, iii) their mean.
+//!   origin to the superficial aponeurosis, iii) their mean; and, beside them, Handsfield et al.'s
+//!   chord rule (the chord's angle to the mean aponeurosis normal within 5 mm of its ends).
 
-use crate::flow::{solve_laplace, FibreField};
+use crate::flow::{solve_field, FibreField, FieldSettings, Formulation};
 use crate::geometry::mg::{MgParams, MgSolid, Region, Resolution, SurfaceLabel};
 use crate::mesh::TetMesh;
 use crate::tract::{trace_all, Tract, TractEnd, TractSettings};
@@ -27,6 +31,10 @@ use crate::ultrasound::{angle_to_plane, end_tangent, FascicleEnd};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
+
+/// The radius around a tract's ends whose aponeurosis normals are averaged for the chord
+/// pennation (Handsfield et al. 2017, `compPennation.m`: 5 mm).
+pub const CHORD_NORMAL_RADIUS_MM: f64 = 5.0;
 
 /// Label of the superficial interface outside the origin zone (a slip wall).
 pub const SUPERFICIAL_SLIP: u32 = 11;
@@ -54,9 +62,13 @@ pub struct RunSpec {
     pub thickness_cells: usize,
     pub aponeurosis_cells: usize,
     pub boundary: Boundary,
+    /// The fibre-field formulation (`[fibres] formulation`).
+    pub formulation: Formulation,
     pub origin_potential: f64,
     pub insertion_potential: f64,
     pub laplace_tolerance: f64,
+    /// The Brinkman friction of the `stokes` formulation (`crate::flow::stokes`).
+    pub stokes_friction: f64,
     pub seed_spacing_mm: f64,
     pub initial_step_mm: f64,
     pub min_step_mm: f64,
@@ -76,6 +88,10 @@ pub struct TractRecord {
     pub pa_deep_deg: Option<f64>,
     /// Angle at the origin to the superficial aponeurosis, degrees.
     pub pa_superficial_deg: Option<f64>,
+    /// Handsfield et al.'s chord pennation (`compPennation.m`): the angle between the chord's
+    /// direction and the mean aponeurosis normal within [`CHORD_NORMAL_RADIUS_MM`] of the two
+    /// ends, as an angle to the surface, degrees.
+    pub pa_chord_deg: Option<f64>,
     /// The polyline (origin → insertion), when kept.
     pub points: Vec<[f64; 3]>,
 }
@@ -237,6 +253,34 @@ fn end_kind(end: &TractEnd) -> String {
     }
 }
 
+/// The chord pennation of a tract from `first` to `last` (see [`TractRecord::pa_chord_deg`]):
+/// the mean of the area-weighted normals of the origin faces within the radius of `first` and
+/// of the insertion faces within it of `last`, the insertion's turned inward so both point from
+/// the deep side to the superficial one.
+fn chord_angle(mesh: &TetMesh, first: Vector3<f64>, last: Vector3<f64>) -> Option<f64> {
+    let (origin, insertion) = (
+        SurfaceLabel::SuperficialInterface.id(),
+        SurfaceLabel::DeepInterface.id(),
+    );
+    let r2 = CHORD_NORMAL_RADIUS_MM * CHORD_NORMAL_RADIUS_MM;
+    let mut normal = Vector3::zeros();
+    for (f, face) in mesh.faces.iter().enumerate() {
+        let (end, sign) = if face.label == origin {
+            (first, 1.0)
+        } else if face.label == insertion {
+            (last, -1.0)
+        } else {
+            continue;
+        };
+        if (mesh.face_centroid(f) - end).norm_squared() <= r2 {
+            normal += sign * mesh.face_area(f) * mesh.face_normal(f);
+        }
+    }
+    let n = normal.try_normalize(0.0)?;
+    let chord = (last - first).try_normalize(0.0)?;
+    angle_to_plane(&chord, &n).ok().map(f64::to_degrees)
+}
+
 fn end_angle(field: &FibreField, tract: &Tract, end: FascicleEnd, label: u32) -> Option<f64> {
     let point = match (end, tract.origin_end, tract.insertion_end) {
         (FascicleEnd::First, TractEnd::Surface { point, .. }, _) => point,
@@ -270,25 +314,25 @@ pub fn fibre_field(spec: &RunSpec) -> Result<Field, RunError> {
     {
         relabel_zones(&mut tets, origin_fraction, insertion_fraction);
     }
-    let potential = solve_laplace(
+    let solved = solve_field(
         &tets,
-        &[
-            (
-                SurfaceLabel::SuperficialInterface.id(),
-                spec.origin_potential,
-            ),
-            (SurfaceLabel::DeepInterface.id(), spec.insertion_potential),
-        ],
-        spec.laplace_tolerance,
+        &[SurfaceLabel::SuperficialInterface.id()],
+        &[SurfaceLabel::DeepInterface.id()],
+        &FieldSettings {
+            formulation: spec.formulation,
+            tolerance: spec.laplace_tolerance,
+            origin_potential: spec.origin_potential,
+            insertion_potential: spec.insertion_potential,
+            stokes_friction: spec.stokes_friction,
+        },
     )?;
-    let field = FibreField::new(&tets, &potential.phi);
     Ok(Field {
         solid,
         hexes: muscle.hex.hexes.len(),
         tets,
-        iterations: potential.iterations,
-        residual: potential.relative_residual,
-        field,
+        iterations: solved.iterations,
+        residual: solved.relative_residual,
+        field: solved.field,
     })
 }
 
@@ -332,6 +376,10 @@ pub fn run(spec: &RunSpec) -> Result<RunResult, RunError> {
                 length_mm: tract.length(),
                 pa_deep_deg: end_angle(&field, tract, FascicleEnd::Last, insertion),
                 pa_superficial_deg: end_angle(&field, tract, FascicleEnd::First, origin),
+                pa_chord_deg: match (tract.points.first(), tract.points.last()) {
+                    (Some(a), Some(b)) => chord_angle(&tets, *a, *b),
+                    _ => None,
+                },
                 points: if spec.keep_polylines {
                     tract.points.iter().map(|p| [p.x, p.y, p.z]).collect()
                 } else {
@@ -388,6 +436,9 @@ pub struct Architecture {
     pub pa_superficial_sd_deg: f64,
     pub pa_mean_deg: f64,
     pub pa_sd_deg: f64,
+    /// Handsfield et al.'s chord pennation ([`TractRecord::pa_chord_deg`]).
+    pub pa_chord_mean_deg: f64,
+    pub pa_chord_sd_deg: f64,
 }
 
 /// Summarises `tracts` (pennation by definition iii is the headline `pa_mean_deg`).
@@ -398,11 +449,13 @@ pub fn architecture<'a>(tracts: impl Iterator<Item = &'a TractRecord> + Clone) -
         .clone()
         .filter_map(|t| t.pa_superficial_deg)
         .collect();
+    let chord: Vec<f64> = tracts.clone().filter_map(|t| t.pa_chord_deg).collect();
     let mean: Vec<f64> = tracts.filter_map(|t| t.pa_mean_deg()).collect();
     let (fl_mean_mm, fl_sd_mm) = mean_sd(&fl);
     let (pa_deep_mean_deg, pa_deep_sd_deg) = mean_sd(&deep);
     let (pa_superficial_mean_deg, pa_superficial_sd_deg) = mean_sd(&sup);
     let (pa_mean_deg, pa_sd_deg) = mean_sd(&mean);
+    let (pa_chord_mean_deg, pa_chord_sd_deg) = mean_sd(&chord);
     Architecture {
         count: fl.len(),
         fl_mean_mm,
@@ -415,5 +468,7 @@ pub fn architecture<'a>(tracts: impl Iterator<Item = &'a TractRecord> + Clone) -
         pa_superficial_sd_deg,
         pa_mean_deg,
         pa_sd_deg,
+        pa_chord_mean_deg,
+        pa_chord_sd_deg,
     }
 }

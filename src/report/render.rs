@@ -69,9 +69,11 @@ fn tera() -> tera::Tera {
     let mut t = tera::Tera::default();
     t.register_filter(
         "fixed",
-        |x: f64, kwargs: tera::Kwargs, _: &tera::State| -> tera::TeraResult<String> {
+        |x: tera::Value, kwargs: tera::Kwargs, _: &tera::State| -> tera::TeraResult<String> {
             let n = kwargs.get::<i64>("n")?.unwrap_or(2).max(0) as usize;
-            Ok(fixed(x, n))
+            // A quantity this run did not emit is none (see `narrative_values`).
+            Ok(x.as_f64()
+                .map_or_else(|| "n/a".to_string(), |x| fixed(x, n)))
         },
     );
     t.register_filter(
@@ -140,14 +142,56 @@ fn number_rows(ch: &ChapterReport, summary: &mut GradeSummary) -> Vec<NumberRow>
         .collect()
 }
 
+/// The quantity names a narrative template reads (`v["name"]`), in order, without repeats.
+pub fn narrative_references(template: &str) -> Vec<String> {
+    let mut names = Vec::new();
+    let mut rest = template;
+    while let Some(start) = rest.find("v[\"") {
+        rest = &rest[start + 3..];
+        let Some(end) = rest.find("\"]") else { break };
+        let name = rest[..end].to_string();
+        if !names.contains(&name) {
+            names.push(name);
+        }
+        rest = &rest[end..];
+    }
+    names
+}
+
+/// The narrative values with every name the template reads: a quantity this run did not emit
+/// (an empty subset, a state the FE did not reach) is none, shown as "n/a", and listed.
+fn narrative_values(ch: &ChapterReport) -> (BTreeMap<String, Option<f64>>, Vec<String>) {
+    let mut v: BTreeMap<String, Option<f64>> =
+        values(ch).into_iter().map(|(k, x)| (k, Some(x))).collect();
+    let mut missing = Vec::new();
+    for name in narrative_references(&ch.narrative_template) {
+        if !v.contains_key(&name) {
+            v.insert(name.clone(), None);
+            missing.push(name);
+        }
+    }
+    (v, missing)
+}
+
 fn render_chapter(ch: &ChapterReport) -> Result<RenderedChapter, RenderError> {
     let mut ctx = tera::Context::new();
-    ctx.insert("v", &values(ch));
-    let narrative_md = render_one(
+    let (v, missing) = narrative_values(ch);
+    ctx.insert("v", &v);
+    let mut narrative_md = render_one(
         &format!("{}/chapter.md", ch.id),
         &ch.narrative_template,
         &ctx,
     )?;
+    if !missing.is_empty() {
+        narrative_md.push_str(&format!(
+            "\n*Not computed in this run, shown as n/a above:* {}.\n",
+            missing
+                .iter()
+                .map(|m| format!("`{m}`"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ));
+    }
     let mut summary = GradeSummary::default();
     let numbers = number_rows(ch, &mut summary);
     let tables: Vec<RenderedTable> = ch
@@ -419,7 +463,21 @@ pub fn escape_html(text: &str) -> String {
 
 #[cfg(test)]
 mod tests {
-    use super::markdown_to_html;
+    use super::{markdown_to_html, narrative_references, render_one};
+
+    #[test]
+    fn a_quantity_the_run_did_not_emit_renders_as_not_available() {
+        let template = "a {{ v[\"x.a\"] | fixed(n=1) }} b {{ v[\"x.b\"] | fixed(n=1) }}";
+        assert_eq!(narrative_references(template), vec!["x.a", "x.b"]);
+        let mut v = std::collections::BTreeMap::new();
+        v.insert("x.a".to_string(), Some(1.25));
+        v.insert("x.b".to_string(), None::<f64>);
+        let mut ctx = tera::Context::new();
+        ctx.insert("v", &v);
+        assert_eq!(render_one("t", template, &ctx).unwrap(), "a 1.2 b n/a");
+        // A condition on a missing quantity is an error, never silently true or false.
+        assert!(render_one("t", "{% if v[\"x.b\"] > 0 %}yes{% endif %}", &ctx).is_err());
+    }
 
     #[test]
     fn list_items_keep_their_continuation_lines() {

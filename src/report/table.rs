@@ -16,6 +16,13 @@ pub enum Cell {
     Graded {
         id: String,
     },
+    /// Another quantity (an alternative beside the one graded, for example another formulation)
+    /// graded against the printed number `id` by the same rule; shown, not counted in the
+    /// chapter's grades.
+    Against {
+        quantity: String,
+        id: String,
+    },
     /// A reproduced quantity with no printed counterpart (shown with `decimals`); `absent` is
     /// shown when the run legitimately emits no such quantity (an empty subset), otherwise a
     /// missing quantity is flagged as one.
@@ -32,6 +39,13 @@ impl Cell {
     }
     pub fn graded(id: impl Into<String>) -> Cell {
         Cell::Graded { id: id.into() }
+    }
+    /// [`Cell::Against`]: `quantity` graded against the printed number `id`.
+    pub fn against(quantity: impl Into<String>, id: impl Into<String>) -> Cell {
+        Cell::Against {
+            quantity: quantity.into(),
+            id: id.into(),
+        }
     }
     pub fn value(quantity: impl Into<String>, decimals: usize) -> Cell {
         Cell::Value {
@@ -165,21 +179,34 @@ pub fn render_cell(cell: &Cell, registry: &Registry, published: &Published) -> R
             grade_label: None,
             why: None,
         },
-        Cell::Graded { id } => match published.by_id(id) {
-            None => RenderedCell {
-                text: format!("unknown printed number {id}"),
-                published: None,
-                deviation: None,
-                grade: Some(0),
-                grade_label: Some(Grade::NotReproduced.label().into()),
-                why: Some("the table names a number published.toml lacks".into()),
-            },
-            Some(n) => {
-                let reproduced = n.quantity.as_deref().and_then(|q| registry.value(q));
-                let v = grade(n, reproduced);
-                rendered_verdict(&v, n.decimals as usize + 1, &n.printed, &n.sd)
-            }
+        Cell::Graded { id } => graded_cell(id, None, registry, published),
+        Cell::Against { quantity, id } => graded_cell(id, Some(quantity), registry, published),
+    }
+}
+
+/// The printed number `id` graded against `quantity`, or against the quantity it is keyed to.
+fn graded_cell(
+    id: &str,
+    quantity: Option<&str>,
+    registry: &Registry,
+    published: &Published,
+) -> RenderedCell {
+    match published.by_id(id) {
+        None => RenderedCell {
+            text: format!("unknown printed number {id}"),
+            published: None,
+            deviation: None,
+            grade: Some(0),
+            grade_label: Some(Grade::NotReproduced.label().into()),
+            why: Some("the table names a number published.toml lacks".into()),
         },
+        Some(n) => {
+            let reproduced = quantity
+                .or(n.quantity.as_deref())
+                .and_then(|q| registry.value(q));
+            let v = grade(n, reproduced);
+            rendered_verdict(&v, n.decimals as usize + 1, &n.printed, &n.sd)
+        }
     }
 }
 

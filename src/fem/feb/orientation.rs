@@ -1,8 +1,8 @@
 //! Fibre directions of FEBio 4 materials in a `.feb` file (the per-element fibres of §4.3.2 are
 //! one case): the `<fiber>` generators `vector`, `angles`, `local` and `map`, and the material axes
-//! `<mat_axis>` (`vector`, `angles`, `local`) that rotate them (`user` fibres are the map of
-//! `<ElementData type="fiber">`). As FEBio's
-//! `FEMaterial::GetLocalCS`, the axes of a mixture and of its constituent compose (`Q_parent ·
+//! `<mat_axis>` (`vector`, `angles`, `local`) that rotate them (`user` fibres, and the fibres of
+//! any part that `<ElementData type="fiber">` names, come from that data: see `mesh_data`). As
+//! FEBio's `FEMaterial::GetLocalCS`, the axes of a mixture and of its constituent compose (`Q_parent ·
 //! Q_child`), and an element's reference fibre is `Q a`, `a` the generator's direction
 //! ((1, 0, 0) when the material gives no `<fiber>`). Axes and generators that vary within an
 //! element (`spherical`, `cylindrical`) are not supported: the model has one fibre per element.
@@ -13,7 +13,7 @@ use crate::fem::FemError;
 use nalgebra::{Matrix3, Vector3};
 use std::collections::BTreeMap;
 
-/// The map name under which `<ElementData type="fiber">` feeds `<fiber type="user">`.
+/// The map name of `<fiber type="user">`: a part with it needs `<ElementData type="fiber">`.
 pub(super) const USER_FIBRES: &str = "@user";
 
 /// Where a material's fibre comes from (in its local axes).
@@ -218,7 +218,11 @@ pub(super) fn block_fibres(
             None if name == USER_FIBRES => {
                 return Err((
                     *line,
-                    "fiber type user needs <ElementData type=\"fiber\"> in MeshData".into(),
+                    format!(
+                        "fiber type user needs <ElementData type=\"fiber\" elem_set=\"{}\"> in \
+                         MeshData (the part's fibre directions)",
+                        block.name
+                    ),
                 ))
             }
             None => {
