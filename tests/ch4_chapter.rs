@@ -139,10 +139,18 @@ fn the_relaxed_model_keeps_its_invariants() {
     // The zones hold less of the interfaces than the text's condition.
     assert!(r.zones.origin_area_mm2 < r.model.relaxed.origin_area_mm2);
     assert!(r.zones.insertion_area_mm2 < r.model.relaxed.insertion_area_mm2);
-    // The thinner muscle has shorter through-thickness tracts.
+    // The thinner muscle's fascicles are less pennate (the thickness sets the angle).
     let (thick, _) = ch4::split(&r.model.relaxed, &r.model.inputs);
     let (thin, _) = ch4::split(&r.thin_run, &r.model.inputs);
-    assert!(thin.fl_mean_mm < thick.fl_mean_mm);
+    assert!(thin.pa_mean_deg < thick.pa_mean_deg);
+    // Every formulation is reported, the model's own among them, with its own tracts.
+    assert_eq!(r.formulations.len(), 3);
+    let own = r
+        .formulations
+        .iter()
+        .find(|(f, _)| *f == r.model.inputs.fibres.formulation)
+        .expect("the model's formulation");
+    assert_eq!(own.1, r.model.relaxed);
     // The FE ran on the full mesh and stopped inside the ramp or completed it.
     assert_eq!(r.model.fe.elements, r.model.relaxed.full_mesh.hexes);
     assert!((0.0..=1.0).contains(&r.model.fe.reached_time));
@@ -169,6 +177,25 @@ fn the_relaxed_model_keeps_its_invariants() {
             .collect();
         assert_eq!(carried, used.half);
     }
+    // Physical checks of the contracted state (issue 16): every tract point was located in the
+    // mesh and carried by its element; the contracted fascicles shorten on average and, in the
+    // ≤ 75 mm subset (the text's), shorten and rotate towards higher pennation.
+    if r.model.contracted.is_some() {
+        assert_eq!(used.unlocated_points, 0);
+        let q = ch4::quantities(&r);
+        let v = |n: &str| q.value(n).unwrap_or(f64::NAN);
+        assert!(v("ch4.contracted.fl_mean_mm") < v("ch4.relaxed.fl_mean_mm"));
+        if v("ch4.tracts.physiological_count") > 0.0 {
+            assert!(
+                v("ch4.contracted.physiological.fl_mean_mm")
+                    < v("ch4.relaxed.physiological.fl_mean_mm")
+            );
+            assert!(
+                v("ch4.contracted.physiological.pa_mean_deg")
+                    > v("ch4.relaxed.physiological.pa_mean_deg")
+            );
+        }
+    }
     // The ultrasound: present fascicles are a subset of those in the FOV, each ≥ 75 % inside.
     assert_eq!(r.us.len(), 2);
     for p in &r.us {
@@ -190,8 +217,12 @@ fn the_relaxed_model_keeps_its_invariants() {
     // Every result/input quantity published for the computed steps is emitted.
     for n in &published().number {
         if let Some(name) = &n.quantity {
-            let computed_here =
-                !(name.starts_with("ch4.us.") || name.starts_with("ch4.contracted."));
+            // The ≤ 75 mm subset's means exist only when it holds a tract.
+            let empty_subset = name.contains(".physiological.")
+                && q.value("ch4.tracts.physiological_count") == Some(0.0);
+            let computed_here = !(name.starts_with("ch4.us.")
+                || name.starts_with("ch4.contracted.")
+                || empty_subset);
             // The relaxed ultrasound rows are computed whatever the FE did (their SDs and the
             // 3D pennation only where fascicles are present).
             let relaxed_us = name.starts_with("ch4.us.")

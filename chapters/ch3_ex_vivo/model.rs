@@ -305,7 +305,7 @@ fn overshoot(mesh: &crate::mesh::TetMesh, phi: &[f64]) -> f64 {
         }
     }
     let range = hi - lo;
-    if !(range > 0.0) {
+    if range.is_nan() || range <= 0.0 {
         return 0.0;
     }
     phi.iter()

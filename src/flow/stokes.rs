@@ -93,25 +93,39 @@
 //! `u = Δp / (κ ℓ)` (ℓ the channel length). As `friction → 0` the velocity grows like `1/κ` along
 //! an excited mode, but its direction converges: to the mode where one is excited, with a
 //! deviation of order `friction`, and to the Stokes flow otherwise, with a relative change of
-//! order `friction · (L/ℓ)²`. So the fibre direction `u/|u|` is insensitive to `friction` once it
-//! is small: the default 1e-6 (the tests measure direction changes of about 1e-7 rad between
-//! 1e-6 and 1e-5). `friction = 0` gives pure Stokes and is an error
-//! ([`StokesError::ZeroResistanceMode`]) when a mode exists.
+//! order `friction · (L/ℓ)²` (ℓ the length over which the flow varies). Round-off grows the other
+//! way: the viscous rows of a constant field cancel terms `1/friction` larger than the load, so
+//! the relative error is about `1e-13 / friction` on the test meshes (more on finer ones). The
+//! default 1e-6 balances the two; measured direction changes (max over elements):
+//!
+//! | mesh | mode | 1e-6 → 1e-5 | 1e-6 → 0 |
+//! |---|---|---|---|
+//! | parallelogram slab (tests) | yes | 3.2e-9 → 3.2e-8 rad from the exact limit | singular |
+//! | MG muscle, 17,496 tets | no | 7e-8 rad | 8e-9 rad |
+//! | chapter 3 slab with guides, 211,536 tets | no | 9e-9 rad | 1e-9 rad |
+//!
+//! `friction = 0` gives pure Stokes and is an error ([`StokesError::ZeroResistanceMode`]) when a
+//! mode exists.
 //!
 //! # The linear solve
 //!
 //! The condensed system `[A Bᵀ; B −C]` (symmetric indefinite, and assembled exactly symmetric) is
 //! built on the vertex graph (each vertex's free velocity components, then its pressure) and
-//! factorised by faer's supernodal `LBLᵀ` (AMD ordering, Bunch–Kaufman pivoting within supernodes),
-//! followed by up to three steps of iterative refinement. When that leaves a componentwise
-//! backward error `max_i |b − Kx|_i / (|K||x| + |b|)_i` above 1e-10, sparse LU with partial
-//! pivoting (COLAMD) is tried the same way; if neither is accurate the system is reported as
+//! factorised by faer's supernodal `LBLᵀ` (Bunch–Kaufman pivoting within supernodes), followed by
+//! up to three steps of iterative refinement. The fill-reducing ordering is approximate minimum
+//! degree or a nested dissection by recursive coordinate bisection, whichever gives the smaller
+//! factor (minimum degree on the MG mesh; dissection on the chapter 3 slab, where it halved the
+//! factorisation time). When `LBLᵀ` leaves a componentwise backward error
+//! `max_i |b − Kx|_i / (|K||x| + |b|)_i` above 1e-10, sparse LU with partial pivoting (COLAMD) is
+//! tried the same way; if neither is accurate the system is reported as
 //! [`StokesError::SingularSystem`]. Everything runs sequentially (`Par::Seq`) and every sum is in a
 //! fixed order, so the result is the same bytes on every run and any thread count. `LBLᵀ` was six
-//! times faster than LU on a 30,000-tetrahedron mesh (1.0 s against 5.9 s on two cores).
+//! times faster than LU on a 30,000-tetrahedron mesh (1.0 s against 5.9 s on two cores); the MG
+//! mesh solves in about 0.4 s, the chapter 3 slab (154,000 unknowns) in about 20 s.
 
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
-use faer::sparse::linalg::cholesky::factorize_symbolic_cholesky;
+use faer::perm::PermRef;
+use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, SymmetricOrdering};
 use faer::sparse::linalg::lu::{factorize_symbolic_lu, NumericLu};
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMatRef};
 use faer::{Conj, Mat, Par, Side};
@@ -793,6 +807,8 @@ struct Pattern {
     neighbours: Vec<Vec<usize>>,
     /// Offset of each neighbour's unknowns within a column of the vertex.
     offsets: Vec<Vec<usize>>,
+    /// A nested-dissection ordering of the unknowns (new position → unknown), and its inverse.
+    dissection: (Vec<usize>, Vec<usize>),
 }
 
 /// The solution vector and how well it solves the system.
@@ -840,6 +856,7 @@ impl Pattern {
             }
         }
         let values = vec![0.0; row_idx.len()];
+        let dissection = dof_permutation(&nested_dissection(mesh, &neighbours), dofs);
         Pattern {
             n: dofs.total,
             col_ptr,
@@ -847,12 +864,14 @@ impl Pattern {
             values,
             neighbours,
             offsets,
+            dissection,
         }
     }
 
-    /// Adds the element matrix (local unknowns in global axes), rotated into the vertex frames,
-    /// restricted to the free components and made exactly symmetric (so the global matrix is too:
-    /// entries (i, j) and (j, i) receive the same values in the same order).
+    /// Adds the element matrix (local unknowns in global axes), rotated into the vertex frames and
+    /// restricted to the free components. Only one triangle is computed and mirrored, so the
+    /// global matrix is exactly symmetric (entries (i, j) and (j, i) receive the same values in
+    /// the same order).
     fn add_element(
         &mut self,
         tet: &[usize; 4],
@@ -860,43 +879,32 @@ impl Pattern {
         dofs: &DofMap,
         frames: &[Frame],
     ) {
-        // The element's unknowns (vertex, index within the vertex) and their maps to the local
-        // entries: velocity axes on entries 3a..3a+3, the pressure on entry 12 + a.
-        let mut unknowns: Vec<(usize, usize, [f64; LOCAL])> = Vec::with_capacity(LOCAL);
-        for (a, &node) in tet.iter().enumerate() {
-            let mut count = 0;
-            for axis in frames[node].free_axes() {
-                let mut m = [0.0; LOCAL];
-                m[3 * a..3 * a + 3].copy_from_slice(axis.as_slice());
-                unknowns.push((a, count, m));
-                count += 1;
-            }
-            let mut m = [0.0; LOCAL];
-            m[12 + a] = 1.0;
-            unknowns.push((a, count, m));
-        }
-        let k_maps: Vec<[f64; LOCAL]> = unknowns.iter().map(|(_, _, m)| mat_vec(k, m)).collect();
-        let size = unknowns.len();
-        let mut rotated = vec![0.0; size * size];
-        for (j, kc) in k_maps.iter().enumerate() {
-            for (i, (_, _, m)) in unknowns.iter().enumerate() {
-                rotated[i + size * j] = dot16(m, kc);
+        let (unknowns, size) = element_unknowns(tet, frames);
+        let mut rotated = [[0.0; LOCAL]; LOCAL];
+        for i in 0..size {
+            for j in i..size {
+                let mut v = 0.0;
+                for &(p, cp) in unknowns[i].support() {
+                    for &(q, cq) in unknowns[j].support() {
+                        v += cp * k[p][q] * cq;
+                    }
+                }
+                rotated[i][j] = v;
+                rotated[j][i] = v;
             }
         }
-        for j in 0..size {
-            for i in 0..j {
-                let mean = 0.5 * (rotated[i + size * j] + rotated[j + size * i]);
-                rotated[i + size * j] = mean;
-                rotated[j + size * i] = mean;
+        // Where the unknowns of vertex a start within a column of vertex b.
+        let mut offset = [[0; 4]; 4];
+        for (b, &node_b) in tet.iter().enumerate() {
+            for (a, &node_a) in tet.iter().enumerate() {
+                let pos = self.neighbours[node_b].binary_search(&node_a).unwrap_or(0);
+                offset[a][b] = self.offsets[node_b][pos];
             }
         }
-        for (j, &(b, beta, _)) in unknowns.iter().enumerate() {
-            let node_b = tet[b];
-            let col_start = self.col_ptr[dofs.start[node_b] + beta];
-            for (i, &(a, alpha, _)) in unknowns.iter().enumerate() {
-                let pos = self.neighbours[node_b].binary_search(&tet[a]).unwrap_or(0);
-                let offset = self.offsets[node_b][pos];
-                self.values[col_start + offset + alpha] += rotated[i + size * j];
+        for (j, uj) in unknowns[..size].iter().enumerate() {
+            let col_start = self.col_ptr[dofs.start[tet[uj.vertex]] + uj.index];
+            for (i, ui) in unknowns[..size].iter().enumerate() {
+                self.values[col_start + offset[ui.vertex][uj.vertex] + ui.index] += rotated[i][j];
             }
         }
     }
@@ -964,7 +972,7 @@ impl Pattern {
             let dx = solve(&r);
             let candidate: Vec<f64> = x.iter().zip(&dx).map(|(a, d)| a + d).collect();
             let (r_new, err_new) = self.residual(&candidate, b);
-            if !(err_new < err) {
+            if err_new.is_nan() || err_new >= err {
                 break;
             }
             (x, r, err) = (candidate, r_new, err_new);
@@ -985,13 +993,21 @@ impl Pattern {
     fn solve_lblt(&self, b: &[f64]) -> Result<Solved, StokesError> {
         let fail = |e: &dyn std::fmt::Debug| StokesError::Factorisation(format!("{e:?}"));
         let a = self.matrix();
-        let sym = factorize_symbolic_cholesky(
-            a.symbolic(),
-            Side::Lower,
-            Default::default(),
-            Default::default(),
-        )
-        .map_err(|e| fail(&e))?;
+        let symbolic = |ordering| {
+            factorize_symbolic_cholesky(a.symbolic(), Side::Lower, ordering, Default::default())
+                .map_err(|e| fail(&e))
+        };
+        // Minimum degree or nested dissection, whichever fills less (ties: minimum degree).
+        let amd = symbolic(SymmetricOrdering::Amd)?;
+        let (fwd, inv) = &self.dissection;
+        let nd = symbolic(SymmetricOrdering::Custom(PermRef::new_checked(
+            fwd, inv, self.n,
+        )))?;
+        let sym = if nd.len_val() < amd.len_val() {
+            nd
+        } else {
+            amd
+        };
         let par = Par::Seq;
         let req = StackReq::any_of(&[
             sym.factorize_numeric_intranode_lblt_scratch::<f64>(par, Default::default()),
@@ -1049,11 +1065,119 @@ impl Pattern {
     }
 }
 
+/// Vertices in a nested-dissection order (George 1973) by recursive coordinate bisection: a set is
+/// split at the median of its longest axis, the vertices of the lower half adjacent to the upper
+/// half form the separator, and the halves come first, the separator last. Sets of at most
+/// [`DISSECTION_LEAF`] vertices keep their order. Ties are broken by index, so the order is
+/// deterministic.
+fn nested_dissection(mesh: &TetMesh, neighbours: &[Vec<usize>]) -> Vec<usize> {
+    let mut set: Vec<usize> = (0..mesh.nodes.len())
+        .filter(|&i| !neighbours[i].is_empty())
+        .collect();
+    let mut side = vec![0u32; mesh.nodes.len()];
+    let mut stamp = 0;
+    let mut out = Vec::with_capacity(set.len());
+    dissect(&mut set, mesh, neighbours, &mut side, &mut stamp, &mut out);
+    out
+}
+
+const DISSECTION_LEAF: usize = 48;
+
+fn dissect(
+    set: &mut [usize],
+    mesh: &TetMesh,
+    neighbours: &[Vec<usize>],
+    side: &mut [u32],
+    stamp: &mut u32,
+    out: &mut Vec<usize>,
+) {
+    if set.len() <= DISSECTION_LEAF {
+        out.extend_from_slice(set);
+        return;
+    }
+    let first = mesh.nodes[set[0]];
+    let (lo, hi) = set.iter().fold((first, first), |(lo, hi), &i| {
+        (lo.inf(&mesh.nodes[i]), hi.sup(&mesh.nodes[i]))
+    });
+    let axis = argmax((hi - lo).as_slice());
+    set.sort_by(|&a, &b| {
+        mesh.nodes[a][axis]
+            .total_cmp(&mesh.nodes[b][axis])
+            .then(a.cmp(&b))
+    });
+    let (lower, upper) = set.split_at_mut(set.len() / 2);
+    *stamp += 1;
+    for &i in upper.iter() {
+        side[i] = *stamp;
+    }
+    let (mut separator, mut rest): (Vec<usize>, Vec<usize>) = lower
+        .iter()
+        .partition(|&&i| neighbours[i].iter().any(|&j| side[j] == *stamp));
+    dissect(&mut rest, mesh, neighbours, side, stamp, out);
+    dissect(upper, mesh, neighbours, side, stamp, out);
+    separator.sort_unstable();
+    out.append(&mut separator);
+}
+
+/// The unknowns in the order of `vertices` (each vertex's unknowns together): (new position →
+/// unknown, unknown → new position).
+fn dof_permutation(vertices: &[usize], dofs: &DofMap) -> (Vec<usize>, Vec<usize>) {
+    let forward: Vec<usize> = vertices
+        .iter()
+        .flat_map(|&i| dofs.start[i]..dofs.start[i] + dofs.count[i])
+        .collect();
+    let mut inverse = vec![0; forward.len()];
+    for (new, &old) in forward.iter().enumerate() {
+        inverse[old] = new;
+    }
+    (forward, inverse)
+}
+
 /// The largest componentwise backward error a solve may leave.
 const ACCEPTED_BACKWARD_ERROR: f64 = 1e-10;
 
-fn mat_vec(k: &[[f64; LOCAL]; LOCAL], v: &[f64; LOCAL]) -> [f64; LOCAL] {
-    std::array::from_fn(|i| dot16(&k[i], v))
+/// One unknown of an element: its local vertex, its index among the vertex's unknowns, and the
+/// local entries (index, coefficient) it maps to.
+#[derive(Debug, Clone, Copy, Default)]
+struct LocalUnknown {
+    vertex: usize,
+    index: usize,
+    entries: [(usize, f64); 3],
+    len: usize,
+}
+
+impl LocalUnknown {
+    fn support(&self) -> &[(usize, f64)] {
+        &self.entries[..self.len]
+    }
+}
+
+/// The unknowns of an element in vertex order: each vertex's free velocity axes (on local entries
+/// 3a..3a+3), then its pressure (entry 12 + a).
+fn element_unknowns(tet: &[usize; 4], frames: &[Frame]) -> ([LocalUnknown; LOCAL], usize) {
+    let mut unknowns = [LocalUnknown::default(); LOCAL];
+    let mut size = 0;
+    for (a, &node) in tet.iter().enumerate() {
+        let mut index = 0;
+        for axis in frames[node].free_axes() {
+            unknowns[size] = LocalUnknown {
+                vertex: a,
+                index,
+                entries: [(3 * a, axis.x), (3 * a + 1, axis.y), (3 * a + 2, axis.z)],
+                len: 3,
+            };
+            size += 1;
+            index += 1;
+        }
+        unknowns[size] = LocalUnknown {
+            vertex: a,
+            index,
+            entries: [(12 + a, 1.0); 3],
+            len: 1,
+        };
+        size += 1;
+    }
+    (unknowns, size)
 }
 
 fn dot16(a: &[f64; LOCAL], b: &[f64; LOCAL]) -> f64 {
