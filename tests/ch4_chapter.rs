@@ -181,7 +181,14 @@ fn the_relaxed_model_keeps_its_invariants() {
     // mesh and carried by its element; the contracted fascicles shorten on average and, in the
     // ≤ 75 mm subset (the text's), shorten and rotate towards higher pennation.
     if r.model.contracted.is_some() {
-        assert_eq!(used.unlocated_points, 0);
+        // A tract point on the boundary may fall outside every element by round-off; it then
+        // moves with its located neighbour. Such points stay a tiny minority.
+        let points: usize = used.half.iter().map(Vec::len).sum();
+        assert!(
+            used.unlocated_points * 1000 <= points,
+            "{} of {points} tract points not located",
+            used.unlocated_points
+        );
         let q = ch4::quantities(&r);
         let v = |n: &str| q.value(n).unwrap_or(f64::NAN);
         assert!(v("ch4.contracted.fl_mean_mm") < v("ch4.relaxed.fl_mean_mm"));

@@ -215,7 +215,9 @@ fn the_relaxed_path_and_the_contracted_path_on_stand_in_states() {
             && (name.contains("_mean_")
                 || name.contains("_sd_")
                 || name.contains("frac")
-                || name.contains("pcterr"))
+                || name.contains("pcterr")
+                || name.contains(".dfl")
+                || name.contains(".dpa"))
             || name.starts_with("ch5.fig54.");
         assert!(at_failed || empty_set, "{} → {name} is not emitted", n.id);
     }

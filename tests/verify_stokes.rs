@@ -307,7 +307,11 @@ fn inflow_equals_outflow_on_a_distorted_mesh_with_a_slit() {
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &p| {
             (a.min(p), b.max(p))
         });
+    // No bound is asserted on the pressure: it is singular at the slit's edges and where an opening
+    // meets a wall in its own plane (here -1.04 to 1.62 between openings at 1 and 0, growing with
+    // refinement), as the continuous one is.
     println!("pressure range [{p_min:.4}, {p_max:.4}]");
+    assert!(p_min.is_finite() && p_max.is_finite());
     // Without an exact mode the friction hardly matters: 1e-6 against 1e-5 and 0.
     for friction in [1e-5, 0.0] {
         let t = solve_stokes(
@@ -332,7 +336,7 @@ fn inflow_equals_outflow_on_a_distorted_mesh_with_a_slit() {
             "friction 1e-6 -> {friction:e}: max velocity change {:.2e} of the peak",
             change / scale
         );
-        assert!(change < 1e-4 * scale);
+        assert!(change < 1e-6 * scale);
     }
 }
 

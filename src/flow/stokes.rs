@@ -37,13 +37,14 @@
 //!
 //! MINI (Arnold, Brezzi & Fortin 1984): continuous P1 velocity enriched by the cubic bubble
 //! `b = 256 λ₀λ₁λ₂λ₃` per tetrahedron and component, continuous P1 pressure. It is inf-sup stable
-//! on any tetrahedral mesh, uses the mesh as it is (no edge nodes, so the ~4,300-vertex MG mesh
-//! gives ~17,000 unknowns, against ~90,000 for Taylor–Hood P2/P1), and the bubble vanishes on
+//! on any tetrahedral mesh, uses the mesh as it is (no edge nodes, so the 3,850-vertex MG mesh
+//! gives 13,698 unknowns, against about 80,000 for Taylor–Hood P2/P1), and the bubble vanishes on
 //! every face, so the wall conditions only touch the vertex values. The bubble is condensed
 //! statically element by element: its three unknowns couple only to the element's own P1
 //! velocities (through the friction mass, `κ ∫ b λ_a = 8κV/105`) and pressures
 //! (`∫ b ∂_c λ_a = 32V/105 ∂_c λ_a`); `∫ ∇b·∇λ_a = 0` since `∫ ∇b = 0`. The condensed pressure block
-//! is the familiar stabilisation `−(32V/105)² ∇λ_a·∇λ_b / d` with
+//! is the familiar stabilisation `−(32V/105)² ∇λ_a·∇λ_b / d` (plus, for κ > 0, a rank-one velocity
+//! term and a velocity–pressure coupling) with
 //! `d = μ ∫|∇b|² + κ ∫ b² = μ (256²·24/9!) V Σ_a |∇λ_a|² + κ (256²·96/11!) V`. The bubble is
 //! recovered after the solve, and [`StokesSolution::element_velocity`] is the velocity at each
 //! centroid (P1 mean plus bubble, `b = 1` there). Errors: velocity O(h) in H¹ and O(h²) in L²;
@@ -60,9 +61,10 @@
 //! - one group (a wall): `k = 1`, the constrained axis is the area-weighted mean normal
 //!   `N_i = Σ_f (A_f/3) n_f`, which is `∫_Γslip φ_i n dA`; so `u_i·N_i = 0` makes the discrete
 //!   flux through the walls exactly zero, and inflow equals outflow to round-off;
-//! - groups whose normals are all (within the same angle) perpendicular to one direction `t` (an
-//!   edge where two walls meet, or the end of a slit): `k = 2`, the velocity is free only along
-//!   `t` (made orthogonal to `N_i`, so the flux stays exactly zero);
+//! - groups whose unit mean normals `m_g` nearly share a tangent `t` (`t` the eigenvector of the
+//!   least eigenvalue of `Σ_g m_g m_gᵀ`, that eigenvalue `Σ_g (m_g·t)²` at most the squared sine
+//!   of the edge angle): an edge where two walls meet, or the end of a slit; `k = 2`, the velocity
+//!   is free only along `t` (made orthogonal to `N_i`, so the flux stays exactly zero);
 //! - otherwise (a corner of three walls, a cone tip): `k = 3`, `u_i = 0`.
 //!
 //! Vertices on a no-slip face have `u_i = 0`; opening faces constrain nothing. The averaged
@@ -298,17 +300,20 @@ pub fn solve_stokes(
     let kappa = settings.friction * settings.viscosity / (reference_length * reference_length);
     let dofs = DofMap::new(mesh, &frames);
     let mut system = Pattern::new(mesh, &dofs);
-    let locals: Vec<ElementMatrix> = elements
-        .iter()
-        .map(|e| element_matrix(e, settings.viscosity, kappa))
-        .collect();
-    for (t, local) in locals.iter().enumerate() {
-        system.add_element(&mesh.tets[t], &local.k, &dofs, &frames);
+    for (tet, e) in mesh.tets.iter().zip(&elements) {
+        let k = element_matrix(e, settings.viscosity, kappa);
+        system.add_element(tet, &k, &dofs, &frames);
     }
     let rhs = opening_load(mesh, &kinds, openings, &dofs, &frames);
     let solved = system.solve(&rhs)?;
     let (node_velocity, pressure) = dofs.expand(&solved.x, &frames, mesh.nodes.len());
-    let element_velocity = centroid_velocities(mesh, &locals, &node_velocity, &pressure);
+    let element_velocity = centroid_velocities(
+        mesh,
+        &elements,
+        (settings.viscosity, kappa),
+        &node_velocity,
+        &pressure,
+    );
     let (opening_flux, wall_flux) = boundary_fluxes(mesh, &kinds, openings, &node_velocity);
     let inflow = opening_flux.iter().map(|&(_, q)| (-q).max(0.0)).sum();
     let outflow = opening_flux.iter().map(|&(_, q)| q.max(0.0)).sum();
@@ -451,14 +456,29 @@ const BUBBLE_P1: f64 = 8.0 / 105.0;
 const BUBBLE_SQUARE: f64 = 65536.0 * 96.0 / 39_916_800.0;
 const BUBBLE_GRADIENT: f64 = 65536.0 * 24.0 / 362_880.0;
 
-/// The condensed element matrix and what recovers the bubble: `β_c = −w_c · x_local / d`.
-struct ElementMatrix {
-    k: [[f64; LOCAL]; LOCAL],
+/// The bubble's coupling: its equation for component `c` is `d β_c + w_c · x_local = 0`.
+struct Bubble {
     w: [[f64; LOCAL]; 3],
     d: f64,
 }
 
-fn element_matrix(e: &Element, mu: f64, kappa: f64) -> ElementMatrix {
+fn bubble(e: &Element, mu: f64, kappa: f64) -> Bubble {
+    let v = e.volume;
+    let grad_sq: f64 = e.grad.iter().map(|x| x.norm_squared()).sum();
+    let d = mu * BUBBLE_GRADIENT * v * grad_sq + kappa * BUBBLE_SQUARE * v;
+    let mut w = [[0.0; LOCAL]; 3];
+    for (c, wc) in w.iter_mut().enumerate() {
+        for a in 0..4 {
+            // κ ∫ b λ_a dV, and −∫ λ_a ∂_c b dV = ∫ b ∂_c λ_a dV.
+            wc[3 * a + c] = kappa * BUBBLE_P1 * v;
+            wc[12 + a] = BUBBLE_MEAN * v * e.grad[a][c];
+        }
+    }
+    Bubble { w, d }
+}
+
+/// The element matrix with the bubble condensed (exactly symmetric).
+fn element_matrix(e: &Element, mu: f64, kappa: f64) -> [[f64; LOCAL]; LOCAL] {
     let v = e.volume;
     let g = &e.grad;
     let mut k = [[0.0; LOCAL]; LOCAL];
@@ -475,15 +495,7 @@ fn element_matrix(e: &Element, mu: f64, kappa: f64) -> ElementMatrix {
             }
         }
     }
-    let grad_sq: f64 = g.iter().map(|x| x.norm_squared()).sum();
-    let d = mu * BUBBLE_GRADIENT * v * grad_sq + kappa * BUBBLE_SQUARE * v;
-    let mut w = [[0.0; LOCAL]; 3];
-    for (c, wc) in w.iter_mut().enumerate() {
-        for a in 0..4 {
-            wc[3 * a + c] = kappa * BUBBLE_P1 * v;
-            wc[12 + a] = BUBBLE_MEAN * v * g[a][c];
-        }
-    }
+    let Bubble { w, d } = bubble(e, mu, kappa);
     for wc in &w {
         for (i, row) in k.iter_mut().enumerate() {
             if wc[i] == 0.0 {
@@ -494,7 +506,7 @@ fn element_matrix(e: &Element, mu: f64, kappa: f64) -> ElementMatrix {
             }
         }
     }
-    ElementMatrix { k, w, d }
+    k
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -1210,25 +1222,26 @@ fn opening_load(
 // ---------------------------------------------------------------------------------------------
 // Post-processing
 
-/// The velocity at each centroid: the vertex mean plus the recovered bubble.
+/// The velocity at each centroid: the vertex mean plus the recovered bubble (`b = 1` there).
 fn centroid_velocities(
     mesh: &TetMesh,
-    locals: &[ElementMatrix],
+    elements: &[Element],
+    (mu, kappa): (f64, f64),
     velocity: &[Vector3<f64>],
     pressure: &[f64],
 ) -> Vec<Vector3<f64>> {
     mesh.tets
         .iter()
-        .zip(locals)
-        .map(|(tet, local)| {
+        .zip(elements)
+        .map(|(tet, e)| {
             let mut x = [0.0; LOCAL];
             for (a, &n) in tet.iter().enumerate() {
                 x[3 * a..3 * a + 3].copy_from_slice(velocity[n].as_slice());
                 x[12 + a] = pressure[n];
             }
+            let Bubble { w, d } = bubble(e, mu, kappa);
             let mean: Vector3<f64> = tet.iter().map(|&n| velocity[n]).sum::<Vector3<f64>>() / 4.0;
-            let bubble = Vector3::from_fn(|c, _| -dot16(&local.w[c], &x) / local.d);
-            mean + bubble
+            mean + Vector3::from_fn(|c, _| -dot16(&w[c], &x) / d)
         })
         .collect()
 }
