@@ -49,47 +49,6 @@ pub struct FluxPotential {
     pub part_imbalance: f64,
 }
 
-/// Connected parts of the node graph (tets sharing a node are connected): one id per node, by
-/// the order parts are first met in node order; nodes of no tetrahedron get `usize::MAX`.
-pub fn node_parts(mesh: &TetMesh) -> (Vec<usize>, usize) {
-    let n = mesh.nodes.len();
-    let mut parent: Vec<usize> = (0..n).collect();
-    fn root(parent: &mut [usize], mut a: usize) -> usize {
-        while parent[a] != a {
-            parent[a] = parent[parent[a]];
-            a = parent[a];
-        }
-        a
-    }
-    let mut used = vec![false; n];
-    for tet in &mesh.tets {
-        for &a in tet {
-            used[a] = true;
-        }
-        for &a in &tet[1..] {
-            let (ra, rb) = (root(&mut parent, a), root(&mut parent, tet[0]));
-            if ra != rb {
-                parent[ra.max(rb)] = ra.min(rb);
-            }
-        }
-    }
-    let mut id_of_root = vec![usize::MAX; n];
-    let mut ids = vec![usize::MAX; n];
-    let mut count = 0;
-    for a in 0..n {
-        if !used[a] {
-            continue;
-        }
-        let r = root(&mut parent, a);
-        if id_of_root[r] == usize::MAX {
-            id_of_root[r] = count;
-            count += 1;
-        }
-        ids[a] = id_of_root[r];
-    }
-    (ids, count)
-}
-
 /// The consistent nodal loads `∫_Γ N_a dA` of the faces carrying one of `labels`, and their area.
 fn face_loads(mesh: &TetMesh, labels: &[u32]) -> Result<(Vec<f64>, f64), FlowError> {
     let mut load = vec![0.0; mesh.nodes.len()];
@@ -136,7 +95,7 @@ pub fn solve_uniform_flux(
     let (insertion_load, insertion_area) = face_loads(mesh, insertion)?;
     let k = assemble_stiffness(mesh)?;
     let n = mesh.nodes.len();
-    let (part, parts) = node_parts(mesh);
+    let (part, parts) = mesh.node_parts();
     // Each part's origin and insertion areas (a node's load is a third of each face at it).
     let mut part_origin = vec![0.0; parts];
     let mut part_insertion = vec![0.0; parts];

@@ -284,7 +284,7 @@ pub fn solve_stokes(
     let elements = element_geometry(mesh)?;
     let kinds = face_kinds(mesh, openings, no_slip);
     let frames = node_frames(mesh, &kinds, settings.edge_angle_deg.to_radians());
-    let (component, parts) = components(mesh);
+    let (component, parts) = mesh.node_parts();
     check_openings_reach_every_part(mesh, &kinds, &component, parts)?;
     let modes = zero_resistance_modes(&frames, &component, parts);
     if settings.friction == 0.0 {
@@ -648,45 +648,6 @@ fn argmax(v: &[f64]) -> usize {
 
 // ---------------------------------------------------------------------------------------------
 // Connected parts and their zero-resistance modes
-
-/// The node-connected part of each vertex (`usize::MAX` for vertices of no tetrahedron), numbered
-/// in order of first appearance, and the number of parts.
-fn components(mesh: &TetMesh) -> (Vec<usize>, usize) {
-    let n = mesh.nodes.len();
-    let mut parent: Vec<usize> = (0..n).collect();
-    fn root(parent: &mut [usize], mut i: usize) -> usize {
-        while parent[i] != i {
-            parent[i] = parent[parent[i]];
-            i = parent[i];
-        }
-        i
-    }
-    for tet in &mesh.tets {
-        for &other in &tet[1..] {
-            let (a, b) = (root(&mut parent, tet[0]), root(&mut parent, other));
-            if a != b {
-                parent[a.max(b)] = a.min(b);
-            }
-        }
-    }
-    let mut used = vec![false; n];
-    mesh.tets.iter().flatten().for_each(|&i| used[i] = true);
-    let mut label = vec![usize::MAX; n];
-    let mut id_of_root = vec![usize::MAX; n];
-    let mut parts = 0;
-    for i in 0..n {
-        if !used[i] {
-            continue;
-        }
-        let r = root(&mut parent, i);
-        if id_of_root[r] == usize::MAX {
-            id_of_root[r] = parts;
-            parts += 1;
-        }
-        label[i] = id_of_root[r];
-    }
-    (label, parts)
-}
 
 fn check_openings_reach_every_part(
     mesh: &TetMesh,

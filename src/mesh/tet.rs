@@ -106,6 +106,49 @@ impl TetMesh {
         }
     }
 
+    /// Connected parts of the node graph (tetrahedra sharing a node are connected): one id per
+    /// node, numbered in the order parts are first met in node order, and the number of parts;
+    /// nodes of no tetrahedron get `usize::MAX`. Slits cut as removed cells (flow guides) split
+    /// the mesh into parts.
+    pub fn node_parts(&self) -> (Vec<usize>, usize) {
+        let n = self.nodes.len();
+        let mut parent: Vec<usize> = (0..n).collect();
+        fn root(parent: &mut [usize], mut a: usize) -> usize {
+            while parent[a] != a {
+                parent[a] = parent[parent[a]];
+                a = parent[a];
+            }
+            a
+        }
+        let mut used = vec![false; n];
+        for tet in &self.tets {
+            for &a in tet {
+                used[a] = true;
+            }
+            for &a in &tet[1..] {
+                let (ra, rb) = (root(&mut parent, a), root(&mut parent, tet[0]));
+                if ra != rb {
+                    parent[ra.max(rb)] = ra.min(rb);
+                }
+            }
+        }
+        let mut id_of_root = vec![usize::MAX; n];
+        let mut ids = vec![usize::MAX; n];
+        let mut count = 0;
+        for a in 0..n {
+            if !used[a] {
+                continue;
+            }
+            let r = root(&mut parent, a);
+            if id_of_root[r] == usize::MAX {
+                id_of_root[r] = count;
+                count += 1;
+            }
+            ids[a] = id_of_root[r];
+        }
+        (ids, count)
+    }
+
     /// Signed volume of tetrahedron `t`.
     pub fn tet_volume(&self, t: usize) -> f64 {
         let [a, b, c, d] = self.tets[t].map(|n| &self.nodes[n]);
