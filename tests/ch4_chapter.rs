@@ -232,10 +232,22 @@ fn the_relaxed_model_keeps_its_invariants() {
                 || empty_subset);
             // The relaxed ultrasound rows are computed whatever the FE did (their SDs and the
             // 3D pennation only where fascicles are present).
+            // The means of the ≥ 75 % fascicles exist only where one is present, those of all
+            // fascicles in the FOV only where one is in it.
+            let state = name.rsplit_once('.').map_or("", |(p, _)| p);
+            let count = |key: &str| q.value(&format!("{state}.{key}")).unwrap_or(0.0);
+            let has_set = if name.ends_with(".n75") || name.ends_with(".n_in_fov") {
+                true
+            } else if name.contains("_all_") {
+                count("n_in_fov") > 0.0
+            } else {
+                count("n75") > 0.0
+            };
             let relaxed_us = name.starts_with("ch4.us.")
                 && name.contains(".relaxed.")
                 && !name.contains("pa3d")
-                && !name.contains("_sd_");
+                && !name.contains("_sd_")
+                && has_set;
             if computed_here || relaxed_us {
                 assert!(q.get(name).is_some(), "{} → {name} is not emitted", n.id);
             }
