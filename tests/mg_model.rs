@@ -76,8 +76,9 @@ fn the_calibrated_spec_differs_from_table_4_2_b_only_where_labelled() {
     undo.fe.max_iterations = described.fe.max_iterations;
     undo.fe.calibration = described.fe.calibration.clone();
     assert_eq!(undo, described);
-    let start = inputs_text().find("[fe.calibration]").expect("the table");
-    let end = inputs_text().find("[probe]").expect("the probe table");
+    // The table headers at the start of a line (comments may name the table too).
+    let start = inputs_text().find("\n[fe.calibration]\n").expect("the table");
+    let end = inputs_text().find("\n[probe]\n").expect("the probe table");
     let text = inputs_text();
     let without = format!("{}{}", &text[..start], &text[end..]);
     let j: ModelInputs =
