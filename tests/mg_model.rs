@@ -77,7 +77,9 @@ fn the_calibrated_spec_differs_from_table_4_2_b_only_where_labelled() {
     undo.fe.calibration = described.fe.calibration.clone();
     assert_eq!(undo, described);
     // The table headers at the start of a line (comments may name the table too).
-    let start = inputs_text().find("\n[fe.calibration]\n").expect("the table");
+    let start = inputs_text()
+        .find("\n[fe.calibration]\n")
+        .expect("the table");
     let end = inputs_text().find("\n[probe]\n").expect("the probe table");
     let text = inputs_text();
     let without = format!("{}{}", &text[..start], &text[end..]);
