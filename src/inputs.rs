@@ -139,7 +139,14 @@ fn toml_error(file: &Path, text: &str, e: &toml::de::Error) -> InputError {
         .split_once('=')
         .map(|(k, _)| k.trim().to_string())
         .filter(|k| !k.is_empty() && !k.starts_with('['));
-    let key = backticked(&message).or(on_line).unwrap_or_default();
+    // "unknown variant `v`, expected one of ..." backticks the value, not the key.
+    let variant = message.starts_with("unknown variant");
+    let key = if variant {
+        on_line.or_else(|| backticked(&message))
+    } else {
+        backticked(&message).or(on_line)
+    }
+    .unwrap_or_default();
     let key = match (table, key.is_empty()) {
         (Some(t), false) => format!("{t}.{key}"),
         (Some(t), true) => t,
@@ -148,6 +155,9 @@ fn toml_error(file: &Path, text: &str, e: &toml::de::Error) -> InputError {
     let line_number = before.matches('\n').count() + 1;
     let expected = if message.starts_with("missing field") {
         format!("a value for this required key, which is missing (table at line {line_number})")
+    } else if let (true, Some((_, known))) = (variant, message.split_once("expected one of ")) {
+        let got = backticked(&message).unwrap_or_default();
+        format!("one of the values {known}, got `{got}` (line {line_number})")
     } else if let Some((_, known)) = message.split_once("expected one of ") {
         format!("one of the known keys {known} (line {line_number})")
     } else if let Some((got, want)) = message.split_once(", expected ") {

@@ -203,6 +203,10 @@ fn the_relaxed_model_keeps_its_invariants() {
             );
         }
     }
+    if let Some(c) = &r.model.contracted {
+        contracted_fascicles_lie_in_the_deformed_muscle(&r.model, c);
+        curved_fascicles_lie_between_the_contracted_lines(&r, c);
+    }
     // The ultrasound: present fascicles are a subset of those in the FOV, each ≥ 75 % inside.
     assert_eq!(r.us.len(), 2);
     for p in &r.us {
@@ -337,4 +341,92 @@ fn the_sweep_by_continuation_matches_the_full_ramp() {
     // 0.0032 mm and 6.4e-7 for the chain 1000 → 100 → 50; 0.0023 mm and 2.6e-7 for 100 directly).
     assert!(worst < 0.05, "largest point distance {worst} mm");
     assert!(rel < 1e-5, "mean deformed tract length differs by {rel}");
+}
+
+/// Physical check of the contracted state (issue 16): every deformed fascicle point lies in the
+/// deformed FE mesh, located afresh in the displaced nodes (not carried by its reference
+/// element), except the few points that lay on the boundary of the reference mesh by round-off.
+fn contracted_fascicles_lie_in_the_deformed_muscle(model: &MgModel, c: &fascicle::mg_model::State) {
+    use fascicle::fem::locate::PointLocator;
+    use fascicle::mg_model::contraction;
+    let fe = model.contraction();
+    let spec = model.contraction_spec(model.inputs.fe.aponeurosis.youngs_modulus_mpa);
+    let built = contraction::build(&spec).expect("the FE model builds");
+    let state = fe.half_state.as_ref().expect("the evaluation state");
+    let mut deformed = built.model.clone();
+    for (x, u) in deformed.nodes.iter_mut().zip(&state.displacements) {
+        *x += nalgebra::Vector3::new(u[0], u[1], u[2]);
+    }
+    let locator = PointLocator::new(&deformed);
+    let outside = c
+        .fascicles
+        .iter()
+        .flatten()
+        .filter(|p| locator.locate(&deformed, p).is_none())
+        .count();
+    assert!(
+        outside <= fe.unlocated_points,
+        "{outside} deformed fascicle points lie outside the deformed mesh ({} were unlocated in the reference mesh)",
+        fe.unlocated_points
+    );
+}
+
+/// Physical check of the evaluation state (issue 16): at [0, 0] and [15, 5] the 2D curved
+/// fascicles lie between the aponeurosis lines fitted to the contracted surfaces, within the
+/// lines' own misfit (the largest distance in depth of a surface sample in the FOV from its line:
+/// a straight line through a curved surface across the probe's width cannot do better).
+fn curved_fascicles_lie_between_the_contracted_lines(
+    r: &ch4::Results,
+    c: &fascicle::mg_model::State,
+) {
+    use fascicle::ultrasound::{
+        fit_aponeurosis_line, AponeurosisOptions, ProbeFrame, Side, UltrasoundError,
+    };
+    for p in &r.us {
+        let frame = ProbeFrame::new(&p.probe, r.model.reference).expect("the probe");
+        let options = AponeurosisOptions {
+            min_r_squared: r.model.inputs.probe.min_r_squared,
+            ..AponeurosisOptions::default()
+        };
+        let line = |samples: &[nalgebra::Vector3<f64>], side| {
+            let line = fit_aponeurosis_line(&frame, samples, side, None, &options)?;
+            let misfit = samples
+                .iter()
+                .filter(|s| frame.contains(s))
+                .map(|s| frame.image_point(s))
+                .map(|q| (q.y - line.depth_at(q.x)).abs())
+                .fold(0.0, f64::max);
+            Ok::<_, UltrasoundError>((line, misfit))
+        };
+        let (superficial, s_misfit) = line(&c.superficial, Side::Superficial).expect("a line");
+        let (deep, d_misfit) = line(&c.deep, Side::Deep).expect("a line");
+        let mut checked = 0;
+        let mut margin = f64::INFINITY;
+        for f in &p.pair.contracted.fascicles {
+            for q in f.curved.pieces.iter().flatten() {
+                let (top, bottom) = (superficial.depth_at(q.x), deep.depth_at(q.x));
+                assert!(
+                    q.y >= top - s_misfit - 1e-9 && q.y <= bottom + d_misfit + 1e-9,
+                    "at {:?}, fascicle {}: the point ({}, {}) lies outside the contracted lines (depth {top} ± {s_misfit} to {bottom} ± {d_misfit})",
+                    p.probe.offset_mm,
+                    f.id,
+                    q.x,
+                    q.y
+                );
+                margin = margin
+                    .min(q.y - top + s_misfit)
+                    .min(bottom + d_misfit - q.y);
+                checked += 1;
+            }
+        }
+        eprintln!(
+            "at {:?}: {checked} contracted curved-fascicle points between the lines, smallest margin {margin:.3} mm (line misfits {s_misfit:.3} / {d_misfit:.3} mm)",
+            p.probe.offset_mm
+        );
+        assert!(
+            checked > 0,
+            "no contracted fascicle in the FOV at {:?}",
+            p.probe.offset_mm
+        );
+    }
 }

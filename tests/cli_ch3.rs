@@ -109,6 +109,32 @@ fn bad_inputs_name_file_key_and_expectation() {
         |s| s.replace("guide_angles_deg = [6.0,", "guide_angles_deg = [2.0, 6.0,"),
         "sweep.guide_angles_deg",
     );
+    // The fibre-field keys (issue 16).
+    expect_bad_input(
+        "formulation",
+        |s| {
+            s.replace(
+                "formulation = \"uniform_flux\"",
+                "formulation = \"laplace\"",
+            )
+        },
+        "fibres.formulation",
+    );
+    expect_bad_input(
+        "tolerance",
+        |s| s.replacen("tolerance = 1e-10", "tolerance = 0.5", 1),
+        "fibres.tolerance",
+    );
+    expect_bad_input(
+        "friction",
+        |s| s.replace("stokes_friction = 1e-6", "stokes_friction = -1e-6"),
+        "fibres.stokes_friction",
+    );
+    expect_bad_input(
+        "published angle",
+        |s| s.replace("guide_angle_deg = 11.96", "guide_angle_deg = 95.0"),
+        "published_angle.guide_angle_deg",
+    );
 }
 
 fn files(dir: &Path) -> Vec<(String, Vec<u8>)> {

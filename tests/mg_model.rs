@@ -46,6 +46,23 @@ fn the_model_inputs_load_and_a_bad_value_is_named() {
             "fe.residual_tolerance",
         ),
         ("g1_mpa = 0.2", "g1_mpa = -0.2", "fe.calibration.g1_mpa"),
+        // The fibre-field, element and probe-sampling keys (issue 16).
+        (
+            "formulation = \"stokes\"",
+            "formulation = \"cfd\"",
+            "fibres.formulation",
+        ),
+        (
+            "stokes_friction = 1e-6",
+            "stokes_friction = 0.0",
+            "fibres.stokes_friction",
+        ),
+        ("element = \"hex8\"", "element = \"hex20\"", "fe.element"),
+        (
+            "surface_sample_mm = 0.5",
+            "surface_sample_mm = 0.0",
+            "probe.surface_sample_mm",
+        ),
     ] {
         let text = inputs_text();
         assert!(text.contains(from), "{from}");

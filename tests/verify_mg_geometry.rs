@@ -678,3 +678,80 @@ fn the_aponeuroses_are_inclined_to_the_probe_as_section_4_5_says() {
     assert!(((s.map(q) - flat.map(q)).norm() - 0.0).abs() > 1.0);
     assert!((s.map(q).norm() - flat.map(q).norm()).abs() < 1e-9);
 }
+
+/// The interface samples (src/geometry/mg/sampling.rs): their nodes are the labelled points, each
+/// sample is a convex combination of its face's corners, the density is about 1/spacing² per
+/// unit area on any mesh, and the aponeurosis lines fitted through them at [0, 0] and [15, 5]
+/// barely move when the mesh is refined, unlike lines through the mesh's vertices.
+#[test]
+fn interface_samples_do_not_depend_on_the_mesh() {
+    use fascicle::ultrasound::{
+        fit_aponeurosis_line, reference_point, AponeurosisOptions, Probe, ProbeFrame, Side,
+    };
+    let s = solid();
+    let resolution = |cell_mm, thickness_cells| Resolution {
+        cell_mm,
+        thickness_cells,
+        aponeurosis_cells: 1,
+    };
+    let spacing = 0.5;
+    let mut slopes = Vec::new();
+    for res in [resolution(6.0, 6), resolution(3.0, 10)] {
+        let mesh = s.mesh(
+            res,
+            &[Region::Muscle, Region::SuperficialApo, Region::DeepApo],
+        );
+        let reference = reference_point(&mesh.hex.nodes).expect("a reference point");
+        let mut per_mesh = Vec::new();
+        for label in [
+            SurfaceLabel::SuperficialInterface,
+            SurfaceLabel::DeepInterface,
+        ] {
+            let sampling = s.surface_sampling(&mesh.grid, label, spacing);
+            assert_eq!(sampling.nodes, s.labelled_points(&mesh.grid, label));
+            let samples = sampling.relaxed_points();
+            assert_eq!(samples.len(), sampling.len());
+            // Area of the faces (two triangles each) against the sample count.
+            let area: f64 = s
+                .labelled_faces(&mesh.grid)
+                .iter()
+                .filter(|f| f.label == label)
+                .flat_map(|f| f.triangles())
+                .map(|[a, b, c]| 0.5 * (b - a).cross(&(c - a)).norm())
+                .sum();
+            let density = samples.len() as f64 * spacing * spacing / area;
+            assert!(
+                (1.0..1.6).contains(&density),
+                "{label:?}: density {density}"
+            );
+            let side = match label {
+                SurfaceLabel::SuperficialInterface => Side::Superficial,
+                _ => Side::Deep,
+            };
+            for offset in [[0.0, 0.0], [15.0, 5.0]] {
+                let frame = ProbeFrame::new(&Probe::clark_franz(offset), reference).unwrap();
+                let options = AponeurosisOptions::default();
+                let fit = |points: &[Vector3<f64>]| {
+                    fit_aponeurosis_line(&frame, points, side, None, &options)
+                        .expect("a line")
+                        .slope
+                        .atan()
+                        .to_degrees()
+                };
+                per_mesh.push((fit(&samples), fit(&sampling.nodes)));
+            }
+        }
+        slopes.push(per_mesh);
+    }
+    for (coarse, fine) in slopes[0].iter().zip(&slopes[1]) {
+        eprintln!(
+            "line angle, samples: {:.3}° → {:.3}°; vertices: {:.3}° → {:.3}°",
+            coarse.0, fine.0, coarse.1, fine.1
+        );
+        assert!(
+            (coarse.0 - fine.0).abs() < 0.25,
+            "sampled line moves {:.3}° with the mesh",
+            coarse.0 - fine.0
+        );
+    }
+}

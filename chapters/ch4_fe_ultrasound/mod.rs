@@ -665,6 +665,12 @@ pub fn quantities(r: &Results) -> Registry {
             "§4.3.5",
         ),
         (
+            "ch4.input.us.surface_sample_mm".into(),
+            "mm",
+            i.probe.surface_sample_mm,
+            "spacing of the interface samples the aponeurosis lines are fitted through",
+        ),
+        (
             "ch4.input.us.centroid_x_mm".into(),
             "mm",
             c.ultrasound.centroid[0],
@@ -1081,6 +1087,47 @@ fn add_us(q: &mut Registry, prefix: &str, placements: &[Placement]) {
         };
         for (st, d3, lin) in states {
             let pre = format!("{prefix}.{loc}.{st}");
+            let image = if st == "relaxed" {
+                &p.pair.relaxed
+            } else {
+                &p.pair.contracted
+            };
+            for line in [&image.lines.superficial, &image.lines.deep] {
+                let side = match line.side {
+                    crate::ultrasound::Side::Superficial => "superficial",
+                    crate::ultrasound::Side::Deep => "deep",
+                };
+                q.add(
+                    &format!("{pre}.{side}_line_deg"),
+                    "deg",
+                    line.slope.atan().to_degrees(),
+                    "inclination of the aponeurosis line to the probe (positive: deeper distally)",
+                    sv,
+                );
+                q.add(
+                    &format!("{pre}.{side}_line_r2"),
+                    "1",
+                    line.regression_r_squared,
+                    "R² of the regression through the surface samples in the FOV",
+                    sv,
+                );
+                q.add(
+                    &format!("{pre}.{side}_line_points"),
+                    "points",
+                    line.n_points as f64,
+                    "points the line was fitted through",
+                    ex,
+                );
+                q.add(
+                    &format!("{pre}.{side}_line_regression"),
+                    "1",
+                    f64::from(u8::from(
+                        line.rule == crate::ultrasound::LineRule::Regression,
+                    )),
+                    "1 when the regression was accepted (R² ≥ 0.75), 0 for the fallback rule",
+                    ex,
+                );
+            }
             q.add(
                 &format!("{pre}.n75"),
                 "fascicles",

@@ -30,11 +30,13 @@
 pub mod measure;
 pub mod meshing;
 pub mod params;
+pub mod sampling;
 pub mod solid;
 pub mod surface;
 
 pub use measure::{Dimensions, PartDimensions};
 pub use meshing::{HexFace, MgMesh};
 pub use params::{AponeurosisParams, MgParams};
+pub use sampling::SurfaceSampling;
 pub use solid::{Face, MgError, MgSolid, ParamBox, Region, Resolution, APO_DEPTH};
 pub use surface::{CellFace, LabelledFace, SurfaceLabel};

@@ -4,14 +4,15 @@
 //! evaluation activation when the FE reached it; with the labelled calibration, its `.feb` and
 //! `mg_model_contracted_calibrated.vtu`), the complete tracts as a legacy-VTK polyline
 //! file (relaxed and contracted), the three regions' closed surfaces as binary STL, and one
-//! per-fascicle CSV per probe image (3D and linearized length and pennation, fraction in the FOV,
-//! filters), each as `(file name, bytes)`.
+//! per-fascicle CSV per probe image (3D and linearized length and pennation to both lines, fraction
+//! in the FOV, filters, and the image's aponeurosis lines), each as `(file name, bytes)`.
 
 use super::contraction::{self, Snapshot};
 use super::imaging::Placement;
 use super::MgModel;
 use crate::geometry::mg::surface::write_stl_binary;
 use crate::geometry::mg::Region;
+use crate::ultrasound::{AponeurosisLine, FallbackRule, LineRule};
 use nalgebra::Vector3;
 use std::fmt::Write;
 
@@ -37,29 +38,75 @@ pub fn tracts_vtk(title: &str, tracts: &[Vec<Vector3<f64>>]) -> String {
     s
 }
 
-/// The per-fascicle CSV of one probe image: one row per fascicle and state.
+/// The columns of one aponeurosis line in the per-fascicle CSV.
+const LINE_COLUMNS: &str = "slope,intercept_mm,r_squared,regression_r_squared,rule,points";
+
+fn line_fields(line: &AponeurosisLine) -> String {
+    let rule = match line.rule {
+        LineRule::Regression => "regression",
+        LineRule::Picks => "picks",
+        LineRule::Fallback(FallbackRule::NearestMuscle) => "fallback_nearest_muscle",
+        LineRule::Fallback(FallbackRule::MostSuperficial) => "fallback_most_superficial",
+    };
+    format!(
+        "{},{},{},{},{rule},{}",
+        line.slope, line.intercept, line.r_squared, line.regression_r_squared, line.n_points
+    )
+}
+
+/// The per-fascicle CSV of one probe image: one row per fascicle and state, with the linearized
+/// pennation to the deep line (the reported angle) and to the superficial line, and the state's
+/// two aponeurosis lines (`d = slope · a + intercept` in image coordinates, mm; the R² of the
+/// points used and of the regression through every surface sample in the FOV; the rule that made
+/// the line; the number of points it was fitted through), repeated on each row so that every row
+/// stands alone.
 pub fn placement_csv(p: &Placement) -> String {
-    let mut s = String::from(
-        "state,fascicle,fraction_in_fov,length_3d_mm,pennation_3d_deg,linearized_length_mm,linearized_pennation_deg,curved_length_2d_mm,passes_filters,present\n",
+    let line_header = |side: &str| {
+        LINE_COLUMNS
+            .split(',')
+            .map(|c| format!("{side}_line_{c}"))
+            .collect::<Vec<_>>()
+            .join(",")
+    };
+    let mut s = format!(
+        "state,fascicle,fraction_in_fov,length_3d_mm,pennation_3d_deg,linearized_length_mm,linearized_pennation_deg,linearized_pennation_superficial_deg,curved_length_2d_mm,passes_filters,present,{},{}\n",
+        line_header("superficial"),
+        line_header("deep"),
     );
     let opt = |v: Option<f64>| v.map(|v| format!("{v}")).unwrap_or_default();
-    for (state, records) in [
-        ("relaxed", &p.table.relaxed_records),
-        ("contracted", &p.table.contracted_records),
+    for (state, records, image) in [
+        ("relaxed", &p.table.relaxed_records, &p.pair.relaxed),
+        (
+            "contracted",
+            &p.table.contracted_records,
+            &p.pair.contracted,
+        ),
     ] {
         if state == "contracted" && !p.contracted {
             continue;
         }
+        let lines = format!(
+            "{},{}",
+            line_fields(&image.lines.superficial),
+            line_fields(&image.lines.deep)
+        );
         for r in records {
+            let superficial = image
+                .fascicles
+                .get(r.id)
+                .filter(|f| f.id == r.id)
+                .and_then(|f| f.linearized.as_ref().ok())
+                .map(|l| l.pennation_superficial_rad.to_degrees());
             let _ = writeln!(
                 s,
-                "{state},{},{},{},{},{},{},{},{},{}",
+                "{state},{},{},{},{},{},{},{},{},{},{},{lines}",
                 r.id,
                 r.fraction_in_fov,
                 r.length_3d_mm,
                 r.pennation_3d_rad.to_degrees(),
                 opt(r.linearized_length_mm),
                 opt(r.linearized_pennation_rad.map(f64::to_degrees)),
+                opt(superficial),
                 r.curved_length_2d_mm,
                 r.passes_filters,
                 r.present

@@ -39,6 +39,9 @@ pub struct Probe {
     pub width_mm: f64,
     pub position_pct: f64,
     pub min_r_squared: f64,
+    /// Spacing of the aponeurosis-surface samples the lines are fitted through, mm
+    /// (`crate::geometry::mg::sampling`).
+    pub surface_sample_mm: f64,
 }
 
 impl Validate for Probe {
@@ -46,7 +49,8 @@ impl Validate for Probe {
         in_range(p, "length_mm", self.length_mm, 1.0, 500.0)?;
         in_range(p, "width_mm", self.width_mm, 0.5, 200.0)?;
         in_range(p, "position_pct", self.position_pct, 0.0, 100.0)?;
-        in_range(p, "min_r_squared", self.min_r_squared, 0.0, 1.0)
+        in_range(p, "min_r_squared", self.min_r_squared, 0.0, 1.0)?;
+        in_range(p, "surface_sample_mm", self.surface_sample_mm, 0.05, 10.0)
     }
 }
 

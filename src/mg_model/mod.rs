@@ -16,7 +16,7 @@ pub mod measure;
 pub mod relaxed;
 
 use crate::chapter::{ChapterError, Context};
-use crate::geometry::mg::{MgSolid, Region, SurfaceLabel};
+use crate::geometry::mg::{MgSolid, Region, SurfaceLabel, SurfaceSampling};
 use contraction::FeResult;
 pub use inputs::ModelInputs;
 use nalgebra::Vector3;
@@ -27,7 +27,7 @@ use relaxed::RunResult;
 pub struct State {
     /// The complete tracts, deformed (same order and point count as the relaxed ones).
     pub fascicles: Vec<Vec<Vector3<f64>>>,
-    /// Deformed muscle-interface vertices, superficial and deep.
+    /// Deformed muscle-interface samples (`MgModel::superficial_surface`), superficial and deep.
     pub superficial: Vec<Vector3<f64>>,
     pub deep: Vec<Vector3<f64>>,
     /// 3D pennation (definition iii) of each fascicle, degrees (90° where no angle was formed).
@@ -52,7 +52,11 @@ pub struct MgModel {
     /// 90° where no angle was formed).
     pub relaxed_fascicles: Vec<Vec<Vector3<f64>>>,
     pub relaxed_pa_deg: Vec<f64>,
-    /// Relaxed muscle-interface vertices.
+    /// The superficial and deep muscle interfaces, sampled `[probe] surface_sample_mm` apart:
+    /// what the probe fits its aponeurosis lines through.
+    pub superficial_surface: SurfaceSampling,
+    pub deep_surface: SurfaceSampling,
+    /// Relaxed muscle-interface samples.
     pub superficial: Vec<Vector3<f64>>,
     pub deep: Vec<Vector3<f64>>,
     /// The probe's reference point: the middle of the full mesh's bounding box.
@@ -158,22 +162,25 @@ pub fn cached_continuation(
 }
 
 /// The deformed states of `fe` at the evaluation activation and at t = 1, when it reached them
-/// with every one of the `n` fascicles and the interface vertex counts given.
+/// with every one of the `n` fascicles and every node of the two interfaces.
 fn deformed_states(
     fe: &FeResult,
     n: usize,
-    n_superficial: usize,
-    n_deep: usize,
+    superficial: &SurfaceSampling,
+    deep: &SurfaceSampling,
 ) -> (Option<State>, Option<State>) {
-    let contracted = (fe.half.len() == n
-        && fe.half_superficial.len() == n_superficial
-        && fe.half_deep.len() == n_deep)
-        .then(|| State {
+    let contracted = match (
+        superficial.points(&points(&fe.half_superficial)),
+        deep.points(&points(&fe.half_deep)),
+    ) {
+        (Some(superficial), Some(deep)) if fe.half.len() == n => Some(State {
             fascicles: fe.half.iter().map(|t| points(t)).collect(),
-            superficial: points(&fe.half_superficial),
-            deep: points(&fe.half_deep),
+            superficial,
+            deep,
             pa_deg: angles(&fe.half_pa_deg),
-        });
+        }),
+        _ => None,
+    };
     // The interface vertices are recorded at the evaluation activation only; at t = 1 the
     // fascicles and their pennation are what the chapters use.
     let full = (fe.full.len() == n).then(|| State {
@@ -212,8 +219,8 @@ impl MgModel {
         let (contracted, full) = deformed_states(
             &fe,
             self.relaxed_fascicles.len(),
-            self.superficial.len(),
-            self.deep.len(),
+            &self.superficial_surface,
+            &self.deep_surface,
         );
         MgModel {
             inputs: self.inputs.clone(),
@@ -228,6 +235,8 @@ impl MgModel {
             calibrated: calibrated.then_some(fe),
             relaxed_fascicles: self.relaxed_fascicles.clone(),
             relaxed_pa_deg: self.relaxed_pa_deg.clone(),
+            superficial_surface: self.superficial_surface.clone(),
+            deep_surface: self.deep_surface.clone(),
             superficial: self.superficial.clone(),
             deep: self.deep.clone(),
             reference: self.reference,
@@ -308,8 +317,12 @@ impl MgModel {
             relaxed::resolution(&spec),
             &[Region::Muscle, Region::SuperficialApo, Region::DeepApo],
         );
-        let superficial = solid.labelled_points(&mesh.grid, SurfaceLabel::SuperficialInterface);
-        let deep = solid.labelled_points(&mesh.grid, SurfaceLabel::DeepInterface);
+        let spacing = inputs.probe.surface_sample_mm;
+        let superficial_surface =
+            solid.surface_sampling(&mesh.grid, SurfaceLabel::SuperficialInterface, spacing);
+        let deep_surface = solid.surface_sampling(&mesh.grid, SurfaceLabel::DeepInterface, spacing);
+        let superficial = superficial_surface.relaxed_points();
+        let deep = deep_surface.relaxed_points();
         let reference = crate::ultrasound::reference_point(&mesh.hex.nodes)
             .ok_or_else(|| ChapterError::compute("mg/reference", "an empty or non-finite mesh"))?;
         let relaxed_fascicles = relaxed.complete_polylines();
@@ -321,8 +334,8 @@ impl MgModel {
         let (contracted, full) = deformed_states(
             calibrated.as_ref().unwrap_or(&fe),
             relaxed_fascicles.len(),
-            superficial.len(),
-            deep.len(),
+            &superficial_surface,
+            &deep_surface,
         );
         Ok(MgModel {
             inputs,
@@ -333,6 +346,8 @@ impl MgModel {
             calibrated,
             relaxed_fascicles,
             relaxed_pa_deg,
+            superficial_surface,
+            deep_surface,
             superficial,
             deep,
             reference,
