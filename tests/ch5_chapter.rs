@@ -162,9 +162,13 @@ fn contracted_names_are_recognised() {
 
 /// The relaxed model mapped by `p ↦ c + A (p − c)` about the model's reference point, as a
 /// stand-in contracted state (3D pennation kept from the relaxed state).
+/// The relaxed state mapped by `p ↦ c + a (p − c)` about the probe's reference point `c`; the
+/// identity gives the relaxed points bit for bit (`c + (p − c)` can differ from `p` by round-off,
+/// which is not what the identity case is meant to test).
 fn affine_state(model: &MgModel, a: Matrix3<f64>) -> State {
     let c = model.reference;
-    let map = |p: &Vector3<f64>| c + a * (p - c);
+    let identity = a == Matrix3::identity();
+    let map = |p: &Vector3<f64>| if identity { *p } else { c + a * (p - c) };
     State {
         fascicles: model
             .relaxed_fascicles
@@ -304,14 +308,14 @@ fn the_relaxed_path_and_the_contracted_path_on_stand_in_states() {
             assert!(v.abs() < 1e-9, "{k} refit {v}");
         }
     }
-    // Under the identity every pair differs by round-off at most: either no pair counts as
-    // non-zero (the test is not defined and nothing is emitted), or the one that does is not
-    // evidence of a difference. (On the Stokes model one location's pair exceeds the 1e-9
-    // relative zero rule under the identity; why is open, see the session note.)
-    if let Some(p) = q.value("ch5.wilcoxon.tracking.fl.p") {
-        let n = q.value("ch5.wilcoxon.tracking.fl.n").unwrap_or(f64::NAN);
-        assert!(p == 1.0 && n <= 1.0, "p {p} with {n} non-zero pairs");
-    }
+    // Under the identity every pair is zero, so the signed-rank test has no non-zero pair and is
+    // not defined: nothing is emitted.
+    assert_eq!(
+        q.value("ch5.wilcoxon.tracking.fl.p"),
+        None,
+        "a Wilcoxon p under the identity ({:?} non-zero pairs)",
+        q.value("ch5.wilcoxon.tracking.fl.n")
+    );
     if let Some(m) = q.value("ch5.tracking.window.dfl_mean_mm") {
         assert!(m.abs() < 1e-9);
     }
