@@ -249,26 +249,7 @@ fn the_offset_slab_endpoint_map_holds_and_converges() {
 fn flow_guides_split_the_flux_by_part() {
     // A box cut by a slit (cells removed) into two parts along the flow; each part gets the
     // origin flux of its share and sends it out of its own share of the insertion.
-    let u = linspace(0.0, 10.0, 20);
-    let in_slit = |c: Vector3<f64>| c.x > 6.0 && c.x < 6.5;
-    let mut mesh = mapped_grid(
-        &u,
-        &linspace(0.0, 4.0, 4),
-        &linspace(0.0, 1.0, 1),
-        |p| p,
-        |_, c| !in_slit(c),
-        |_, _| 0,
-    )
-    .to_tets();
-    mesh.label_faces(|c, n| {
-        if n.y > 0.99 {
-            ORIGIN
-        } else if n.y < -0.99 && c.x < 8.0 {
-            INSERTION
-        } else {
-            WALL
-        }
-    });
+    let mesh = slit_box(8.0);
     let p = solve_uniform_flux(&mesh, &[ORIGIN], &[INSERTION], 1e-13).unwrap();
     assert_eq!(p.parts, 2);
     // Left part: origin 6 of 9.5, insertion 6 of 7.5; right part: 3.5 of 9.5 and 1.5 of 7.5.
@@ -278,8 +259,9 @@ fn flow_guides_split_the_flux_by_part() {
     assert!((p.inflow - 1.0).abs() < 1e-14 && (p.outflow - 1.0).abs() < 1e-14);
 }
 
-#[test]
-fn a_part_with_no_way_out_is_an_error() {
+/// A 10 × 4 × 1 box cut by a slit (cells removed, 6 < x < 6.5) into two parts along the flow:
+/// the origin is the top face, the insertion the bottom face where `x < insertion_below_x`.
+fn slit_box(insertion_below_x: f64) -> TetMesh {
     let in_slit = |c: Vector3<f64>| c.x > 6.0 && c.x < 6.5;
     let mut mesh = mapped_grid(
         &linspace(0.0, 10.0, 20),
@@ -293,12 +275,18 @@ fn a_part_with_no_way_out_is_an_error() {
     mesh.label_faces(|c, n| {
         if n.y > 0.99 {
             ORIGIN
-        } else if n.y < -0.99 && c.x < 5.0 {
+        } else if n.y < -0.99 && c.x < insertion_below_x {
             INSERTION
         } else {
             WALL
         }
     });
+    mesh
+}
+
+#[test]
+fn a_part_with_no_way_out_is_an_error() {
+    let mesh = slit_box(5.0);
     assert!(matches!(
         solve_uniform_flux(&mesh, &[ORIGIN], &[INSERTION], 1e-10),
         Err(FlowError::UnbalancedPart { .. })

@@ -271,17 +271,23 @@ fn warped_slab_with_slit() -> TetMesh {
     )
 }
 
-#[test]
-fn inflow_equals_outflow_on_a_distorted_mesh_with_a_slit() {
-    let mesh = warped_slab_with_slit();
-    assert!(mesh.min_quality() > 0.0);
-    let s = solve_stokes(
-        &mesh,
+/// Stokes flow through `mesh` driven by 1 Pa at the inlet and 0 Pa at the outlet, slip elsewhere,
+/// with the default settings.
+fn solve_open(mesh: &TetMesh) -> StokesSolution {
+    solve_stokes(
+        mesh,
         &[(INLET, 1.0), (OUTLET, 0.0)],
         &[],
         &StokesSettings::default(),
     )
-    .unwrap();
+    .unwrap()
+}
+
+#[test]
+fn inflow_equals_outflow_on_a_distorted_mesh_with_a_slit() {
+    let mesh = warped_slab_with_slit();
+    assert!(mesh.min_quality() > 0.0);
+    let s = solve_open(&mesh);
     println!(
         "in {:.15e} out {:.15e} wall {:.2e}, modes {:?}, constrained {:?}, dofs {} + {}, refinement {}, backward error {:.1e}",
         s.inflow,
@@ -415,13 +421,7 @@ fn fibres_in_a_parallelogram_slab_run_parallel_to_its_slanted_walls() {
         assert!(ratio > 8.0 && ratio < 12.0, "{deviations:?}");
     }
     // The fibre direction gives the pennation angle atan(T / OFFSET).
-    let s = solve_stokes(
-        &mesh,
-        &[(INLET, 1.0), (OUTLET, 0.0)],
-        &[],
-        &StokesSettings::default(),
-    )
-    .unwrap();
+    let s = solve_open(&mesh);
     for dir in s.element_directions() {
         let pennation = dir.y.atan2(dir.x);
         assert!((pennation - (THICKNESS / OFFSET).atan()).abs() < 1e-5);

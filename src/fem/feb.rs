@@ -44,6 +44,19 @@ mod mesh_data;
 mod orientation;
 pub mod schema;
 
+/// The facets of a `<Surface>` FEBio 4 reads, with their node counts.
+pub const SURFACE_FACETS: &[(&str, usize)] = &[
+    ("tri3", 3),
+    ("quad4", 4),
+    ("tri6", 6),
+    ("tri7", 7),
+    ("quad8", 8),
+    ("quad9", 9),
+];
+
+/// The facets of an `<Edge>`, with their node counts.
+pub const EDGE_FACETS: &[(&str, usize)] = &[("line2", 2), ("line3", 3)];
+
 /// What a logfile line records.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum LogTarget {
@@ -599,18 +612,6 @@ pub fn parse_feb(text: &str, file: &str) -> Result<FebFile, FemError> {
     Ok(FebFile { model, logs })
 }
 
-/// The global elements of the part `name`, `None` if there is no such part.
-fn block_elements(model: &Model, name: &str) -> Option<Vec<usize>> {
-    let mut offset = 0;
-    for b in &model.blocks {
-        if b.name == name {
-            return Some((offset..offset + b.connectivity.len()).collect());
-        }
-        offset += b.connectivity.len();
-    }
-    None
-}
-
 /// The elements an `elem_set` attribute names: an `<ElementSet>`, or a part. FEBio 4's mesh
 /// reader (`FEBioMeshSection4::ParseElementSection`) makes every named `<Elements>` part an
 /// element set of that name, so a part resolves wherever FEBio looks an element set up with
@@ -625,7 +626,7 @@ fn element_set(
     if let Some(e) = model.element_sets.get(name) {
         return Ok(e.clone());
     }
-    match block_elements(model, name) {
+    match model.part_elements(name) {
         Some(e) => Ok(e),
         None => cx.err(
             node,
@@ -1192,19 +1193,9 @@ fn read_mesh(
             "Surface" | "Edge" => {
                 cx.allow_attrs(ch, &["name"])?;
                 let (facets, prefix): (&[(&str, usize)], &str) = if ch.tag == "Surface" {
-                    (
-                        &[
-                            ("tri3", 3),
-                            ("quad4", 4),
-                            ("tri6", 6),
-                            ("tri7", 7),
-                            ("quad8", 8),
-                            ("quad9", 9),
-                        ],
-                        "surface",
-                    )
+                    (SURFACE_FACETS, "surface")
                 } else {
-                    (&[("line2", 2), ("line3", 3)], "edge")
+                    (EDGE_FACETS, "edge")
                 };
                 let mut set = Vec::new();
                 for f in &ch.children {

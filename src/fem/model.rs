@@ -364,6 +364,18 @@ pub struct Model {
 }
 
 impl Model {
+    /// The global element indices of the part (block) `name`, `None` if there is no such part.
+    pub fn part_elements(&self, name: &str) -> Option<Vec<usize>> {
+        let mut offset = 0;
+        for b in &self.blocks {
+            if b.name == name {
+                return Some((offset..offset + b.connectivity.len()).collect());
+            }
+            offset += b.connectivity.len();
+        }
+        None
+    }
+
     /// Number of elements over all blocks.
     pub fn element_count(&self) -> usize {
         self.blocks.iter().map(|b| b.connectivity.len()).sum()

@@ -317,18 +317,6 @@ fn set_name(
     }
 }
 
-/// The global elements of the part `name` (`None` if there is none).
-fn part_elements(model: &Model, name: &str) -> Option<Vec<usize>> {
-    let mut offset = 0;
-    for b in &model.blocks {
-        if b.name == name {
-            return Some((offset..offset + b.connectivity.len()).collect());
-        }
-        offset += b.connectivity.len();
-    }
-    None
-}
-
 /// The model (and optional logfile requests) as FEBio 4.0 input.
 pub fn write_feb(model: &Model, logs: &[LogRequest]) -> String {
     let c = &model.control;
@@ -374,7 +362,7 @@ pub fn write_feb(model: &Model, logs: &[LogRequest]) -> String {
             }
             LogTarget::Element
                 if !model.element_sets.contains_key(name)
-                    && part_elements(model, name).is_none_or(|e| e.is_empty()) =>
+                    && model.part_elements(name).is_none_or(|e| e.is_empty()) =>
             {
                 log_element_sets.entry(name).or_insert(&l.items);
             }
@@ -462,7 +450,7 @@ pub fn write_feb(model: &Model, logs: &[LogRequest]) -> String {
         .collect();
     let mut element_names: BTreeMap<String, Vec<usize>> = BTreeMap::new();
     for b in model.blocks.iter().filter(|b| !b.connectivity.is_empty()) {
-        let elems = part_elements(model, &b.name).unwrap_or_default();
+        let elems = model.part_elements(&b.name).unwrap_or_default();
         element_names.entry(b.name.clone()).or_insert(elems);
     }
     for (name, set) in model

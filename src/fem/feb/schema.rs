@@ -43,6 +43,7 @@
 //! resolves them when the model initialises. Tags FEBio knows but this check does not model (other
 //! sections, materials, element types, generators) are reported as outside the checked subset,
 //! so the writer cannot emit anything unchecked.
+use crate::fem::feb::{EDGE_FACETS, SURFACE_FACETS};
 use crate::fem::xml::{parse, XmlNode};
 use std::collections::{BTreeMap, BTreeSet};
 use std::fmt;
@@ -1043,22 +1044,9 @@ impl<'a> Checker<'a> {
                     self.attrs(ch, &[], &["name"]);
                     let name = ch.attr("name").unwrap_or("").to_string();
                     let (facets, fresh): (&[(&str, usize)], bool) = if ch.tag == "Surface" {
-                        (
-                            &[
-                                ("tri3", 3),
-                                ("quad4", 4),
-                                ("tri6", 6),
-                                ("tri7", 7),
-                                ("quad8", 8),
-                                ("quad9", 9),
-                            ],
-                            self.surfaces.insert(name.clone()),
-                        )
+                        (SURFACE_FACETS, self.surfaces.insert(name.clone()))
                     } else {
-                        (
-                            &[("line2", 2), ("line3", 3)],
-                            self.edges.insert(name.clone()),
-                        )
+                        (EDGE_FACETS, self.edges.insert(name.clone()))
                     };
                     if !fresh {
                         self.v(ch, format!("{} '{name}' is defined twice", ch.tag));
