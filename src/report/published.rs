@@ -31,6 +31,9 @@ pub struct Acceptable {
     #[serde(default)]
     pub abs: f64,
     pub reason: String,
+    /// Why the band may be wider than the printed magnitude (otherwise it is capped there).
+    #[serde(default)]
+    pub wide: Option<String>,
 }
 
 /// One printed number.
@@ -46,6 +49,10 @@ pub struct PublishedNumber {
     /// The standard deviation printed with it, if any.
     #[serde(default)]
     pub sd: Option<f64>,
+    /// The number of items a printed mean is over, where the text gives it (with `sd`, the
+    /// standard error of the mean is `sd / √n`).
+    #[serde(default)]
+    pub n: Option<u32>,
     pub unit: String,
     /// Where it is printed (table or section).
     pub source: String,

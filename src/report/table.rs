@@ -4,7 +4,7 @@
 //! `results.json`.
 
 use super::grade::{grade, Grade, Verdict};
-use super::published::Published;
+use super::published::{Published, Role};
 use super::quantity::Registry;
 use serde::Serialize;
 
@@ -238,11 +238,11 @@ fn rendered_verdict(v: &Verdict, decimals: usize, printed: &str, sd: &Option<f64
         published: Some(published),
         deviation,
         grade: v.grade.map(|g| g.number()),
-        grade_label: Some(
-            v.grade
-                .map(|g| g.label().to_string())
-                .unwrap_or_else(|| "input".into()),
-        ),
+        grade_label: Some(match (v.grade, v.role) {
+            (Some(g), _) => g.label().to_string(),
+            (None, Role::Context) => "context".into(),
+            (None, _) => "input".into(),
+        }),
         why: Some(v.why.clone()),
     }
 }
