@@ -57,7 +57,7 @@ fn the_model_inputs_load_and_a_bad_value_is_named() {
             "stokes_friction = 0.0",
             "fibres.stokes_friction",
         ),
-        ("element = \"hex8\"", "element = \"hex20\"", "fe.element"),
+        ("element = \"tet4\"", "element = \"hex20\"", "fe.element"),
         (
             "surface_sample_mm = 0.5",
             "surface_sample_mm = 0.0",

@@ -919,7 +919,23 @@ pub fn quantities(r: &Results) -> Registry {
         "ch4.fe.elements",
         "elements",
         fe.elements as f64,
-        "HEX8 elements of the FE mesh",
+        "elements of the FE mesh",
+        ex,
+    );
+    q.add(
+        "ch4.fe.tet4",
+        "1",
+        f64::from(u8::from(
+            r.model.inputs.fe.element == crate::mg_model::inputs::FeElement::Tet4,
+        )),
+        "1 for the text's TET4 (six per grid cell), 0 for HEX8 three-field",
+        ex,
+    );
+    q.add(
+        "ch4.fe.cutbacks",
+        "cut-backs",
+        fe.cutbacks as f64,
+        "cut-backs of the Table 4.2 B run",
         ex,
     );
     q.add(

@@ -276,40 +276,16 @@ impl MgModel {
         let calibrate = |spec: &contraction::FeSpec| {
             cached_contraction_with(ctx, "mg/contraction_calibrated", spec, &relaxed, early)
         };
-        // When Table 4.2 B's run is still to be solved, the calibrated run (needed only if it
-        // stops early) is solved beside it: the two share the cores (each solve's factorisation
-        // is sequential), and each is deterministic on its own. They run on threads of their
-        // own, not as rayon jobs, so that a request that finds a step being computed by another
-        // caller waits for it (see `Cache::get_or_compute`).
-        let (fe, speculative) = match &calibrated_spec {
-            Some(spec) if !ctx.cache.contains("mg/contraction", &fe_spec) => {
-                let (fe, calibrated) = std::thread::scope(|threads| {
-                    let table_b = threads.spawn(|| {
-                        cached_contraction_with(ctx, "mg/contraction", &fe_spec, &relaxed, early)
-                    });
-                    let calibrated = calibrate(spec);
-                    (table_b.join(), calibrated)
-                });
-                let fe = fe.map_err(|_| {
-                    ChapterError::compute("mg/contraction", "the FE solve's thread panicked")
-                })?;
-                (fe?, Some(calibrated))
-            }
-            _ => (
-                cached_contraction_with(ctx, "mg/contraction", &fe_spec, &relaxed, early)?,
-                None,
-            ),
-        };
+        let fe = cached_contraction_with(ctx, "mg/contraction", &fe_spec, &relaxed, early)?;
         let half = inputs.fe.evaluation_time();
+        // The labelled calibration is solved only when Table 4.2 B's run stopped before the
+        // evaluation activation.
         let calibrated = match calibrated_spec {
             Some(spec) if fe.reached_time < half => {
                 ctx.say(
                     "  the MG model: Table 4.2 B's contraction stopped early; the labelled calibration [fe.calibration]",
                 );
-                Some(match speculative {
-                    Some(done) => done?,
-                    None => calibrate(&spec)?,
-                })
+                Some(calibrate(&spec)?)
             }
             _ => None,
         };
