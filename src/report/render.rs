@@ -184,7 +184,7 @@ fn render_chapter(ch: &ChapterReport) -> Result<RenderedChapter, RenderError> {
     )?;
     if !missing.is_empty() {
         narrative_md.push_str(&format!(
-            "\n*Not computed in this run, shown as n/a above:* {}.\n",
+            "\n*Named by this chapter's text but not computed in this run (where the text shows one, it reads n/a):* {}.\n",
             missing
                 .iter()
                 .map(|m| format!("`{m}`"))
