@@ -19,7 +19,7 @@
 use nalgebra::Vector3;
 
 use super::solid::MgSolid;
-use super::surface::SurfaceLabel;
+use super::surface::{distinct_face_nodes, SurfaceLabel};
 
 /// Samples of one labelled surface as bilinear combinations of its nodes.
 #[derive(Debug, Clone, PartialEq)]
@@ -82,13 +82,7 @@ impl MgSolid {
             .into_iter()
             .filter(|f| f.label == label)
             .collect();
-        let mut keys: Vec<[usize; 3]> = faces
-            .iter()
-            .flat_map(|f| f.nodes)
-            .map(|[i, j, k]| [k, j, i])
-            .collect();
-        keys.sort_unstable();
-        keys.dedup();
+        let keys = distinct_face_nodes(&faces);
         let index = |[i, j, k]: [usize; 3]| keys.binary_search(&[k, j, i]).expect("a face node");
         let mut samples = Vec::new();
         for face in &faces {
@@ -107,7 +101,7 @@ impl MgSolid {
         }
         let nodes = keys
             .into_iter()
-            .map(|[k, j, i]| self.map(Vector3::new(grid[0][i], grid[1][j], grid[2][k])))
+            .map(|key| self.grid_point(grid, key))
             .collect();
         SurfaceSampling { nodes, samples }
     }

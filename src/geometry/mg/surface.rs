@@ -207,20 +207,31 @@ impl MgSolid {
     /// for example the muscle surface points facing an aponeurosis, which the ultrasound fits its
     /// aponeurosis lines through.
     pub fn labelled_points(&self, grid: &[Vec<f64>; 3], label: SurfaceLabel) -> Vec<Vector3<f64>> {
-        let mut nodes: Vec<[usize; 3]> = self
-            .labelled_faces(grid)
-            .iter()
-            .filter(|f| f.label == label)
-            .flat_map(|f| f.nodes)
-            .map(|[i, j, k]| [k, j, i])
-            .collect();
-        nodes.sort_unstable();
-        nodes.dedup();
-        nodes
+        let faces = self.labelled_faces(grid);
+        distinct_face_nodes(faces.iter().filter(|f| f.label == label))
             .into_iter()
-            .map(|[k, j, i]| self.map(Vector3::new(grid[0][i], grid[1][j], grid[2][k])))
+            .map(|key| self.grid_point(grid, key))
             .collect()
     }
+
+    /// The mapped grid node with key `[k, j, i]` (see [`distinct_face_nodes`]).
+    pub fn grid_point(&self, grid: &[Vec<f64>; 3], [k, j, i]: [usize; 3]) -> Vector3<f64> {
+        self.map(Vector3::new(grid[0][i], grid[1][j], grid[2][k]))
+    }
+}
+
+/// The distinct grid nodes of `faces` as keys `[k, j, i]`, sorted (grid order).
+pub fn distinct_face_nodes<'a>(
+    faces: impl IntoIterator<Item = &'a LabelledFace>,
+) -> Vec<[usize; 3]> {
+    let mut keys: Vec<[usize; 3]> = faces
+        .into_iter()
+        .flat_map(|f| f.nodes)
+        .map(|[i, j, k]| [k, j, i])
+        .collect();
+    keys.sort_unstable();
+    keys.dedup();
+    keys
 }
 
 /// The parameter point at the centre of a cell face.
