@@ -105,6 +105,10 @@ pub struct ChapterEntry {
     pub folder: &'static str,
     pub title: &'static str,
     pub run: fn(&Context) -> Result<ChapterReport, ChapterError>,
+    /// Loads and checks every input file the chapter reads, computing nothing: the build runs it
+    /// for every selected chapter before the first computation, so a bad input anywhere fails at
+    /// once (exit 2) instead of after the chapters before it.
+    pub check: fn(&Context) -> Result<(), ChapterError>,
     /// Table and figure ids with what they show, for `fascicle list`.
     pub contents: fn() -> Vec<(&'static str, &'static str)>,
 }
@@ -115,8 +119,7 @@ pub fn read_chapter_file(
     name: &str,
 ) -> Result<(PathBuf, String, (String, String)), ChapterError> {
     let path = dir.join(name);
-    let text = std::fs::read_to_string(&path)
-        .map_err(|e| crate::inputs::InputError::new(&path, "", format!("a readable file ({e})")))?;
+    let text = crate::inputs::read_text(&path)?;
     let shown = format!(
         "chapters/{}/{}",
         dir.file_name()
@@ -147,7 +150,9 @@ impl<T: serde::de::DeserializeOwned + crate::inputs::Validate> ChapterFiles<T> {
         let (published_path, published_text, published_hash) =
             read_chapter_file(&dir, "published.toml")?;
         let published = crate::report::Published::parse(&published_path, &published_text)?;
-        let (_, narrative, narrative_hash) = read_chapter_file(&dir, "chapter.md.tera")?;
+        let (narrative_path, narrative, narrative_hash) =
+            read_chapter_file(&dir, "chapter.md.tera")?;
+        crate::report::render::check_template(&narrative_path, &narrative)?;
         Ok(ChapterFiles {
             inputs,
             published,

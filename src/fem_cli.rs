@@ -7,6 +7,10 @@ use std::path::Path;
 /// Runs the FE core on `file`, writing its logfiles into `out`; returns the exit code (2 for a bad
 /// input file, 1 for a solve that did not converge).
 pub fn run(file: &Path, out: &Path) -> i32 {
+    if let Err(e) = crate::report::output::check_out_dir(out) {
+        eprintln!("error: --out {e}");
+        return 2;
+    }
     match crate::fem::run_feb_file(file, out) {
         Ok(run) => {
             for f in &run.files {

@@ -4,12 +4,13 @@
 //! A bad input (a missing, mistyped or wrongly typed key, or a non-physical value) becomes an
 //! [`InputError`] that names the file, the key and what was expected.
 
+use crate::quote::clip;
 use serde::de::DeserializeOwned;
 use std::path::{Path, PathBuf};
 
 /// A rejected input: which file, which key (dotted TOML path), and what was expected.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{file}: key `{key}`: expected {expected}")]
+#[error("{}{}: expected {expected}", file.display(), if key.is_empty() { String::new() } else { format!(": key `{key}`") })]
 pub struct InputError {
     pub file: PathBuf,
     pub key: String,
@@ -102,10 +103,12 @@ pub fn count_in(
     }
 }
 
-/// Parses `text` (the contents of `file`) into `T`, then validates it. Serde's messages are turned
-/// into an [`InputError`] naming the key it stopped at.
+/// Parses `text` (the contents of `file`) into `T`, then validates it. A TOML syntax error names
+/// its line; a value serde refuses names the key by its path as written in the file
+/// (`serde_path_to_error`: `mesh.cells_across`, `tracts.seed_spacing_mm`, `outline[3]`).
 pub fn parse<T: DeserializeOwned + Validate>(file: &Path, text: &str) -> Result<T, InputError> {
-    let value: T = toml::from_str(text).map_err(|e| toml_error(file, text, &e))?;
+    let de = toml::de::Deserializer::parse(text).map_err(|e| syntax_error(file, text, &e))?;
+    let value: T = serde_path_to_error::deserialize(de).map_err(|e| value_error(file, text, &e))?;
     value
         .validate("")
         .map_err(|c| InputError::new(file, c.key, c.expected))?;
@@ -114,61 +117,116 @@ pub fn parse<T: DeserializeOwned + Validate>(file: &Path, text: &str) -> Result<
 
 /// Reads and parses a TOML file into `T` (see [`parse`]).
 pub fn load<T: DeserializeOwned + Validate>(file: &Path) -> Result<T, InputError> {
-    let text = std::fs::read_to_string(file)
-        .map_err(|e| InputError::new(file, "", format!("a readable TOML file ({e})")))?;
-    parse(file, &text)
+    parse(file, &read_text(file)?)
 }
 
-fn toml_error(file: &Path, text: &str, e: &toml::de::Error) -> InputError {
-    // toml reports "missing field `x`", "unknown field `x`, expected one of ..." or
-    // "invalid type: ..., expected ..." together with the span of the offending table or value;
-    // the key is the backticked name, or the key written on the line the span starts on, under the
-    // last `[table]` header above it.
-    let message = e.message().to_string();
-    let start = e.span().map(|s| s.start).unwrap_or(0).min(text.len());
-    let before = &text[..start];
-    let line_start = before.rfind('\n').map(|i| i + 1).unwrap_or(0);
-    let line = text[line_start..].lines().next().unwrap_or("");
-    let header = |l: &str| {
-        let l = l.trim();
-        (l.starts_with('[') && !l.starts_with("[["))
-            .then(|| l.trim_matches(|c| c == '[' || c == ']').trim().to_string())
-    };
-    let table = header(line).or_else(|| before.lines().rev().find_map(header));
-    let on_line = line
-        .split_once('=')
-        .map(|(k, _)| k.trim().to_string())
-        .filter(|k| !k.is_empty() && !k.starts_with('['));
-    // "unknown variant `v`, expected one of ..." backticks the value, not the key.
-    let variant = message.starts_with("unknown variant");
-    let key = if variant {
-        on_line.or_else(|| backticked(&message))
-    } else {
-        backticked(&message).or(on_line)
+/// The text of an input file, or an error saying why it cannot be read (missing, a folder,
+/// unreadable, not UTF-8).
+pub fn read_text(file: &Path) -> Result<String, InputError> {
+    if file.is_dir() {
+        return Err(InputError::new(file, "", "a TOML file, found a folder"));
     }
-    .unwrap_or_default();
-    let key = match (table, key.is_empty()) {
-        (Some(t), false) => format!("{t}.{key}"),
-        (Some(t), true) => t,
-        (_, _) => key,
+    std::fs::read_to_string(file).map_err(|e| {
+        let why = match e.kind() {
+            std::io::ErrorKind::NotFound => "the file does not exist".to_string(),
+            std::io::ErrorKind::InvalidData => "UTF-8 text, found bytes that are not".to_string(),
+            _ => e.to_string(),
+        };
+        InputError::new(file, "", format!("a readable file ({why})"))
+    })
+}
+
+/// The 1-based line of byte offset `at` of `text`.
+fn line_at(text: &str, at: usize) -> usize {
+    text[..at.min(text.len())].matches('\n').count() + 1
+}
+
+/// A TOML syntax error: no key can be trusted, so the line and what the parser expected.
+fn syntax_error(file: &Path, text: &str, e: &toml::de::Error) -> InputError {
+    let line = line_at(text, e.span().map(|s| s.start).unwrap_or(0));
+    let message = e.message().trim().replace('\n', " ");
+    InputError::new(
+        file,
+        "",
+        format!("valid TOML at line {line}: {}", clip(&message)),
+    )
+}
+
+/// A value serde refused, at the key path `serde_path_to_error` tracked.
+fn value_error(
+    file: &Path,
+    text: &str,
+    e: &serde_path_to_error::Error<toml::de::Error>,
+) -> InputError {
+    let inner = e.inner();
+    let message = inner.message().trim().replace('\n', " ");
+    let line = line_at(text, inner.span().map(|s| s.start).unwrap_or(0));
+    let path = e.path().to_string();
+    let path = if path == "." { String::new() } else { path };
+    let join = |name: &str| {
+        if path == name || path.ends_with(&format!(".{name}")) {
+            path.clone()
+        } else if path.is_empty() {
+            name.to_string()
+        } else {
+            format!("{path}.{name}")
+        }
     };
-    let line_number = before.matches('\n').count() + 1;
-    let expected = if message.starts_with("missing field") {
-        format!("a value for this required key, which is missing (table at line {line_number})")
-    } else if let (true, Some((_, known))) = (variant, message.split_once("expected one of ")) {
-        let got = backticked(&message).unwrap_or_default();
-        format!("one of the values {known}, got `{got}` (line {line_number})")
-    } else if let Some((_, known)) = message.split_once("expected one of ") {
-        format!("one of the known keys {known} (line {line_number})")
+    let named = backticked(&message).map(|n| clip(&n));
+    let (key, expected) = if message.starts_with("missing field") {
+        (
+            join(&named.unwrap_or_default()),
+            format!("a value for this required key, which is missing (table at line {line})"),
+        )
+    } else if message.starts_with("unknown field") {
+        let known = message
+            .split_once("expected one of ")
+            .map(|(_, k)| k.to_string())
+            .or_else(|| {
+                message
+                    .split_once("there are no fields")
+                    .map(|_| "none".into())
+            })
+            .unwrap_or_default();
+        (
+            join(&named.unwrap_or_default()),
+            format!("one of the known keys {known} (line {line}); this key is not one"),
+        )
+    } else if let (true, Some((_, known))) = (
+        message.starts_with("unknown variant"),
+        message.split_once("expected one of "),
+    ) {
+        (
+            path.clone(),
+            format!(
+                "one of the values {known}, got `{}` (line {line})",
+                named.unwrap_or_default()
+            ),
+        )
     } else if let Some((got, want)) = message.split_once(", expected ") {
-        format!(
-            "{want}, got {} (line {line_number})",
-            got.trim_start_matches("invalid type: ")
+        (
+            path.clone(),
+            format!(
+                "{}, got {} (line {line})",
+                plain_type(want),
+                clip(got.trim_start_matches("invalid type: "))
+            ),
         )
     } else {
-        format!("{message} (line {line_number})")
+        (path.clone(), format!("{} (line {line})", clip(&message)))
     };
     InputError::new(file, key, expected)
+}
+
+/// Serde's names of Rust types in words.
+fn plain_type(want: &str) -> String {
+    match want.trim() {
+        "usize" | "u64" | "u32" | "u16" | "u8" => "a non-negative integer".into(),
+        "i64" | "i32" => "an integer".into(),
+        "f64" | "f32" => "a number".into(),
+        "a boolean" | "bool" => "true or false".into(),
+        o => o.to_string(),
+    }
 }
 
 fn backticked(message: &str) -> Option<String> {

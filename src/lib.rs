@@ -22,6 +22,7 @@ pub mod mg_model;
 pub mod pipeline;
 pub mod plot;
 pub mod png;
+pub mod quote;
 pub mod report;
 pub mod stats;
 pub mod tract;

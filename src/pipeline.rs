@@ -36,6 +36,9 @@ pub enum BuildError {
     Render(#[from] crate::report::render::RenderError),
     #[error("writing the outputs: {0}")]
     Io(#[from] std::io::Error),
+    /// `--out` cannot hold the outputs (an existing file, unwritable, in /proc).
+    #[error("--out {0}")]
+    OutDir(String),
 }
 
 impl BuildError {
@@ -47,6 +50,7 @@ impl BuildError {
                 source: ChapterError::Input(_),
                 ..
             } | BuildError::UnknownChapter(..)
+                | BuildError::OutDir(_)
         )
     }
 }
@@ -78,8 +82,27 @@ pub struct ChapterRun {
     pub cache_log: Vec<String>,
 }
 
+/// Checks what a build needs before it computes anything: the output folder, and every input
+/// file of every selected chapter (each chapter's `check`).
+pub fn check_inputs(opts: &BuildOptions) -> Result<(), BuildError> {
+    crate::report::output::check_out_dir(&opts.out_dir).map_err(BuildError::OutDir)?;
+    let ctx = Context {
+        chapters_dir: opts.chapters_dir.clone(),
+        cache: Cache::disabled(),
+        quiet: true,
+    };
+    for entry in select(&opts.chapters)? {
+        (entry.check)(&ctx).map_err(|source| BuildError::Chapter {
+            chapter: entry.id.to_string(),
+            source,
+        })?;
+    }
+    Ok(())
+}
+
 /// Runs the chapters.
 pub fn run_chapters(opts: &BuildOptions) -> Result<ChapterRun, BuildError> {
+    check_inputs(opts)?;
     let entries = select(&opts.chapters)?;
     let cache = if opts.use_cache {
         Cache::new(opts.out_dir.join(".fascicle-cache"))
@@ -111,7 +134,18 @@ pub fn run_chapters(opts: &BuildOptions) -> Result<ChapterRun, BuildError> {
 }
 
 /// Builds the report: run, render, write. Returns the reports (for `check`) and the files written.
+/// A build that fails leaves no output folder it created itself (the cache in it included); an
+/// output folder that existed keeps its previous outputs.
 pub fn build(opts: &BuildOptions) -> Result<(Vec<ChapterReport>, Vec<PathBuf>), BuildError> {
+    let existed = opts.out_dir.exists();
+    let result = build_into(opts);
+    if result.is_err() && !existed && opts.out_dir.is_dir() {
+        let _ = std::fs::remove_dir_all(&opts.out_dir);
+    }
+    result
+}
+
+fn build_into(opts: &BuildOptions) -> Result<(Vec<ChapterReport>, Vec<PathBuf>), BuildError> {
     let start = Instant::now();
     let ChapterRun {
         reports,

@@ -235,6 +235,70 @@ impl Validate for Inputs {
         self.tracts.validate("tracts")?;
         self.regions.validate("regions")?;
         self.sweep.validate("sweep")?;
-        self.published_angle.validate("published_angle")
+        self.published_angle.validate("published_angle")?;
+        self.resource_bounds()
+    }
+}
+
+/// Most cells of the mapped grid (before the outline trims it). Measured: the default build's
+/// largest grid (2.8·10⁵ cells by this estimate, scale 1.5) peaks at 1.9 GB resident, about
+/// [`GB_PER_CELL`]; 2·10⁶ cells (7 times that grid) need about 13 GB of this 24 GiB machine, and a
+/// larger grid would abort on allocation instead of failing clearly.
+pub const MAX_GRID_CELLS: f64 = 2e6;
+/// Resident memory per estimated grid cell, GB (measured on the default build, see above).
+pub const GB_PER_CELL: f64 = 6.6e-6;
+/// Most seeds on the mid-frontal plane (the default spacing gives about 3,000).
+pub const MAX_SEEDS: f64 = 1e6;
+
+impl Inputs {
+    /// The sizes the mesh and seed keys ask for, estimated before anything is allocated: the grid
+    /// has `cells_across × cells_through × layers` cells at the largest scale it is built at
+    /// (layers ≈ muscle length / (thickness / cells_through), the grading's finest spacing), and
+    /// the seed grid `muscle length × widest outline / spacing²` points.
+    fn resource_bounds(&self) -> Result<(), Check> {
+        let scale = self
+            .mesh
+            .convergence_scales
+            .iter()
+            .copied()
+            .chain([1.0, self.sweep.mesh_scale])
+            .fold(0.0, f64::max);
+        let across = (self.mesh.cells_across as f64 * scale).round();
+        let through = (self.mesh.cells_through as f64 * scale).round();
+        let layers = self.cadaver.muscle_length_mm * through / self.model.thickness_mm;
+        let cells = across * through * layers;
+        if cells > MAX_GRID_CELLS {
+            return Err(Check::fail(
+                "mesh",
+                "cells_across",
+                format!(
+                    "a grid within {MAX_GRID_CELLS:.0e} cells: cells_across × cells_through × \
+                     layers = {across} × {through} × {layers:.0} = {cells:.1e} cells at scale \
+                     {scale} (layers ≈ muscle_length_mm / (thickness_mm / cells_through)) would \
+                     need about {:.0} GB",
+                    cells * GB_PER_CELL
+                ),
+            ));
+        }
+        let widest = self
+            .model
+            .outline_width_mm
+            .iter()
+            .map(|p| p[1])
+            .fold(0.0, f64::max);
+        let spacing = self.tracts.seed_spacing_mm;
+        let seeds = self.cadaver.muscle_length_mm * widest / (spacing * spacing);
+        if seeds > MAX_SEEDS {
+            return Err(Check::fail(
+                "tracts",
+                "seed_spacing_mm",
+                format!(
+                    "a spacing that gives at most {MAX_SEEDS:.0e} seeds: {spacing} mm gives about \
+                     {seeds:.1e} on the {:.0} mm × {widest:.0} mm mid-plane",
+                    self.cadaver.muscle_length_mm
+                ),
+            ));
+        }
+        Ok(())
     }
 }

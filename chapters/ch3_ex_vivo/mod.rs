@@ -31,6 +31,7 @@ pub const ENTRY: ChapterEntry = ChapterEntry {
     folder: "ch3_ex_vivo",
     title: "Chapter 3: an ex vivo-based 3D model of the medial gastrocnemius",
     run,
+    check,
     contents,
 };
 
@@ -971,6 +972,12 @@ fn tables(r: &Results) -> Vec<Table> {
     forms.command = COMMAND.into();
     forms.inputs = vec![INPUTS.into()];
     vec![fig33, forms, dist, regions, conv, sweep]
+}
+
+/// Loads and checks this chapter's input files (see `ChapterEntry::check`).
+fn check(ctx: &Context) -> Result<(), ChapterError> {
+    ChapterFiles::<Inputs>::load(ctx, ENTRY.folder)?;
+    Ok(())
 }
 
 fn run(ctx: &Context) -> Result<ChapterReport, ChapterError> {

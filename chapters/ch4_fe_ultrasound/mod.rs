@@ -37,6 +37,7 @@ pub const ENTRY: ChapterEntry = ChapterEntry {
     folder: "ch4_fe_ultrasound",
     title: "Chapter 4: an MRI-based FE model of the medial gastrocnemius and simulated ultrasound",
     run,
+    check,
     contents,
 };
 
@@ -1577,6 +1578,13 @@ fn tables(r: &TableContext) -> Vec<Table> {
     fe.command = COMMAND.into();
     fe.inputs = vec![INPUTS.into(), MODEL_INPUTS.into()];
     vec![geo, mesh, tr, forms, t43, fe]
+}
+
+/// Loads and checks this chapter's input files (see `ChapterEntry::check`).
+fn check(ctx: &Context) -> Result<(), ChapterError> {
+    ChapterFiles::<Inputs>::load(ctx, ENTRY.folder)?;
+    crate::mg_model::ModelInputs::load(ctx)?;
+    Ok(())
 }
 
 fn run(ctx: &Context) -> Result<ChapterReport, ChapterError> {

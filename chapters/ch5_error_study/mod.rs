@@ -49,6 +49,7 @@ pub const ENTRY: ChapterEntry = ChapterEntry {
     folder: "ch5_error_study",
     title: "Chapter 5: 2D ultrasound against 3D architecture, imaging location and two tracking assumptions",
     run,
+    check,
     contents,
 };
 
@@ -273,6 +274,13 @@ fn explain_missing(
             None => reason,
         });
     }
+}
+
+/// Loads and checks this chapter's input files (see `ChapterEntry::check`).
+fn check(ctx: &Context) -> Result<(), ChapterError> {
+    ChapterFiles::<Inputs>::load(ctx, ENTRY.folder)?;
+    crate::mg_model::ModelInputs::load(ctx)?;
+    Ok(())
 }
 
 fn run(ctx: &Context) -> Result<ChapterReport, ChapterError> {

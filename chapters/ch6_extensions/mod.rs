@@ -34,6 +34,7 @@ pub const ENTRY: ChapterEntry = ChapterEntry {
     folder: "ch6_extensions",
     title: "Chapter 6: the proposed future work, run (probe alignment, rotation, tilt and size; fascicle curvature)",
     run,
+    check,
     contents,
 };
 
@@ -574,6 +575,13 @@ pub fn quantities(r: &Results) -> Registry {
         add_curvature(&mut q, "contracted", c);
     }
     q
+}
+
+/// Loads and checks this chapter's input files (see `ChapterEntry::check`).
+fn check(ctx: &Context) -> Result<(), ChapterError> {
+    ChapterFiles::<Inputs>::load(ctx, ENTRY.folder)?;
+    crate::mg_model::ModelInputs::load(ctx)?;
+    Ok(())
 }
 
 fn run(ctx: &Context) -> Result<ChapterReport, ChapterError> {

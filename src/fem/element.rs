@@ -173,6 +173,15 @@ fn kinematics(
     Ok(out)
 }
 
+/// The smallest determinant of `∂x/∂ξ` over the element's integration points (the volume
+/// scale of the element; ≤ 0 when it is degenerate or its node order is inverted).
+pub fn min_jacobian(kind: ElementKind, x: &[Vector3<f64>]) -> f64 {
+    rule(kind)
+        .iter()
+        .map(|(grads, _)| jacobian(x, grads).determinant())
+        .fold(f64::INFINITY, f64::min)
+}
+
 /// Whether the element is inverted at the current positions `xcur` (`det ∂x/∂ξ ≤ 0`, or not a
 /// number, at an integration point), without the rest of [`evaluate`]: a cheap test of a
 /// line-search trial. The reference element is checked by `evaluate`.

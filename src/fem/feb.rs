@@ -33,13 +33,15 @@ use super::model::{
     NodalLoad, Param, PrescribedBc,
 };
 use super::muscle::MuscleParams;
-use super::xml::{parse, XmlNode};
+use super::xml::{decode_bytes, parse, XmlNode};
 use super::FemError;
+use crate::quote::clip;
 use nalgebra::Vector3;
 use orientation::{block_fibres, read_axes, read_fibre, FibreSource, Orientation};
 use std::collections::BTreeMap;
 use std::path::Path;
 
+mod checks;
 mod mesh_data;
 mod orientation;
 pub mod schema;
@@ -106,7 +108,7 @@ impl Ctx<'_> {
         Err(FemError::Input {
             file: self.file.to_string(),
             line: node.line,
-            tag: node.tag.clone(),
+            tag: clip(&node.tag),
             message: message.into(),
         })
     }
@@ -117,7 +119,8 @@ impl Ctx<'_> {
                 return self.err(
                     node,
                     format!(
-                        "unsupported attribute '{k}' (expected one of: {})",
+                        "unsupported attribute '{}' (expected one of: {})",
+                        clip(k),
                         allowed.join(", ")
                     ),
                 );
@@ -145,7 +148,10 @@ impl Ctx<'_> {
             Ok(v) if v.is_finite() => Ok(v),
             _ => self.err(
                 node,
-                format!("malformed number '{}', expected a real number", s.trim()),
+                format!(
+                    "malformed number '{}', expected a finite real number",
+                    clip(s.trim())
+                ),
             ),
         }
     }
@@ -157,7 +163,7 @@ impl Ctx<'_> {
                 node,
                 format!(
                     "malformed integer '{}', expected a non-negative integer",
-                    s.trim()
+                    clip(s.trim())
                 ),
             ),
         }
@@ -208,11 +214,27 @@ impl Ctx<'_> {
 
 /// Reads and parses a `.feb` file.
 pub fn read_feb(path: &Path) -> Result<FebFile, FemError> {
-    let text = std::fs::read_to_string(path).map_err(|e| FemError::Io {
+    let io = |message: String| FemError::Io {
         path: path.display().to_string(),
-        message: e.to_string(),
-    })?;
-    parse_feb(&text, &path.display().to_string())
+        message,
+    };
+    if path.is_dir() {
+        return Err(io("is a folder, expected an FEBio 4.0 .feb file".into()));
+    }
+    let bytes = std::fs::read(path).map_err(|e| io(e.to_string()))?;
+    let file = path.display().to_string();
+    parse_feb(&decode_feb(&bytes, &file)?, &file)
+}
+
+/// The text of a `.feb` file's bytes by its declared encoding (UTF-8 or ISO-8859-1); `file`
+/// names it in errors.
+pub fn decode_feb(bytes: &[u8], file: &str) -> Result<String, FemError> {
+    decode_bytes(bytes).map_err(|e| FemError::Input {
+        file: file.to_string(),
+        line: e.line,
+        tag: "xml".into(),
+        message: e.message,
+    })
 }
 
 /// An ElementData fibre map: its line and (global element, direction) pairs.
@@ -245,7 +267,7 @@ pub fn parse_feb(text: &str, file: &str) -> Result<FebFile, FemError> {
             &root,
             format!(
                 "unsupported version {:?}, expected \"4.0\"",
-                root.attr("version").unwrap_or("")
+                clip(root.attr("version").unwrap_or(""))
             ),
         );
     }
@@ -330,6 +352,14 @@ pub fn parse_feb(text: &str, file: &str) -> Result<FebFile, FemError> {
                     _ => return cx.err(ch, "unsupported element in load_controller"),
                 }
             }
+            if curve.points.is_empty() {
+                return cx.err(
+                    lc,
+                    format!(
+                        "load curve {id} has no points, expected <points> with at least one <pt>"
+                    ),
+                );
+            }
             if curve.points.windows(2).any(|w| w[1].0 <= w[0].0) {
                 return cx.err(lc, "load curve times must increase");
             }
@@ -360,7 +390,20 @@ pub fn parse_feb(text: &str, file: &str) -> Result<FebFile, FemError> {
         })
     };
 
+    let mut log_names = BTreeMap::new();
+    let mut once: BTreeMap<&str, usize> = BTreeMap::new();
     for sec in &root.children {
+        if matches!(sec.tag.as_str(), "Control" | "Mesh" | "Module" | "Globals") {
+            if let Some(line) = once.insert(sec.tag.as_str(), sec.line) {
+                return cx.err(
+                    sec,
+                    format!(
+                        "a second <{}> section; the first is on line {line}",
+                        sec.tag
+                    ),
+                );
+            }
+        }
         match sec.tag.as_str() {
             "LoadData" => {}
             "Module" => {
@@ -370,7 +413,10 @@ pub fn parse_feb(text: &str, file: &str) -> Result<FebFile, FemError> {
                 }
             }
             "Globals" => {}
-            "Control" => read_control(&cx, sec, &mut model.control, &curve_of)?,
+            "Control" => {
+                read_control(&cx, sec, &mut model.control, &curve_of)?;
+                checks::control(&cx, sec, &model.control)?;
+            }
             "Material" => {
                 cx.allow_attrs(sec, &[])?;
                 for m in &sec.children {
@@ -564,7 +610,9 @@ pub fn parse_feb(text: &str, file: &str) -> Result<FebFile, FemError> {
                         "logfile" => {
                             cx.allow_attrs(o, &[])?;
                             for d in &o.children {
-                                logs.push(read_log(&cx, d, &model, &sets)?);
+                                let log = read_log(&cx, d, &model, &sets)?;
+                                checks::log_name(&cx, d, &log.file, &mut log_names)?;
+                                logs.push(log);
                             }
                         }
                         _ => return cx.err(o, "unsupported output, expected plotfile or logfile"),
@@ -607,6 +655,7 @@ pub fn parse_feb(text: &str, file: &str) -> Result<FebFile, FemError> {
         )?;
         offset += b.connectivity.len();
     }
+    checks::has_mesh(&cx, &root, &model)?;
     model.material_names = mats.iter().map(|m| m.name.clone()).collect();
     model.materials = mats.into_iter().map(|m| m.material).collect();
     Ok(FebFile { model, logs })
@@ -827,7 +876,7 @@ fn read_material(
         ],
         "uncoupled solid mixture" | "solid mixture" => &[],
         t if active_shape(t).is_some() => &[],
-        o => return cx.err(m, format!("unsupported material type '{o}'")),
+        o => return cx.err(m, format!("unsupported material type '{}'", clip(o))),
     };
     for ch in &m.children {
         match ch.tag.as_str() {
@@ -866,6 +915,7 @@ fn read_material(
         }
     }
     let g = |n: &str, d: f64| *num.get(n).unwrap_or(&d);
+    checks::material_ranges(cx, m, ty, &g, k)?;
     let fep = || FiberExpPow {
         alpha: g("alpha", 0.0),
         beta: g("beta", 2.0),
@@ -1032,6 +1082,7 @@ fn read_material(
     if let Err(message) = mat.check_activation() {
         return cx.err(m, message);
     }
+    checks::bulk_modulus(cx, m, ty, &mat)?;
     if let Some(axes) = own_axes {
         orientation.axes.insert(0, axes);
         orientation.explicit = true;
@@ -1094,7 +1145,10 @@ fn read_mesh(
                     o => {
                         return cx.err(
                             ch,
-                            format!("unsupported element type '{o}', expected tet4 or hex8"),
+                            format!(
+                                "unsupported element type '{}', expected tet4 or hex8",
+                                clip(o)
+                            ),
                         )
                     }
                 };
@@ -1138,6 +1192,7 @@ fn read_mesh(
                     for n in nodes {
                         c.push(cx.node_index(e, n, model.nodes.len())?);
                     }
+                    checks::element_geometry(cx, e, id, kind, &c, &model.nodes)?;
                     conn.push(c);
                 }
                 model.blocks.push(ElementBlock {

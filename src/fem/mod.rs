@@ -48,7 +48,7 @@ pub mod writer;
 mod xml;
 
 pub use continuation::{continue_materials, ContinuationControl, Continued};
-pub use feb::{parse_feb, read_feb, FebFile, LogRequest, LogTarget};
+pub use feb::{decode_feb, parse_feb, read_feb, FebFile, LogRequest, LogTarget};
 pub use logfile::{run_feb_file, FebRun, StepSummary};
 pub use material::{
     ActiveShape, CoupledMaterial, DevMaterial, FiberExpLinear, FiberExpPow, Material,

@@ -75,6 +75,11 @@ use super::{FemError, Material};
 use nalgebra::{Matrix3, Vector3};
 use rayon::prelude::*;
 
+/// Most Newton iterations one run of [`solve`] may take over all its steps and retries, so that
+/// no input spins forever (chapter 4's contraction takes about 500; on this 2-core machine a
+/// 10⁴-dof model does 3-10 iterations a second, so the bound is hours, a tiny model's seconds).
+pub const MAX_RUN_ITERATIONS: usize = 100_000;
+
 /// Floor of the modified Newton direction's eigenvalues, relative to the largest
 /// ([`SparseSystem::solve_modified`]).
 const MODIFIED_FLOOR: f64 = 1e-8;
@@ -1073,6 +1078,7 @@ pub fn solve(model: &Model, on_step: &mut impl FnMut(&StepResult)) -> Result<Sol
     let (mut t, mut dt, mut step, mut retries, mut cutbacks) =
         (0.0, c.step_size, 0usize, 0usize, 0usize);
     let mut last_increment: Option<(Vec<f64>, f64)> = None;
+    let mut run_iterations = 0usize;
     while t < t_end - eps {
         let dtmax = match c.dtmax_curve {
             Some(k) => model.curves[k].value(t),
@@ -1092,7 +1098,21 @@ pub fn solve(model: &Model, on_step: &mut impl FnMut(&StepResult)) -> Result<Sol
         let extrapolation: Option<Vec<f64>> = last_increment
             .as_ref()
             .map(|(d, h_prev)| d.iter().map(|x| x * h / h_prev).collect());
-        match p.newton(&mut u, t + h, extrapolation.as_deref(), &mut history) {
+        let attempt = p.newton(&mut u, t + h, extrapolation.as_deref(), &mut history);
+        run_iterations += history.len();
+        if run_iterations > MAX_RUN_ITERATIONS {
+            return Err(FemError::NoConvergence {
+                step: step + 1,
+                time: t + h,
+                dt: h,
+                reason: format!(
+                    "the run has taken {run_iterations} Newton iterations, more than the \
+                     {MAX_RUN_ITERATIONS} one run may take (fem::solver::MAX_RUN_ITERATIONS)"
+                ),
+                history,
+            });
+        }
+        match attempt {
             Ok(a) => {
                 last_increment = Some((
                     u.iter()

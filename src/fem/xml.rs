@@ -2,7 +2,12 @@
 //!
 //! Supports elements, attributes (single or double quotes), text, comments, the `<?xml ?>`
 //! declaration, `<!DOCTYPE>` and the five predefined entities. Enough for `.feb` files; anything
-//! else is an error with its line.
+//! else is an error with its line. Bounds that no FEBio file comes near keep a hostile file from
+//! exhausting the machine: elements nest at most [`MAX_DEPTH`] levels (FEBio's own files use
+//! fewer than 10; the tree is freed recursively, and 10⁵ levels overflow the stack), and a
+//! document has one root element (a second `<febio_spec>` would silently replace the first).
+//! [`decode_bytes`] turns a file's bytes into text by its declared encoding (UTF-8, or
+//! ISO-8859-1 as FEBio Studio writes it), naming the line of a byte that cannot be decoded.
 
 /// An XML element with its 1-based starting line.
 #[derive(Debug, Clone, PartialEq)]
@@ -28,6 +33,9 @@ impl XmlNode {
             .map(|(_, v)| v.as_str())
     }
 }
+
+/// Deepest element nesting accepted.
+pub const MAX_DEPTH: usize = 64;
 
 /// A syntax error at a line.
 #[derive(Debug, Clone, PartialEq)]
@@ -133,6 +141,73 @@ fn decode(raw: &str, line: usize) -> Result<String, XmlError> {
     Ok(out)
 }
 
+/// Records the root element; a second one is an error naming both.
+fn set_root(root: &mut Option<XmlNode>, node: XmlNode) -> Result<(), XmlError> {
+    if let Some(first) = root {
+        return Err(XmlError {
+            line: node.line,
+            message: format!(
+                "a second root element <{}>; the document's root <{}> opened on line {} is \
+                 complete (an XML document has one root)",
+                node.tag, first.tag, first.line
+            ),
+        });
+    }
+    *root = Some(node);
+    Ok(())
+}
+
+/// The encoding an `<?xml ... encoding="..."?>` declaration at the start names.
+fn declared_encoding(bytes: &[u8]) -> Option<String> {
+    let head = &bytes[..bytes.len().min(200)];
+    let head = String::from_utf8_lossy(head);
+    let decl = head.trim_start_matches('\u{feff}').trim_start();
+    let decl = decl.strip_prefix("<?xml")?;
+    let decl = &decl[..decl.find("?>")?];
+    let at = decl.find("encoding")?;
+    let rest = decl[at + "encoding".len()..]
+        .trim_start()
+        .strip_prefix('=')?
+        .trim_start();
+    let q = rest.chars().next().filter(|q| *q == '"' || *q == '\'')?;
+    let value = &rest[1..];
+    Some(value[..value.find(q)?].to_string())
+}
+
+/// The text of a file's bytes, by its declared encoding: UTF-8 (the default), or ISO-8859-1 /
+/// Latin-1 as one byte per character. A byte sequence
+/// that is not valid in the encoding is an error with its line.
+pub fn decode_bytes(bytes: &[u8]) -> Result<String, XmlError> {
+    let bytes = bytes.strip_prefix(b"\xef\xbb\xbf").unwrap_or(bytes);
+    let declared = declared_encoding(bytes);
+    match declared.as_ref().map(|e| e.to_ascii_lowercase()).as_deref() {
+        None | Some("utf-8" | "utf8") => match std::str::from_utf8(bytes) {
+            Ok(s) => Ok(s.to_string()),
+            Err(e) => {
+                let at = e.valid_up_to();
+                Err(XmlError {
+                    line: 1 + bytes[..at].iter().filter(|&&b| b == b'\n').count(),
+                    message: format!(
+                        "byte 0x{:02x} at offset {at} is not valid UTF-8 (declare \
+                         encoding=\"ISO-8859-1\" in <?xml ?> for a Latin-1 file)",
+                        bytes[at]
+                    ),
+                })
+            }
+        },
+        Some("iso-8859-1" | "iso8859-1" | "latin1" | "latin-1" | "us-ascii" | "ascii") => {
+            Ok(bytes.iter().map(|&b| char::from(b)).collect())
+        }
+        Some(_) => Err(XmlError {
+            line: 1,
+            message: format!(
+                "unsupported encoding \"{}\", expected UTF-8 or ISO-8859-1",
+                crate::quote::clip(declared.as_deref().unwrap_or_default())
+            ),
+        }),
+    }
+}
+
 /// Parses a document and returns its root element.
 pub fn parse(src: &str) -> Result<XmlNode, XmlError> {
     let mut c = Cursor {
@@ -172,7 +247,7 @@ pub fn parse(src: &str) -> Result<XmlNode, XmlError> {
             };
             match stack.last_mut() {
                 Some(parent) => parent.children.push(node),
-                None => root = Some(node),
+                None => set_root(&mut root, node)?,
             }
         } else if c.peek() == Some(b'<') {
             let line = c.line;
@@ -196,12 +271,21 @@ pub fn parse(src: &str) -> Result<XmlNode, XmlError> {
                         };
                         match stack.last_mut() {
                             Some(parent) => parent.children.push(node),
-                            None => root = Some(node),
+                            None => set_root(&mut root, node)?,
                         }
                         break;
                     }
                     Some(b'>') => {
                         c.bump();
+                        if stack.len() >= MAX_DEPTH {
+                            return Err(XmlError {
+                                line,
+                                message: format!(
+                                    "<{tag}> nests deeper than {MAX_DEPTH} levels (FEBio input \
+                                     nests fewer than 10)"
+                                ),
+                            });
+                        }
                         stack.push(XmlNode {
                             tag,
                             attrs,
@@ -285,6 +369,29 @@ mod tests {
         assert_eq!(r.children[0].text, "t & u");
         assert_eq!(r.children[0].line, 4);
         assert_eq!(r.children[1].tag, "c");
+    }
+
+    #[test]
+    fn nesting_and_second_roots_are_bounded() {
+        let deep = "<a>".repeat(100_000);
+        let e = parse(&deep).unwrap_err();
+        assert!(e.message.contains("deeper than"), "{}", e.message);
+        let e = parse("<a/>\n<b></b>").unwrap_err();
+        assert_eq!(e.line, 2);
+        assert!(e.message.contains("second root"), "{}", e.message);
+    }
+
+    #[test]
+    fn encodings_follow_the_declaration() {
+        let latin = b"<?xml version=\"1.0\" encoding=\"ISO-8859-1\"?>\n<a>\xb5m</a>";
+        assert_eq!(
+            parse(&decode_bytes(latin).unwrap()).unwrap().text,
+            "\u{b5}m"
+        );
+        let bad = b"<?xml version=\"1.0\"?>\n<a>\n1.0\xff</a>";
+        let e = decode_bytes(bad).unwrap_err();
+        assert_eq!(e.line, 3);
+        assert!(decode_bytes("<a>µ</a>".as_bytes()).is_ok());
     }
 
     #[test]

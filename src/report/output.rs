@@ -5,6 +5,48 @@
 
 use std::path::{Path, PathBuf};
 
+/// Checks an output folder before anything is computed: it may not exist yet (it is created
+/// when the first file is written), but it may not be an existing file, lie under `/proc` or
+/// `/sys`, or sit below a file; an existing folder must be writable. The error names the path.
+pub fn check_out_dir(out: &Path) -> Result<(), String> {
+    let shown = out.display();
+    let absolute = std::path::absolute(out).unwrap_or_else(|_| out.to_path_buf());
+    if absolute.starts_with("/proc") || absolute.starts_with("/sys") {
+        return Err(format!(
+            "{shown}: lies in a kernel file system (/proc, /sys), expected a folder for files"
+        ));
+    }
+    if out.exists() && !out.is_dir() {
+        return Err(format!(
+            "{shown}: is an existing file, expected a folder (or a path to create one at)"
+        ));
+    }
+    // The nearest existing ancestor must be a folder (not a file) that can be written.
+    let mut at = absolute.as_path();
+    while !at.exists() {
+        match at.parent() {
+            Some(p) => at = p,
+            None => break,
+        }
+    }
+    if at.exists() && !at.is_dir() {
+        return Err(format!(
+            "{shown}: {} is a file, so no folder can be created below it",
+            at.display()
+        ));
+    }
+    if at.exists() {
+        let probe = at.join(format!(".fascicle-write-probe-{}", std::process::id()));
+        match std::fs::write(&probe, b"") {
+            Ok(()) => {
+                let _ = std::fs::remove_file(&probe);
+            }
+            Err(e) => return Err(format!("{shown}: {} cannot be written ({e})", at.display())),
+        }
+    }
+    Ok(())
+}
+
 /// A set of files being written under `root`.
 #[derive(Debug)]
 pub struct Staging {

@@ -8,6 +8,7 @@ use super::grade::{grade, GradeSummary};
 use super::published::Role;
 use super::table::{fixed, render_table, RenderedTable};
 use crate::chapter::{sha256_hex, ChapterReport};
+use crate::inputs::InputError;
 use serde::Serialize;
 use serde_json::json;
 use std::collections::BTreeMap;
@@ -91,7 +92,34 @@ fn render_one(name: &str, template: &str, context: &tera::Context) -> Result<Str
         .and_then(|_| t.render(name, context))
         .map_err(|e| RenderError::Template {
             name: name.to_string(),
-            message: format!("{e:?}"),
+            message: error_chain(&e),
+        })
+}
+
+/// A tera error and its causes, one line each (tera's Debug form dumps the whole template).
+fn error_chain(e: &dyn std::error::Error) -> String {
+    let mut out = e.to_string();
+    let mut cause = e.source();
+    while let Some(c) = cause {
+        out.push_str(&format!("; {c}"));
+        cause = c.source();
+    }
+    crate::quote::clip_lines(&out)
+}
+
+/// Parses a chapter's narrative template (`path`) at load, before anything is computed, so a
+/// syntax error is an input error naming the file (and tera's line and column), not a failure
+/// after the whole computation.
+pub fn check_template(path: &std::path::Path, template: &str) -> Result<(), InputError> {
+    let mut t = tera();
+    t.add_raw_template("narrative", template)
+        .map(|_| ())
+        .map_err(|e| {
+            InputError::new(
+                path,
+                "",
+                format!("a valid tera template: {}", error_chain(&e)),
+            )
         })
 }
 

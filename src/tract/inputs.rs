@@ -2,7 +2,7 @@
 //! settings (§3.3.3, §4.3.2), validated on load; shared by every chapter that traces fascicles.
 
 use super::TractSettings;
-use crate::inputs::{positive, Check, Validate};
+use crate::inputs::{in_range, positive, Check, Validate};
 use serde::{Deserialize, Serialize};
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -31,7 +31,9 @@ impl TractInputs {
 
 impl Validate for TractInputs {
     fn validate(&self, p: &str) -> Result<(), Check> {
-        positive(p, "seed_spacing_mm", self.seed_spacing_mm)?;
+        // A floor on the spacing bounds the seed count (0.1 mm is a fifth of the finest cell any
+        // chapter's mesh allows, and gives 10⁵-10⁶ seeds on these muscles' seed surfaces).
+        in_range(p, "seed_spacing_mm", self.seed_spacing_mm, 0.1, 100.0)?;
         positive(p, "initial_step_mm", self.initial_step_mm)?;
         positive(p, "min_step_mm", self.min_step_mm)?;
         positive(p, "max_step_mm", self.max_step_mm)?;
