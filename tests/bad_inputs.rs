@@ -207,6 +207,7 @@ fn feb_cases() -> Vec<FebCase> {
         case("empty logfile name", with("file=\"u.txt\"", "file=\"\""), &["file is empty"]),
         case("logfile outside the folder", with("file=\"u.txt\"", "file=\"../u.txt\""), &["plain file name"]),
         case("unknown log variable", with("data=\"ux;uy;uz\"", "data=\"ux;warp\""), &["warp"]),
+        case("a dof fixed and prescribed", with("node_set=\"PrescribedBC193\" type=\"prescribed displacement\"", "node_set=\"FixedDisplacement03\" type=\"prescribed displacement\""), &[&at("<bc name=\"PrescribedBC193\""), "already fixed"]),
         case("unsupported encoding", with("encoding=\"ISO-8859-1\"", "encoding=\"UTF-16\""), &[":1:", "UTF-16"]),
     ];
     // A byte that is not UTF-8 in a file without an encoding declaration.

@@ -164,7 +164,15 @@ fn surface_and_element_set_references_name_the_same_nodes_as_node_sets() {
         "node_set=\"@elem_set:all\" type=\"zero displacement\"",
     );
     match last_step(&text) {
-        Err(FemError::Model(m)) => assert!(m.contains("both fixed and prescribed"), "{m}"),
+        Err(FemError::Input { line, message, .. }) => {
+            assert!(message.contains("already fixed"), "{message}");
+            assert_eq!(
+                line,
+                1 + text[..text.find("<bc name=\"pull\"").unwrap()]
+                    .matches('\n')
+                    .count()
+            );
+        }
         other => panic!("expected the conflict to be named, got {other:?}"),
     }
     // A reference to a surface that is not defined is an input error naming it.
@@ -412,8 +420,12 @@ fn part_names_work_wherever_febio_takes_an_element_set() {
     // `@elem_set:` takes a part as it takes an element set.
     let by_part = text.replace("node_set=\"@surface:x0\"", "node_set=\"@elem_set:Muscle\"");
     let by_set = text.replace("node_set=\"@surface:x0\"", "node_set=\"@elem_set:all\"");
+    // (without the pull, which a hold of every node would conflict with)
     let nodes = |t: &str| {
-        parse_feb(t, "cube.feb").unwrap().model.fixed[0]
+        let a = t.find("<bc name=\"pull\"").unwrap();
+        let b = a + t[a..].find("</bc>").unwrap() + "</bc>".len();
+        let t = format!("{}{}", &t[..a], &t[b..]);
+        parse_feb(&t, "cube.feb").unwrap().model.fixed[0]
             .nodes
             .clone()
     };
@@ -505,5 +517,51 @@ fn febio_4_vec3_maps_give_the_fibres_of_map_fibres() {
             assert!(message.contains("after MeshDomains"), "{message}");
         }
         other => panic!("expected an input error, got {other:?}"),
+    }
+}
+
+/// FEBio's rule for a file without `<time_stepper>` (FEBio's TestSuite te01: 4 steps of 0.25):
+/// every step is exactly `step_size`, and the first step that fails stops the run, without
+/// cut-backs; with a time stepper the same file grows and cuts its steps.
+#[test]
+fn without_a_time_stepper_steps_are_fixed_and_a_failed_step_stops_the_run() {
+    let te01 = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/reference/febio-testsuite/te01.feb"),
+    )
+    .unwrap();
+    assert!(!te01.contains("<time_stepper"));
+    let feb = parse_feb(&te01, "te01.feb").unwrap();
+    assert!(!feb.model.control.time_stepper);
+    let mut times = Vec::new();
+    solve(&feb.model, &mut |s: &StepResult| times.push(s.time)).unwrap();
+    let expected = [0.0, 0.25, 0.5, 0.75, 1.0];
+    assert_eq!(times.len(), expected.len(), "{times:?}");
+    for (t, e) in times.iter().zip(expected) {
+        assert!((t - e).abs() < 1e-12, "{times:?}");
+    }
+
+    // A unit cube pushed through itself (ux = -1.5 on x = 1) in one fixed step fails at once.
+    let text = cube(
+        "<material id=\"1\" name=\"m\" type=\"neo-Hookean\"><E>1</E><v>0.3</v></material>",
+        Sets::NodeSets,
+        -0.5,
+    );
+    let fixed = text
+        .replacen(
+            "<time_steps>5</time_steps>",
+            "<time_steps>1</time_steps>",
+            1,
+        )
+        .replacen("<step_size>0.2</step_size>", "<step_size>1</step_size>", 1);
+    assert!(!fixed.contains("<time_stepper"));
+    let model = parse_feb(&fixed, "cube.feb").unwrap().model;
+    assert!(!model.control.time_stepper);
+    match solve(&model, &mut |_| {}) {
+        Err(FemError::NoConvergence { step, reason, .. }) => {
+            assert_eq!(step, 1);
+            assert!(reason.contains("no <time_stepper>"), "{reason}");
+        }
+        other => panic!("{other:?}"),
     }
 }

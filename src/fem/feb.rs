@@ -41,7 +41,7 @@ use orientation::{block_fibres, read_axes, read_fibre, FibreSource, Orientation}
 use std::collections::BTreeMap;
 use std::path::Path;
 
-mod checks;
+pub mod checks;
 mod mesh_data;
 mod orientation;
 pub mod schema;
@@ -272,6 +272,8 @@ pub fn parse_feb(text: &str, file: &str) -> Result<FebFile, FemError> {
         );
     }
     let mut model = Model::default();
+    // No <Control> at all: FEBio's defaults, without a time stepper.
+    model.control.time_stepper = false;
     let mut sets = MeshSets::default();
     let mut domains_read = false;
     // Parts whose material fibre an `<ElementData type="fiber">` replaces, and its line.
@@ -492,6 +494,7 @@ pub fn parse_feb(text: &str, file: &str) -> Result<FebFile, FemError> {
             }
             "Boundary" => {
                 cx.allow_attrs(sec, &[])?;
+                let mut owners = BTreeMap::new();
                 for bc in &sec.children {
                     if bc.tag != "bc" {
                         return cx.err(bc, "expected <bc>");
@@ -514,6 +517,8 @@ pub fn parse_feb(text: &str, file: &str) -> Result<FebFile, FemError> {
                                     };
                                 dofs[k] = cx.value(ch)? != 0.0;
                             }
+                            let fixed: Vec<usize> = (0..3).filter(|&d| dofs[d]).collect();
+                            checks::boundary_dofs(&cx, bc, &nodes, &fixed, false, &mut owners)?;
                             model.fixed.push(FixedBc { nodes, dofs });
                         }
                         "prescribed displacement" => {
@@ -557,6 +562,7 @@ pub fn parse_feb(text: &str, file: &str) -> Result<FebFile, FemError> {
                                 return cx
                                     .err(bc, "prescribed displacement needs <dof> and <value>");
                             };
+                            checks::boundary_dofs(&cx, bc, &nodes, &[dof], true, &mut owners)?;
                             model.prescribed.push(PrescribedBc { nodes, dof, value });
                         }
                         o => {
@@ -773,6 +779,8 @@ fn read_control(
     curve_of: &dyn Fn(&XmlNode) -> Result<Option<usize>, FemError>,
 ) -> Result<(), FemError> {
     cx.allow_attrs(sec, &[])?;
+    // FEBio steps by exactly step_size when the file has no <time_stepper>.
+    c.time_stepper = sec.children.iter().any(|ch| ch.tag == "time_stepper");
     for ch in &sec.children {
         match ch.tag.as_str() {
             "time_steps" => c.time_steps = cx.int(ch, &ch.text)?,

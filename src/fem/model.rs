@@ -271,6 +271,10 @@ pub struct NodalLoad {
 pub struct Control {
     /// Number of steps (end time = `time_steps · step_size`).
     pub time_steps: usize,
+    /// FEBio's automatic time stepper (`<time_stepper>` in a `.feb`): step growth, cut-backs and
+    /// must points. Without it (FEBio's rule when a file has no `<time_stepper>`) every step is
+    /// exactly `step_size` and the first step that does not converge stops the run.
+    pub time_stepper: bool,
     /// Initial step size.
     pub step_size: f64,
     /// Smallest step before the solve is declared failed.
@@ -315,6 +319,7 @@ impl Default for Control {
     fn default() -> Self {
         Control {
             time_steps: 10,
+            time_stepper: true,
             step_size: 0.1,
             dtmin: 1e-4,
             dtmax: 0.1,

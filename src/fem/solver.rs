@@ -76,9 +76,10 @@ use nalgebra::{Matrix3, Vector3};
 use rayon::prelude::*;
 
 /// Most Newton iterations one run of [`solve`] may take over all its steps and retries, so that
-/// no input spins forever (chapter 4's contraction takes about 500; on this 2-core machine a
-/// 10⁴-dof model does 3-10 iterations a second, so the bound is hours, a tiny model's seconds).
-pub const MAX_RUN_ITERATIONS: usize = 100_000;
+/// no input spins forever: ten per step of the largest `time_steps` a file may ask for
+/// (`feb::checks::MAX_TIME_STEPS`). Chapter 4's contraction takes about 500; a one-element
+/// model takes about 40 µs an iteration (40 s for the bound), a 10⁴-dof model 0.1-0.4 s.
+pub const MAX_RUN_ITERATIONS: usize = 1_000_000;
 
 /// Floor of the modified Newton direction's eigenvalues, relative to the largest
 /// ([`SparseSystem::solve_modified`]).
@@ -168,7 +169,9 @@ pub(super) struct Assembled {
 }
 
 pub(super) enum Failure {
-    Inverted(f64),
+    /// An element inverted: the Jacobian found and, where the assembly found it, the element
+    /// (zero-based global index).
+    Inverted(f64, Option<usize>),
     Diverged(String),
 }
 
@@ -176,7 +179,10 @@ impl Failure {
     /// Why the attempt failed, in words.
     pub(super) fn reason(self) -> String {
         match self {
-            Failure::Inverted(j) => format!("inverted element (J = {j:.3e})"),
+            Failure::Inverted(j, Some(e)) => {
+                format!("element {} inverted (J = {j:.3e})", e + 1)
+            }
+            Failure::Inverted(_, None) => "the trial steps inverted an element".into(),
             Failure::Diverged(m) => m,
         }
     }
@@ -407,10 +413,11 @@ impl<'m> Problem<'m> {
             j: Vec::with_capacity(self.elems.len()),
         };
         const CHUNK: usize = 2048;
-        for chunk in self.elems.chunks(CHUNK) {
+        for (c, chunk) in self.elems.chunks(CHUNK).enumerate() {
             let results: Vec<Result<ElementResult, Failure>> = chunk
                 .par_iter()
-                .map(|e| {
+                .enumerate()
+                .map(|(i, e)| {
                     let xref: Vec<Vector3<f64>> = e.nodes.iter().map(|&n| model.nodes[n]).collect();
                     let xcur = self.current_positions(e, u);
                     evaluate(
@@ -422,7 +429,7 @@ impl<'m> Problem<'m> {
                         acts[e.material],
                         with_stiffness,
                     )
-                    .map_err(|inv| Failure::Inverted(inv.j))
+                    .map_err(|inv| Failure::Inverted(inv.j, Some(c * CHUNK + i)))
                 })
                 .collect();
             for (e, r) in chunk.iter().zip(results) {
@@ -854,7 +861,7 @@ impl<'m> Problem<'m> {
                 u.copy_from_slice(&base);
                 self.add_free(u, du, s);
                 if !full && self.any_inverted(u) {
-                    return Err(Failure::Inverted(0.0));
+                    return Err(Failure::Inverted(0.0, None));
                 }
                 let a = self.assemble_with(u, None, t, full)?;
                 let r = self.residual(f_ext, &a);
@@ -869,13 +876,13 @@ impl<'m> Problem<'m> {
                     last = Some(v);
                     break;
                 }
-                Err(Failure::Inverted(_)) => hi *= 0.5,
+                Err(Failure::Inverted(..)) => hi *= 0.5,
                 Err(e) => return Err(e),
             }
         }
         let Some((mut a, mut r, mut r_hi)) = last else {
             u.copy_from_slice(&base);
-            return Err(Failure::Inverted(0.0));
+            return Err(Failure::Inverted(0.0, None));
         };
         if r_hi >= 0.0 || r_hi.abs() <= tol * r0 {
             return Ok((hi, a, r, true));
@@ -933,11 +940,11 @@ impl<'m> Problem<'m> {
             u.copy_from_slice(&base);
             self.add_free(u, du, s);
             match self.assemble_with(u, None, t, with_stiffness) {
-                Err(Failure::Inverted(j)) => {
+                Err(Failure::Inverted(j, e)) => {
                     halvings += 1;
                     if halvings > 5 {
                         u.copy_from_slice(&base);
-                        return Err(Failure::Inverted(j));
+                        return Err(Failure::Inverted(j, e));
                     }
                     s *= 0.5;
                     continue;
@@ -967,7 +974,7 @@ impl<'m> Problem<'m> {
             }
         }
         u.copy_from_slice(&base);
-        Err(Failure::Inverted(0.0))
+        Err(Failure::Inverted(0.0, None))
     }
 
     pub(super) fn step_result(
@@ -1030,10 +1037,9 @@ pub fn linearize(model: &Model, u: &[Vector3<f64>], t: f64) -> Result<Linearizat
             model.nodes.len()
         )));
     }
-    let a = p.assemble(&flat, None, t).map_err(|f| match f {
-        Failure::Inverted(j) => FemError::Model(format!("inverted element (J = {j:.3e})")),
-        Failure::Diverged(m) => FemError::Model(m),
-    })?;
+    let a = p
+        .assemble(&flat, None, t)
+        .map_err(|f| FemError::Model(f.reason()))?;
     let residual = p.residual(&p.external(t), &a);
     let system = p
         .system
@@ -1084,7 +1090,13 @@ pub fn solve(model: &Model, on_step: &mut impl FnMut(&StepResult)) -> Result<Sol
             Some(k) => model.curves[k].value(t),
             None => c.dtmax,
         };
-        let mut h = if dtmax > 0.0 { dt.min(dtmax) } else { dt };
+        let mut h = if !c.time_stepper {
+            c.step_size
+        } else if dtmax > 0.0 {
+            dt.min(dtmax)
+        } else {
+            dt
+        };
         if t + h > t_end - eps {
             h = t_end - t;
         }
@@ -1127,6 +1139,9 @@ pub fn solve(model: &Model, on_step: &mut impl FnMut(&StepResult)) -> Result<Sol
                 let res = p.step_result(step, t, &u, &a, history);
                 let niter = res.iterations.max(1);
                 on_step(&res);
+                if !c.time_stepper {
+                    continue;
+                }
                 // FEBio's automatic step growth.
                 let dtmax = if dtmax > 0.0 { dtmax } else { f64::INFINITY };
                 let scale = (c.opt_iter as f64 / niter as f64).sqrt();
@@ -1140,10 +1155,19 @@ pub fn solve(model: &Model, on_step: &mut impl FnMut(&StepResult)) -> Result<Sol
             }
             Err(fail) => {
                 u = saved;
-                let reason = fail.reason();
+                let mut reason = fail.reason();
+                if !c.time_stepper {
+                    reason.push_str(
+                        " (the file has no <time_stepper>: as FEBio, steps are exactly step_size \
+                         and the first that fails stops the run)",
+                    );
+                }
                 retries += 1;
                 cutbacks += 1;
-                if retries > c.max_retries || h * c.cutback < c.dtmin * (1.0 - 1e-9) {
+                if !c.time_stepper
+                    || retries > c.max_retries
+                    || h * c.cutback < c.dtmin * (1.0 - 1e-9)
+                {
                     return Err(FemError::NoConvergence {
                         step: step + 1,
                         time: t + h,

@@ -317,20 +317,32 @@ fn set_name(
     }
 }
 
+/// The `<time_stepper>` element of a model that uses FEBio's automatic stepping, nothing for one
+/// that steps by exactly `step_size` (FEBio's rule for a file without one).
+fn time_stepper_xml(c: &crate::fem::Control) -> String {
+    if !c.time_stepper {
+        return String::new();
+    }
+    format!(
+        "\t\t<time_stepper type=\"default\">\n\t\t\t<max_retries>{}</max_retries>\n\t\t\t<opt_iter>{}</opt_iter>\n\t\t\t<dtmin>{}</dtmin>\n\t\t\t{}\n\t\t\t<cutback>{}</cutback>\n\t\t</time_stepper>\n",
+        c.max_retries,
+        c.opt_iter,
+        num(c.dtmin),
+        param_tag("dtmax", &Param { value: c.dtmax, curve: c.dtmax_curve }),
+        num(c.cutback),
+    )
+}
+
 /// The model (and optional logfile requests) as FEBio 4.0 input.
 pub fn write_feb(model: &Model, logs: &[LogRequest]) -> String {
     let c = &model.control;
     let mut s = String::from("<?xml version=\"1.0\" encoding=\"ISO-8859-1\"?>\n<!-- written by fascicle -->\n<febio_spec version=\"4.0\">\n\t<Module type=\"solid\"/>\n");
     let _ = write!(
         s,
-        "\t<Control>\n\t\t<analysis>STATIC</analysis>\n\t\t<time_steps>{}</time_steps>\n\t\t<step_size>{}</step_size>\n\t\t<time_stepper type=\"default\">\n\t\t\t<max_retries>{}</max_retries>\n\t\t\t<opt_iter>{}</opt_iter>\n\t\t\t<dtmin>{}</dtmin>\n\t\t\t{}\n\t\t\t<cutback>{}</cutback>\n\t\t</time_stepper>\n\t\t<solver type=\"solid\">\n\t\t\t<dtol>{}</dtol>\n\t\t\t<etol>{}</etol>\n\t\t\t<rtol>{}</rtol>\n\t\t\t<lstol>{}</lstol>\n\t\t\t<min_residual>{}</min_residual>\n\t\t</solver>\n\t</Control>\n",
+        "\t<Control>\n\t\t<analysis>STATIC</analysis>\n\t\t<time_steps>{}</time_steps>\n\t\t<step_size>{}</step_size>\n{}\t\t<solver type=\"solid\">\n\t\t\t<dtol>{}</dtol>\n\t\t\t<etol>{}</etol>\n\t\t\t<rtol>{}</rtol>\n\t\t\t<lstol>{}</lstol>\n\t\t\t<min_residual>{}</min_residual>\n\t\t</solver>\n\t</Control>\n",
         c.time_steps,
         num(c.step_size),
-        c.max_retries,
-        c.opt_iter,
-        num(c.dtmin),
-        param_tag("dtmax", &Param { value: c.dtmax, curve: c.dtmax_curve }),
-        num(c.cutback),
+        time_stepper_xml(c),
         num(c.dtol),
         num(c.etol),
         num(c.rtol),

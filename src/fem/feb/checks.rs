@@ -286,6 +286,50 @@ pub(super) fn has_mesh(cx: &Ctx, root: &XmlNode, model: &Model) -> Result<(), Fe
     Ok(())
 }
 
+/// Which `<bc>` holds each node's dof (the line, and whether it prescribes it), so that a dof
+/// fixed by one condition and prescribed by another, or prescribed twice, is refused: the file
+/// does not say which one holds.
+pub(super) type DofOwners = BTreeMap<(usize, usize), (usize, bool)>;
+
+/// Records the dofs `dofs` of `nodes` as held by `bc` (prescribed or fixed), refusing a
+/// conflict with an earlier condition.
+pub(super) fn boundary_dofs(
+    cx: &Ctx,
+    bc: &XmlNode,
+    nodes: &[usize],
+    dofs: &[usize],
+    prescribed: bool,
+    owners: &mut DofOwners,
+) -> Result<(), FemError> {
+    for &n in nodes {
+        for &d in dofs {
+            match owners.get(&(n, d)) {
+                Some(&(line, was_prescribed)) if prescribed || was_prescribed => {
+                    return cx.err(
+                        bc,
+                        format!(
+                            "node {} dof {} is already {} by the <bc> on line {line}; a dof can \
+                             be held by one condition only",
+                            n + 1,
+                            ["x", "y", "z"][d],
+                            if was_prescribed {
+                                "prescribed"
+                            } else {
+                                "fixed"
+                            }
+                        ),
+                    );
+                }
+                Some(_) => {}
+                None => {
+                    owners.insert((n, d), (bc.line, prescribed));
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
 /// A logfile name is given and not requested twice (one request would overwrite the other).
 pub(super) fn log_name(
     cx: &Ctx,
