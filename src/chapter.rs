@@ -141,7 +141,7 @@ pub struct ChapterFiles<T> {
     pub hashes: Vec<(String, String)>,
 }
 
-impl<T: serde::de::DeserializeOwned + crate::inputs::Validate> ChapterFiles<T> {
+impl<T: serde::de::DeserializeOwned + serde::Serialize + crate::inputs::Validate> ChapterFiles<T> {
     /// Loads the files of chapter folder `folder`.
     pub fn load(ctx: &Context, folder: &str) -> Result<ChapterFiles<T>, ChapterError> {
         let dir = ctx.chapter_dir(folder);

@@ -6,6 +6,7 @@
 
 use crate::quote::clip;
 use serde::de::DeserializeOwned;
+use serde::Serialize;
 use std::path::{Path, PathBuf};
 
 /// A rejected input: which file, which key (dotted TOML path), and what was expected.
@@ -106,9 +107,13 @@ pub fn count_in(
 /// Parses `text` (the contents of `file`) into `T`, then validates it. A TOML syntax error names
 /// its line; a value serde refuses names the key by its path as written in the file
 /// (`serde_path_to_error`: `mesh.cells_across`, `tracts.seed_spacing_mm`, `outline[3]`).
-pub fn parse<T: DeserializeOwned + Validate>(file: &Path, text: &str) -> Result<T, InputError> {
+pub fn parse<T: DeserializeOwned + Serialize + Validate>(
+    file: &Path,
+    text: &str,
+) -> Result<T, InputError> {
     let de = toml::de::Deserializer::parse(text).map_err(|e| syntax_error(file, text, &e))?;
     let value: T = serde_path_to_error::deserialize(de).map_err(|e| value_error(file, text, &e))?;
+    same_array_lengths(file, text, &value)?;
     value
         .validate("")
         .map_err(|c| InputError::new(file, c.key, c.expected))?;
@@ -116,7 +121,7 @@ pub fn parse<T: DeserializeOwned + Validate>(file: &Path, text: &str) -> Result<
 }
 
 /// Reads and parses a TOML file into `T` (see [`parse`]).
-pub fn load<T: DeserializeOwned + Validate>(file: &Path) -> Result<T, InputError> {
+pub fn load<T: DeserializeOwned + Serialize + Validate>(file: &Path) -> Result<T, InputError> {
     parse(file, &read_text(file)?)
 }
 
@@ -134,6 +139,51 @@ pub fn read_text(file: &Path) -> Result<String, InputError> {
         };
         InputError::new(file, "", format!("a readable file ({why})"))
     })
+}
+
+/// Serde reads a fixed-size array (`[f64; 2]`) from the first elements of a longer TOML array
+/// and drops the rest without a word; the value written back must hold every array of the file
+/// at its length, or the key is named with the lengths.
+fn same_array_lengths<T: Serialize>(file: &Path, text: &str, value: &T) -> Result<(), InputError> {
+    let (Ok(written), Ok(read)) = (toml::Table::try_from(value), text.parse::<toml::Table>())
+    else {
+        return Ok(());
+    };
+    fn walk(
+        path: &str,
+        read: &toml::Value,
+        written: &toml::Value,
+    ) -> Option<(String, usize, usize)> {
+        use toml::Value;
+        match (read, written) {
+            (Value::Array(a), Value::Array(b)) => {
+                if a.len() != b.len() {
+                    return Some((path.to_string(), a.len(), b.len()));
+                }
+                a.iter()
+                    .zip(b)
+                    .enumerate()
+                    .find_map(|(i, (x, y))| walk(&format!("{path}[{i}]"), x, y))
+            }
+            (Value::Table(a), Value::Table(b)) => a.iter().find_map(|(k, x)| {
+                let p = if path.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{path}.{k}")
+                };
+                b.get(k).and_then(|y| walk(&p, x, y))
+            }),
+            _ => None,
+        }
+    }
+    match walk("", &toml::Value::Table(read), &toml::Value::Table(written)) {
+        Some((key, given, kept)) => Err(InputError::new(
+            file,
+            key,
+            format!("an array of {kept} values, got {given}"),
+        )),
+        None => Ok(()),
+    }
 }
 
 /// The 1-based line of byte offset `at` of `text`.

@@ -391,6 +391,14 @@ fn every_malformed_chapter_folder_exits_2_naming_file_and_key() {
             &["`model.outline_width_mm[1][1]`"],
         ),
         (
+            "an array too long",
+            "ch3",
+            "ch3_ex_vivo",
+            "inputs.toml",
+            set("[0.40, 53.0]", "[0.40, 53.0, 7]"),
+            &["`model.outline_width_mm[3]`", "2 values, got 3"],
+        ),
+        (
             "syntax error",
             "ch3",
             "ch3_ex_vivo",
@@ -482,6 +490,18 @@ fn every_malformed_chapter_folder_exits_2_naming_file_and_key() {
         }
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+#[test]
+fn the_repository_inputs_pass_every_check() {
+    let opts = fascicle::pipeline::BuildOptions {
+        out_dir: scratch("own").join("out"),
+        chapters: Vec::new(),
+        chapters_dir: fascicle::chapter::default_chapters_dir(),
+        quiet: true,
+        use_cache: false,
+    };
+    fascicle::pipeline::check_inputs(&opts).unwrap();
 }
 
 #[test]

@@ -81,7 +81,7 @@ fn every_ch5_and_app2_row_is_published_once_as_printed() {
     );
     assert_eq!(
         rows.iter().filter(|r| r[0].starts_with("app2.")).count(),
-        425
+        435 // with the row "mean PA (all fascicles in FOV)" of locations 6-10 (877 rows in all)
     );
     assert_eq!(p.number.len(), rows.len());
     for row in &rows {

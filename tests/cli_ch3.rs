@@ -196,6 +196,45 @@ fn builds_are_byte_identical_for_any_thread_count() {
         && !html.contains("<link")
         && !html.contains("src=\"http");
     assert!(self_contained, "the report page is self-contained");
+    // The header's grade counts are the counts of grades.json's numbers (issue 17).
+    let grades: serde_json::Value = serde_json::from_slice(
+        &fa.iter()
+            .find(|(n, _)| n == "report/grades.json")
+            .unwrap()
+            .1,
+    )
+    .unwrap();
+    let ch3 = &grades["ch3"];
+    let mut counted = [0u64; 4];
+    let (mut inputs, mut context) = (0u64, 0u64);
+    for n in ch3["numbers"].as_object().unwrap().values() {
+        match n["grade"].as_u64() {
+            Some(g) => counted[g as usize] += 1,
+            None if n["role"] == "context" => context += 1,
+            None => inputs += 1,
+        }
+    }
+    let summary = &ch3["summary"];
+    for g in 0..4 {
+        assert_eq!(
+            summary[format!("grade_{g}")].as_u64(),
+            Some(counted[g]),
+            "grade {g}"
+        );
+    }
+    assert_eq!(summary["inputs"].as_u64(), Some(inputs));
+    assert_eq!(summary["context"].as_u64(), Some(context));
+    let md = String::from_utf8_lossy(&fa.iter().find(|(n, _)| n == "report/ch3.md").unwrap().1)
+        .to_string();
+    let line = summary["line"].as_str().unwrap();
+    assert!(
+        md.contains(line),
+        "report/ch3.md prints the counts of grades.json: {line}"
+    );
+    assert!(
+        html.contains(line),
+        "index.html prints the counts of grades.json: {line}"
+    );
     let check = fascicle().args(["list"]).output().unwrap();
     assert!(String::from_utf8_lossy(&check.stdout).contains("ch3_fig3_2b_tracts"));
 }

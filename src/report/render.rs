@@ -307,9 +307,58 @@ pub fn render(chapters: &[ChapterReport]) -> Result<BTreeMap<String, Vec<u8>>, R
         "report/results.json".into(),
         results_json(chapters).into_bytes(),
     );
+    files.insert(
+        "report/grades.json".into(),
+        grades_json(chapters).into_bytes(),
+    );
     let manifest = manifest_json(chapters, &files);
     files.insert("report/manifest.json".into(), manifest.into_bytes());
     Ok(files)
+}
+
+/// `grades.json`: per chapter, every printed number with its grade, and the counts the report's
+/// header prints, both from the one grading pass the header uses (`number_rows`), so a reader
+/// can recount them.
+pub fn grades_json(chapters: &[ChapterReport]) -> String {
+    let mut out = serde_json::Map::new();
+    for ch in chapters {
+        let mut summary = GradeSummary::default();
+        let rows = number_rows(ch, &mut summary);
+        let numbers: serde_json::Map<String, serde_json::Value> = ch
+            .published
+            .number
+            .iter()
+            .zip(&rows)
+            .map(|(n, r)| {
+                (
+                    n.id.clone(),
+                    json!({
+                        "quantity": n.quantity,
+                        "printed": n.printed,
+                        "reproduced": n.quantity.as_deref().and_then(|q| ch.registry.value(q)).map(finite_or_null),
+                        "grade": r.grade,
+                        "role": r.role,
+                    }),
+                )
+            })
+            .collect();
+        out.insert(
+            ch.id.clone(),
+            json!({
+                "summary": {
+                    "grade_3": summary.reproduced,
+                    "grade_2": summary.acceptable,
+                    "grade_1": summary.unacceptable,
+                    "grade_0": summary.not_reproduced,
+                    "inputs": summary.inputs,
+                    "context": summary.context,
+                    "line": summary.line(),
+                },
+                "numbers": numbers,
+            }),
+        );
+    }
+    serde_json::to_string_pretty(&serde_json::Value::Object(out)).expect("serialisable") + "\n"
 }
 
 /// `results.json`: every named quantity → value, unit, published (or null), grade (or null).

@@ -144,6 +144,12 @@ pub fn fixed(v: f64, decimals: usize) -> String {
     if v.is_nan() {
         return "n/a".into();
     }
+    // A value too small for the precision (a shear modulus of 5e-4 MPa at one decimal) in
+    // scientific notation instead of a misleading 0.0.
+    // Below 1e-12 it is round-off of a difference, printed as zero.
+    if v.abs() >= 1e-12 && v.is_finite() && v.abs() < 0.5 * 10f64.powi(-(decimals as i32)) {
+        return format!("{v:.1e}");
+    }
     let s = format!("{v:.decimals$}");
     if s.starts_with('-') && s[1..].chars().all(|c| c == '0' || c == '.') {
         s[1..].to_string()
@@ -275,6 +281,17 @@ pub fn render_table(table: &Table, registry: &Registry, published: &Published) -
 mod tests {
     use super::*;
     use crate::report::Tolerance;
+
+    #[test]
+    fn small_values_keep_their_magnitude_and_zeros_lose_their_sign() {
+        assert_eq!(fixed(5e-4, 1), "5.0e-4");
+        assert_eq!(fixed(1.0 / 3.0, 1), "0.3");
+        assert_eq!(fixed(-0.01, 1), "-1.0e-2");
+        assert_eq!(fixed(-0.04, 1), "-4.0e-2");
+        assert_eq!(fixed(-0.06, 1), "-0.1");
+        assert_eq!(fixed(-3e-15, 2), "0.00");
+        assert_eq!(fixed(0.0, 2), "0.00");
+    }
 
     #[test]
     fn a_value_cell_flags_a_missing_quantity_unless_its_absence_is_expected() {

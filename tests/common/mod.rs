@@ -14,7 +14,9 @@ pub fn inputs_text(folder: &str) -> String {
 }
 
 /// `chapters/<folder>/inputs.toml`, parsed and validated.
-pub fn inputs<T: serde::de::DeserializeOwned + fascicle::inputs::Validate>(folder: &str) -> T {
+pub fn inputs<T: serde::de::DeserializeOwned + serde::Serialize + fascicle::inputs::Validate>(
+    folder: &str,
+) -> T {
     fascicle::inputs::parse(Path::new("inputs.toml"), &inputs_text(folder)).expect("valid inputs")
 }
 
