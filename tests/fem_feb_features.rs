@@ -565,3 +565,25 @@ fn without_a_time_stepper_steps_are_fixed_and_a_failed_step_stops_the_run() {
         other => panic!("{other:?}"),
     }
 }
+
+/// A node listed twice in one condition's node set is still one condition (FEBio's TestSuite
+/// vc02 does this); the same dof held by two conditions is refused.
+#[test]
+fn a_node_twice_in_one_set_is_one_condition() {
+    let mu03 = std::fs::read(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/reference/febio-testsuite/mu03.feb"),
+    )
+    .unwrap();
+    let text =
+        String::from_utf8_lossy(&mu03).replacen("\t\t\t5, 6, 7, 8\n", "\t\t\t5, 6, 7, 8, 8\n", 1);
+    assert!(text.contains("5, 6, 7, 8, 8"));
+    assert!(parse_feb(&text, "mu03.feb").is_ok());
+    let twice = text.replacen(
+        "node_set=\"FixedDisplacement03\" type=\"zero displacement\"",
+        "node_set=\"PrescribedBC193\" type=\"zero displacement\"",
+        1,
+    );
+    let e = parse_feb(&twice, "mu03.feb").unwrap_err().to_string();
+    assert!(e.contains("already fixed"), "{e}");
+}

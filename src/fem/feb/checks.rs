@@ -304,7 +304,10 @@ pub(super) fn boundary_dofs(
     for &n in nodes {
         for &d in dofs {
             match owners.get(&(n, d)) {
-                Some(&(line, was_prescribed)) if prescribed || was_prescribed => {
+                // A node listed twice in one set is one condition (FEBio's vc02 does it).
+                Some(&(line, was_prescribed))
+                    if line != bc.line && (prescribed || was_prescribed) =>
+                {
                     return cx.err(
                         bc,
                         format!(
