@@ -40,6 +40,25 @@ fn run(args: &[&std::ffi::OsStr]) -> Output {
     }
 }
 
+/// What is wrong with a run that should have refused its input: not exit 2, a word of `expect`
+/// missing from stderr, or an `out` folder left behind (empty when the refusal is right).
+fn refusal_problems(o: &Output, expect: &[&str], out: &Path) -> Vec<String> {
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    let mut why = Vec::new();
+    if o.status.code() != Some(2) {
+        why.push(format!("exit {:?}", o.status.code()));
+    }
+    for e in expect {
+        if !stderr.contains(e) {
+            why.push(format!("no {e:?}"));
+        }
+    }
+    if out.exists() {
+        why.push("left its --out folder".into());
+    }
+    why
+}
+
 fn reference(name: &str) -> String {
     let path = root().join("tests/reference").join(name);
     String::from_utf8_lossy(&std::fs::read(path).unwrap()).into_owned()
@@ -244,23 +263,12 @@ fn every_malformed_feb_exits_2_with_its_line_and_leaves_nothing() {
             out.as_os_str(),
         ]);
         let stderr = String::from_utf8_lossy(&o.stderr);
-        let mut why = Vec::new();
-        if o.status.code() != Some(2) {
-            why.push(format!("exit {:?}", o.status.code()));
-        }
-        if !stderr.contains(&format!("case{k:02}.feb")) {
-            why.push("the file is not named".into());
-        }
-        for e in &c.expect {
-            if !stderr.contains(e.as_str()) {
-                why.push(format!("no {e:?}"));
-            }
-        }
+        let named = format!("case{k:02}.feb");
+        let mut expect: Vec<&str> = c.expect.iter().map(String::as_str).collect();
+        expect.push(&named);
+        let mut why = refusal_problems(&o, &expect, &out);
         if stderr.len() > 2000 {
             why.push(format!("{} bytes of message", stderr.len()));
-        }
-        if out.exists() {
-            why.push("left its --out folder".into());
         }
         if !why.is_empty() {
             failures.push(format!("{}: {}: {}", c.name, why.join(", "), stderr.trim()));
@@ -473,18 +481,7 @@ fn every_malformed_chapter_folder_exits_2_naming_file_and_key() {
             chapters.as_os_str(),
         ]);
         let stderr = String::from_utf8_lossy(&o.stderr);
-        let mut why = Vec::new();
-        if o.status.code() != Some(2) {
-            why.push(format!("exit {:?}", o.status.code()));
-        }
-        for e in expect {
-            if !stderr.contains(e) {
-                why.push(format!("no {e:?}"));
-            }
-        }
-        if out.exists() {
-            why.push("left its --out folder".into());
-        }
+        let why = refusal_problems(&o, expect, &out);
         if !why.is_empty() {
             failures.push(format!("{name}: {}: {}", why.join(", "), stderr.trim()));
         }

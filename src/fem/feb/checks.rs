@@ -43,21 +43,27 @@ pub(super) fn material_ranges(
     g: &dyn Fn(&str, f64) -> f64,
     k: Option<f64>,
 ) -> Result<(), FemError> {
-    let fail = |key: &str, expected: &str| -> Result<(), FemError> {
+    // `value` is the one the check read (the parameter's default when the file omits it).
+    let need = |value: f64, ok: bool, key: &str, expected: &str| -> Result<(), FemError> {
+        if ok {
+            return Ok(());
+        }
         cx.err(
             child(m, key),
-            format!(
-                "{ty}: {key} = {} is not physical, expected {expected}",
-                g(key, f64::NAN)
-            ),
+            format!("{ty}: {key} = {value} is not physical, expected {expected}"),
         )
     };
-    let need = |ok: bool, key: &str, expected: &str| if ok { Ok(()) } else { fail(key, expected) };
+    // The check of one parameter read with its default.
+    let check = |key: &str, default: f64, ok: fn(f64) -> bool, expected: &str| {
+        let v = g(key, default);
+        need(v, ok(v), key, expected)
+    };
     match ty {
         "neo-Hookean" | "isotropic elastic" => {
-            need(g("E", 0.0) > 0.0, "E", "Young's modulus E > 0")?;
+            check("E", 0.0, |e| e > 0.0, "Young's modulus E > 0")?;
             let v = g("v", 0.0);
             need(
+                v,
                 v > -1.0 && v < 0.5,
                 "v",
                 "Poisson's ratio -1 < v < 0.5 (v = 0.5 is incompressible: use an uncoupled \
@@ -78,34 +84,38 @@ pub(super) fn material_ranges(
             }
         }
         "muscle material" => {
-            need(
-                g("g1", 0.0) > 0.0,
+            check(
                 "g1",
+                0.0,
+                |x| x > 0.0,
                 "the along-fibre shear modulus g1 > 0",
             )?;
-            need(
-                g("g2", 0.0) > 0.0,
+            check(
                 "g2",
+                0.0,
+                |x| x > 0.0,
                 "the cross-fibre shear modulus g2 > 0",
             )?;
             for key in ["g3", "p1", "p2", "smax"] {
-                need(g(key, 0.0) >= 0.0, key, "a value >= 0")?;
+                check(key, 0.0, |x| x >= 0.0, "a value >= 0")?;
             }
-            need(
-                g("Lofl", 1.0) > 0.0,
+            check(
                 "Lofl",
+                1.0,
+                |x| x > 0.0,
                 "the optimal fibre stretch Lofl > 0",
             )?;
-            need(
-                g("lam_max", 1.0) > 0.0,
+            check(
                 "lam_max",
+                1.0,
+                |x| x > 0.0,
                 "the stretch lam_max > 0 where the passive fibre turns linear",
             )?;
         }
         t if t.starts_with("fiber-exp-pow") => {
-            need(g("ksi", 0.0) >= 0.0, "ksi", "the fibre modulus ksi >= 0")?;
-            need(g("alpha", 0.0) >= 0.0, "alpha", "alpha >= 0")?;
-            need(g("lam0", 1.0) > 0.0, "lam0", "the fibre stretch lam0 > 0")?;
+            check("ksi", 0.0, |x| x >= 0.0, "the fibre modulus ksi >= 0")?;
+            check("alpha", 0.0, |x| x >= 0.0, "alpha >= 0")?;
+            check("lam0", 1.0, |x| x > 0.0, "the fibre stretch lam0 > 0")?;
         }
         _ => {}
     }
