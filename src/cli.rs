@@ -1,4 +1,4 @@
-//! The command line: `fascicle build | check | bless | list | fem`.
+//! The command line: `fascicle build | check | bless | list | fem | fibres | tracts`.
 //!
 //! Exit codes: 0 success, 1 a drift (check) or a failed computation, 2 a bad input or usage.
 
@@ -54,6 +54,71 @@ pub enum Command {
         #[arg(long, default_value = ".")]
         out: PathBuf,
     },
+    /// Solve the fibre field of your own muscle mesh (Gmsh .msh 4.1 ASCII or FEBio .feb; TET4,
+    /// HEX8): writes fibres.vtu (ParaView, `fascicle tracts`), fibres.feb (FEBio, `fascicle fem`)
+    /// and fibres.json.
+    Fibres {
+        /// The volume mesh: .msh (physical groups name regions and surfaces) or .feb.
+        mesh: PathBuf,
+        /// The surface the fibres start from (a physical surface / <Surface> name).
+        #[arg(long)]
+        origin: String,
+        /// The surface the fibres end on.
+        #[arg(long)]
+        insertion: String,
+        /// How the field is made: uniform_flux (Choi & Blemker 2013), potential (1 / 0 on the
+        /// surfaces) or stokes (the dissertation's CFD).
+        #[arg(long, default_value = "uniform_flux", value_parser = parse_formulation)]
+        formulation: crate::flow::Formulation,
+        /// The mesh file's length unit.
+        #[arg(long, value_enum, default_value = "mm")]
+        units: crate::own_muscle::Units,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+        /// No progress output.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Trace fascicle tracts of a fibre field (the fibres.vtu of `fascicle fibres`): writes
+    /// tracts.vtk, tracts.tck (MRtrix), tracts.trk (TrackVis), tracts.csv and tracts.json.
+    Tracts {
+        /// The volume mesh the field was solved on.
+        mesh: PathBuf,
+        /// The field: the fibres.vtu that `fascicle fibres` wrote for MESH.
+        fibres: PathBuf,
+        /// The origin surface (as given to `fascicle fibres`).
+        #[arg(long)]
+        origin: String,
+        /// The insertion surface.
+        #[arg(long)]
+        insertion: String,
+        /// Seeds: origin (every origin face), origin:SPACING (one per SPACING mm cube),
+        /// grid:SPACING (a lattice inside the muscle), or a CSV file of x,y,z rows in mm.
+        #[arg(long, default_value = "origin")]
+        seeds: String,
+        /// The mesh file's length unit (fibres.vtu is in mm, as `fascicle fibres` writes it).
+        #[arg(long, value_enum, default_value = "mm")]
+        units: crate::own_muscle::Units,
+        /// Largest tracing step, mm.
+        #[arg(long, default_value_t = 2.0)]
+        max_step_mm: f64,
+        /// Degree of the polynomial the curvature (Eq. 8) is computed on.
+        #[arg(long, default_value_t = 3)]
+        curvature_degree: usize,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+        /// No progress output.
+        #[arg(long)]
+        quiet: bool,
+    },
+}
+
+fn parse_formulation(s: &str) -> Result<crate::flow::Formulation, String> {
+    crate::flow::Formulation::from_key(s).ok_or_else(|| {
+        format!("'{s}' is not a formulation: expected uniform_flux, potential or stokes")
+    })
 }
 
 impl Selection {
@@ -156,6 +221,46 @@ pub fn main_with(cli: Cli) -> i32 {
             }
             0
         }
-        Command::Fem { file, out } => crate::fem_cli::run(&file, &out),
+        Command::Fem { file, out } => crate::commands::fem::run(&file, &out),
+        Command::Fibres {
+            mesh,
+            origin,
+            insertion,
+            formulation,
+            units,
+            out,
+            quiet,
+        } => crate::commands::fibres::run(&crate::commands::fibres::FibresArgs {
+            mesh: &mesh,
+            origin: &origin,
+            insertion: &insertion,
+            formulation,
+            units,
+            out: &out,
+            quiet,
+        }),
+        Command::Tracts {
+            mesh,
+            fibres,
+            origin,
+            insertion,
+            seeds,
+            units,
+            max_step_mm,
+            curvature_degree,
+            out,
+            quiet,
+        } => crate::commands::tracts::run(&crate::commands::tracts::TractsArgs {
+            mesh: &mesh,
+            fibres: &fibres,
+            origin: &origin,
+            insertion: &insertion,
+            seeds: &seeds,
+            units,
+            max_step_mm,
+            curvature_degree,
+            out: &out,
+            quiet,
+        }),
     }
 }

@@ -92,6 +92,9 @@ pub struct FebFile {
     pub model: Model,
     /// Logfile requests.
     pub logs: Vec<LogRequest>,
+    /// The `<Surface>` facets by surface name (zero-based nodes, as listed), for the commands
+    /// that read a mesh's named surfaces (`crate::formats::feb_mesh`).
+    pub surfaces: BTreeMap<String, Vec<Vec<usize>>>,
 }
 
 /// Node variables the logfile writer knows.
@@ -664,7 +667,11 @@ pub fn parse_feb(text: &str, file: &str) -> Result<FebFile, FemError> {
     checks::has_mesh(&cx, &root, &model)?;
     model.material_names = mats.iter().map(|m| m.name.clone()).collect();
     model.materials = mats.into_iter().map(|m| m.material).collect();
-    Ok(FebFile { model, logs })
+    Ok(FebFile {
+        model,
+        logs,
+        surfaces: sets.surfaces,
+    })
 }
 
 /// The elements an `elem_set` attribute names: an `<ElementSet>`, or a part. FEBio 4's mesh
@@ -698,6 +705,8 @@ struct MeshSets {
     facets: BTreeMap<String, Vec<usize>>,
     /// The nodes of each named `<Nodes>` list: FEBio 4 makes it a node set of that name.
     nodes: BTreeMap<String, Vec<usize>>,
+    /// The facets of each `<Surface>`, by its name.
+    surfaces: BTreeMap<String, Vec<Vec<usize>>>,
 }
 
 /// The nodes a `node_set` attribute names: a `<NodeSet>` or named `<Nodes>` list, or FEBio 4's
@@ -1261,6 +1270,7 @@ fn read_mesh(
                     (EDGE_FACETS, "edge")
                 };
                 let mut set = Vec::new();
+                let mut facet_list = Vec::new();
                 for f in &ch.children {
                     let Some(&(_, count)) = facets.iter().find(|(t, _)| *t == f.tag) else {
                         let names: Vec<&str> = facets.iter().map(|(t, _)| *t).collect();
@@ -1277,12 +1287,19 @@ fn read_mesh(
                             format!("{} nodes given, {} expects {count}", nodes.len(), f.tag),
                         );
                     }
+                    let mut facet = Vec::with_capacity(count);
                     for n in nodes {
-                        set.push(cx.node_index(f, n, model.nodes.len())?);
+                        facet.push(cx.node_index(f, n, model.nodes.len())?);
                     }
+                    set.extend(&facet);
+                    facet_list.push(facet);
                 }
                 set.sort_unstable();
                 set.dedup();
+                if ch.tag == "Surface" {
+                    sets.surfaces
+                        .insert(cx.attr(ch, "name")?.to_string(), facet_list);
+                }
                 let key = format!("@{prefix}:{}", cx.attr(ch, "name")?);
                 if sets.facets.insert(key, set).is_some() {
                     return cx.err(

@@ -45,7 +45,7 @@ pub mod solver;
 pub mod sparse;
 pub mod tensor;
 pub mod writer;
-mod xml;
+pub(crate) mod xml;
 
 pub use continuation::{continue_materials, ContinuationControl, Continued};
 pub use feb::{decode_feb, parse_feb, read_feb, FebFile, LogRequest, LogTarget};

@@ -184,6 +184,38 @@ impl FibreField {
         }
     }
 
+    /// A field given by its parts (read back from a file that [`crate::formats::vtu`] wrote):
+    /// unit directions per tetrahedron and per node, as they are, and the potential that tracts
+    /// measure their progress by.
+    ///
+    /// # Panics
+    /// If the slices do not have one value per tetrahedron / node of `mesh`.
+    pub fn from_parts(
+        mesh: &TetMesh,
+        phi: &[f64],
+        element_directions: &[Vector3<f64>],
+        node_directions: &[Vector3<f64>],
+    ) -> FibreField {
+        assert_eq!(
+            element_directions.len(),
+            mesh.tets.len(),
+            "one direction per tet"
+        );
+        assert_eq!(
+            node_directions.len(),
+            mesh.nodes.len(),
+            "one direction per node"
+        );
+        assert_eq!(phi.len(), mesh.nodes.len(), "one potential per node");
+        FibreField {
+            mesh: mesh.clone(),
+            locator: PointLocator::new(mesh),
+            phi: phi.to_vec(),
+            element_directions: element_directions.to_vec(),
+            node_directions: node_directions.to_vec(),
+        }
+    }
+
     fn build(mesh: &TetMesh, phi: &[f64], dirichlet_labels: Option<&[u32]>) -> FibreField {
         assert_eq!(
             phi.len(),

@@ -129,3 +129,44 @@ pub fn element_gradients(mesh: &TetMesh, phi: &[f64]) -> Vec<Vector3<f64>> {
         })
         .collect()
 }
+
+/// The potential whose gradient best matches a given direction field: `φ` minimising
+/// `∫ |∇φ + d|² dV` over P1 functions (so that `−∇φ` follows `d`), that is
+/// `∫ ∇φ·∇v dV = −∫ d·∇v dV`, with `φ = 0` at the lowest-numbered node of each connected part
+/// (the constant the minimum leaves free). For a field that is a gradient, `d = −∇ψ`, it returns
+/// `ψ` up to those constants. Tracts of a field read from a file without a potential measure
+/// their progress by it.
+pub fn potential_of_directions(
+    mesh: &TetMesh,
+    directions: &[Vector3<f64>],
+) -> Result<Vec<f64>, FlowError> {
+    let k = assemble_stiffness(mesh)?;
+    let n = mesh.nodes.len();
+    let mut b = vec![0.0; n];
+    for (t, tet) in mesh.tets.iter().enumerate() {
+        let Some(g) = shape_gradients(mesh, t) else {
+            continue;
+        };
+        let v = mesh.tet_volume(t);
+        for (i, &node) in tet.iter().enumerate() {
+            b[node] -= v * directions[t].dot(&g[i]);
+        }
+    }
+    let (part, parts) = mesh.node_parts();
+    let mut fixed = vec![false; n];
+    let mut pinned = vec![false; parts];
+    for a in 0..n {
+        if part[a] == usize::MAX {
+            fixed[a] = true;
+        } else if !pinned[part[a]] {
+            pinned[part[a]] = true;
+            fixed[a] = true;
+        }
+        if fixed[a] {
+            b[a] = 0.0;
+        }
+    }
+    let mut phi = vec![0.0; n];
+    conjugate_gradient(&k, &b, &fixed, &mut phi, 1e-12, 20 * n + 100);
+    Ok(phi)
+}

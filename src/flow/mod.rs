@@ -23,7 +23,7 @@ pub use crate::mesh::Location;
 pub use field::FibreField;
 pub use flux::{solve_uniform_flux, FluxPotential};
 pub use formulation::{solve_field, FieldSettings, Formulation, SolvedField};
-pub use laplace::{element_gradients, solve_laplace, Potential};
+pub use laplace::{element_gradients, potential_of_directions, solve_laplace, Potential};
 
 /// Why a fibre-field solve failed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -13,6 +13,7 @@ pub mod grid;
 pub mod locate;
 pub mod samples;
 pub mod tet;
+pub mod volume;
 
 pub use grid::{mapped_grid, HexMesh};
 pub use locate::{Location, PointLocator, RayExit, BARYCENTRIC_TOLERANCE};

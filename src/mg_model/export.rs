@@ -13,30 +13,10 @@ use super::MgModel;
 use crate::geometry::mg::surface::write_stl_binary;
 use crate::geometry::mg::Region;
 use crate::ultrasound::{AponeurosisLine, FallbackRule, LineRule};
-use nalgebra::Vector3;
 use std::fmt::Write;
 
-/// Tracts as a legacy VTK polydata file of polylines.
-pub fn tracts_vtk(title: &str, tracts: &[Vec<Vector3<f64>>]) -> String {
-    let n: usize = tracts.iter().map(Vec::len).sum();
-    let mut s = format!(
-        "# vtk DataFile Version 3.0\n{title}\nASCII\nDATASET POLYDATA\nPOINTS {n} double\n"
-    );
-    for p in tracts.iter().flatten() {
-        let _ = writeln!(s, "{} {} {}", p.x, p.y, p.z);
-    }
-    let _ = writeln!(s, "LINES {} {}", tracts.len(), n + tracts.len());
-    let mut k = 0;
-    for t in tracts {
-        let _ = write!(s, "{}", t.len());
-        for _ in t {
-            let _ = write!(s, " {k}");
-            k += 1;
-        }
-        s.push('\n');
-    }
-    s
-}
+/// Tracts as a legacy VTK polydata file of polylines (`crate::formats::polydata`).
+pub use crate::formats::polydata::write as tracts_vtk;
 
 /// The columns of one aponeurosis line in the per-fascicle CSV.
 const LINE_COLUMNS: &str = "slope,intercept_mm,r_squared,regression_r_squared,rule,points";

@@ -1,0 +1,335 @@
+//! A fibre field as a VTK XML unstructured grid (`.vtu`, VTK's "File Formats" document, XML
+//! `UnstructuredGrid`), ASCII and in double precision, so that ParaView shows it and
+//! `fascicle tracts` reads back the same numbers: the mesh's own cells (`VTK_TETRA` 10,
+//! `VTK_HEXAHEDRON` 12, VTK's node order, which is FEBio's for both), the cell data `fibre`
+//! (unit vector) and `region` (index into the region names, listed in a `FieldData` string
+//! array), and the point data `potential` (the solved potential, or the flow's pressure) and
+//! `direction` (the unit fibre direction at the node). The reader reads what the writer writes:
+//! ASCII `DataArray`s (an `appended` or `binary` file from another tool is refused with that
+//! reason).
+
+use super::{Cell, FormatError, VolumeMesh};
+use crate::fem::model::ElementKind;
+use crate::fem::xml::{self, XmlNode};
+use nalgebra::Vector3;
+use std::fmt::Write;
+
+/// A fibre field on a volume mesh, as the `.vtu` carries it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FieldFile {
+    /// Nodes, cells and region names (no surfaces).
+    pub mesh: VolumeMesh,
+    /// Unit fibre direction per cell.
+    pub fibre: Vec<Vector3<f64>>,
+    /// Per node, when present.
+    pub potential: Option<Vec<f64>>,
+    pub direction: Option<Vec<Vector3<f64>>>,
+}
+
+fn vectors(s: &mut String, name: &str, v: &[Vector3<f64>]) {
+    let _ = writeln!(
+        s,
+        "        <DataArray type=\"Float64\" Name=\"{name}\" NumberOfComponents=\"3\" format=\"ascii\">"
+    );
+    for p in v {
+        let _ = writeln!(s, "          {:?} {:?} {:?}", p.x, p.y, p.z);
+    }
+    s.push_str("        </DataArray>\n");
+}
+
+/// The `.vtu` text of `field` (cells in `field.mesh.cells`' node order).
+pub fn write(field: &FieldFile) -> String {
+    let m = &field.mesh;
+    let mut s = String::from(
+        "<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\">\n  <UnstructuredGrid>\n    <FieldData>\n",
+    );
+    let _ = writeln!(
+        s,
+        "      <Array type=\"String\" Name=\"region_names\" NumberOfTuples=\"{}\" format=\"ascii\">",
+        m.regions.len()
+    );
+    for r in &m.regions {
+        // VTK's ASCII strings: the bytes as integers, each string closed by 0.
+        let bytes: Vec<String> = r.bytes().chain([0]).map(|b| b.to_string()).collect();
+        let _ = writeln!(s, "        {}", bytes.join(" "));
+    }
+    s.push_str("      </Array>\n    </FieldData>\n");
+    let _ = writeln!(
+        s,
+        "    <Piece NumberOfPoints=\"{}\" NumberOfCells=\"{}\">",
+        m.nodes.len(),
+        m.cells.len()
+    );
+    s.push_str("      <Points>\n");
+    vectors(&mut s, "Points", &m.nodes);
+    s.push_str("      </Points>\n      <Cells>\n        <DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n");
+    for c in &m.cells {
+        let ids: Vec<String> = c.nodes.iter().map(|n| n.to_string()).collect();
+        let _ = writeln!(s, "          {}", ids.join(" "));
+    }
+    s.push_str("        </DataArray>\n        <DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">\n");
+    let mut offset = 0;
+    for c in &m.cells {
+        offset += c.nodes.len();
+        let _ = writeln!(s, "          {offset}");
+    }
+    s.push_str("        </DataArray>\n        <DataArray type=\"UInt8\" Name=\"types\" format=\"ascii\">\n");
+    for c in &m.cells {
+        let t = match c.kind {
+            ElementKind::Tet4 => 10,
+            ElementKind::Hex8 => 12,
+        };
+        let _ = writeln!(s, "          {t}");
+    }
+    s.push_str("        </DataArray>\n      </Cells>\n      <CellData Vectors=\"fibre\">\n");
+    vectors(&mut s, "fibre", &field.fibre);
+    s.push_str("        <DataArray type=\"Int32\" Name=\"region\" format=\"ascii\">\n");
+    for c in &m.cells {
+        let _ = writeln!(s, "          {}", c.region);
+    }
+    s.push_str("        </DataArray>\n      </CellData>\n      <PointData>\n");
+    if let Some(p) = &field.potential {
+        s.push_str("        <DataArray type=\"Float64\" Name=\"potential\" format=\"ascii\">\n");
+        for v in p {
+            let _ = writeln!(s, "          {v:?}");
+        }
+        s.push_str("        </DataArray>\n");
+    }
+    if let Some(d) = &field.direction {
+        vectors(&mut s, "direction", d);
+    }
+    s.push_str("      </PointData>\n    </Piece>\n  </UnstructuredGrid>\n</VTKFile>\n");
+    s
+}
+
+struct Reader<'a> {
+    file: &'a str,
+}
+
+impl Reader<'_> {
+    fn err<T>(&self, line: usize, m: impl Into<String>) -> Result<T, FormatError> {
+        Err(FormatError::syntax(self.file, line, m))
+    }
+
+    fn child<'n>(&self, node: &'n XmlNode, tag: &str) -> Result<&'n XmlNode, FormatError> {
+        match node.children.iter().find(|c| c.tag == tag) {
+            Some(c) => Ok(c),
+            None => self.err(node.line, format!("<{}> has no <{tag}>", node.tag)),
+        }
+    }
+
+    fn array<'n>(&self, node: &'n XmlNode, name: &str) -> Option<&'n XmlNode> {
+        node.children
+            .iter()
+            .find(|c| c.tag == "DataArray" && c.attr("Name") == Some(name))
+    }
+
+    fn numbers(&self, a: &XmlNode, per: usize, count: usize) -> Result<Vec<f64>, FormatError> {
+        let name = a.attr("Name").unwrap_or("?");
+        if a.attr("format") != Some("ascii") {
+            return self.err(
+                a.line,
+                format!(
+                    "DataArray '{name}' is format=\"{}\": only ascii arrays are read (ParaView: Save Data, Data Mode ascii)",
+                    a.attr("format").unwrap_or("")
+                ),
+            );
+        }
+        let mut out = Vec::with_capacity(per * count);
+        for t in a.text.split_whitespace() {
+            match t.parse::<f64>() {
+                Ok(v) if v.is_finite() => out.push(v),
+                _ => {
+                    return self.err(
+                        a.line,
+                        format!(
+                            "DataArray '{name}' holds '{}', expected finite numbers",
+                            crate::quote::clip(t)
+                        ),
+                    )
+                }
+            }
+        }
+        if out.len() != per * count {
+            return self.err(
+                a.line,
+                format!(
+                    "DataArray '{name}' holds {} values, expected {count} × {per}",
+                    out.len()
+                ),
+            );
+        }
+        Ok(out)
+    }
+
+    fn vectors(&self, a: &XmlNode, count: usize) -> Result<Vec<Vector3<f64>>, FormatError> {
+        Ok(self
+            .numbers(a, 3, count)?
+            .chunks_exact(3)
+            .map(|c| Vector3::new(c[0], c[1], c[2]))
+            .collect())
+    }
+}
+
+/// Reads a fibre field written by [`write`] (or any ASCII `.vtu` with TET4 / HEX8 cells and a
+/// cell vector array `fibre`).
+pub fn parse(text: &str, file: &str) -> Result<FieldFile, FormatError> {
+    let r = Reader { file };
+    let root = xml::parse(text).map_err(|e| FormatError::syntax(file, e.line, e.message))?;
+    if root.tag != "VTKFile" || root.attr("type") != Some("UnstructuredGrid") {
+        return r.err(root.line, "expected <VTKFile type=\"UnstructuredGrid\">");
+    }
+    let grid = r.child(&root, "UnstructuredGrid")?;
+    let piece = r.child(grid, "Piece")?;
+    let count = |name: &str| -> Result<usize, FormatError> {
+        piece
+            .attr(name)
+            .and_then(|v| v.trim().parse().ok())
+            .map_or_else(
+                || r.err(piece.line, format!("<Piece> needs a count {name}")),
+                Ok,
+            )
+    };
+    let (n_points, n_cells) = (count("NumberOfPoints")?, count("NumberOfCells")?);
+    let points = r.child(piece, "Points")?;
+    let Some(p) = points.children.iter().find(|c| c.tag == "DataArray") else {
+        return r.err(points.line, "<Points> has no DataArray");
+    };
+    let nodes = r.vectors(p, n_points)?;
+    let cells = r.child(piece, "Cells")?;
+    let need = |name: &str| {
+        r.array(cells, name).map_or_else(
+            || r.err(cells.line, format!("<Cells> has no DataArray '{name}'")),
+            Ok,
+        )
+    };
+    let (connectivity, offsets, types) = (need("connectivity")?, need("offsets")?, need("types")?);
+    let offsets_v = r.numbers(offsets, 1, n_cells)?;
+    let types_v = r.numbers(types, 1, n_cells)?;
+    let total = offsets_v.last().copied().unwrap_or(0.0) as usize;
+    let ids = r.numbers(connectivity, 1, total)?;
+    let mut regions = vec![0usize; n_cells];
+    let cell_data = piece.children.iter().find(|c| c.tag == "CellData");
+    if let Some(a) = cell_data.and_then(|d| r.array(d, "region")) {
+        for (k, v) in r.numbers(a, 1, n_cells)?.into_iter().enumerate() {
+            regions[k] = v as usize;
+        }
+    }
+    let mut mesh = VolumeMesh {
+        nodes,
+        ..VolumeMesh::default()
+    };
+    if let Some(names) = grid
+        .children
+        .iter()
+        .find(|c| c.tag == "FieldData")
+        .and_then(|f| {
+            f.children
+                .iter()
+                .find(|a| a.attr("Name") == Some("region_names"))
+        })
+    {
+        let bytes: Vec<u8> = names
+            .text
+            .split_whitespace()
+            .filter_map(|b| b.parse().ok())
+            .collect();
+        for name in bytes.split(|&b| b == 0).filter(|n| !n.is_empty()) {
+            mesh.regions
+                .push(String::from_utf8_lossy(name).into_owned());
+        }
+    }
+    let mut start = 0;
+    for k in 0..n_cells {
+        let end = offsets_v[k] as usize;
+        let (kind, per) = match types_v[k] as u32 {
+            10 => (ElementKind::Tet4, 4),
+            12 => (ElementKind::Hex8, 8),
+            t => {
+                return r.err(
+                    types.line,
+                    format!("cell {k} is VTK type {t}: expected 10 (tetra) or 12 (hexahedron)"),
+                )
+            }
+        };
+        if end < start || end - start != per || end > ids.len() {
+            return r.err(
+                offsets.line,
+                format!("cell {k}'s offsets do not give {per} nodes"),
+            );
+        }
+        let nodes: Vec<usize> = ids[start..end].iter().map(|&v| v as usize).collect();
+        if let Some(&n) = nodes.iter().find(|&&n| n >= n_points) {
+            return r.err(
+                connectivity.line,
+                format!("cell {k} names point {n}, beyond the {n_points} points"),
+            );
+        }
+        while mesh.regions.len() <= regions[k] {
+            mesh.regions.push(format!("region {}", mesh.regions.len()));
+        }
+        mesh.cells.push(Cell {
+            kind,
+            nodes,
+            region: regions[k],
+        });
+        start = end;
+    }
+    let Some(fibre) = cell_data.and_then(|d| r.array(d, "fibre")) else {
+        return r.err(
+            piece.line,
+            "no cell data 'fibre': expected the per-cell fibre directions",
+        );
+    };
+    let fibre = r.vectors(fibre, n_cells)?;
+    let point_data = piece.children.iter().find(|c| c.tag == "PointData");
+    let potential = match point_data.and_then(|d| r.array(d, "potential")) {
+        Some(a) => Some(r.numbers(a, 1, n_points)?),
+        None => None,
+    };
+    let direction = match point_data.and_then(|d| r.array(d, "direction")) {
+        Some(a) => Some(r.vectors(a, n_points)?),
+        None => None,
+    };
+    Ok(FieldFile {
+        mesh,
+        fibre,
+        potential,
+        direction,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_written_field_reads_back_exactly() {
+        let mut mesh = VolumeMesh {
+            nodes: vec![
+                Vector3::new(0.0, 0.0, 0.0),
+                Vector3::new(1.0, 0.0, 0.0),
+                Vector3::new(0.0, 1.0 / 3.0, 0.0),
+                Vector3::new(0.0, 0.0, 1e-7),
+            ],
+            ..VolumeMesh::default()
+        };
+        let r = mesh.region_index("muscle belly");
+        mesh.cells.push(Cell {
+            kind: ElementKind::Tet4,
+            nodes: vec![0, 1, 2, 3],
+            region: r,
+        });
+        let field = FieldFile {
+            mesh,
+            fibre: vec![Vector3::new(0.6, 0.8, 0.0)],
+            potential: Some(vec![1.0, 0.5, 0.25, -0.125]),
+            direction: Some(vec![Vector3::new(0.0, 0.0, 1.0); 4]),
+        };
+        let text = write(&field);
+        assert_eq!(parse(&text, "f.vtu").unwrap(), field);
+        let binary = text.replacen("format=\"ascii\"", "format=\"binary\"", 2);
+        let e = parse(&binary, "f.vtu").unwrap_err().to_string();
+        assert!(e.contains("only ascii arrays are read"), "{e}");
+    }
+}
