@@ -66,9 +66,35 @@ impl Context {
     }
 }
 
-/// The repository's own chapters folder.
+/// The chapters folder of the source tree this binary was built from.
 pub fn default_chapters_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("chapters")
+}
+
+/// Whether `dir` is a chapters folder (it holds `ch3_ex_vivo/inputs.toml`).
+fn is_chapters_dir(dir: &Path) -> bool {
+    dir.join("ch3_ex_vivo").join("inputs.toml").is_file()
+}
+
+/// The chapters folder a command without `--chapters-dir` uses, and where it was found: the
+/// working folder's `chapters/` first (so a moved or installed binary run in a checkout of the
+/// repository uses that checkout), then the source tree the binary was built from. `Err` lists
+/// where it looked.
+pub fn find_chapters_dir() -> Result<(PathBuf, &'static str), String> {
+    let cwd = std::env::current_dir().unwrap_or_default();
+    let here = cwd.join("chapters");
+    if is_chapters_dir(&here) {
+        return Ok((here, "the working folder's"));
+    }
+    let built = default_chapters_dir();
+    if is_chapters_dir(&built) {
+        return Ok((built, "the source tree this binary was built from"));
+    }
+    Err(format!(
+        "no chapters folder: looked for chapters/ch3_ex_vivo/inputs.toml in the working folder ({}) and in the source tree this binary was built from ({}); run fascicle in a checkout of the repository or pass --chapters-dir",
+        cwd.display(),
+        built.display()
+    ))
 }
 
 /// SHA-256 of bytes, as lowercase hex.

@@ -122,17 +122,31 @@ fn parse_formulation(s: &str) -> Result<crate::flow::Formulation, String> {
 }
 
 impl Selection {
-    fn options(&self) -> BuildOptions {
-        BuildOptions {
+    /// The build options; without `--chapters-dir`, the chapters folder found
+    /// ([`crate::chapter::find_chapters_dir`]), said on stderr. `Err` is exit 2.
+    fn options(&self) -> Result<BuildOptions, i32> {
+        let chapters_dir = match &self.chapters_dir {
+            Some(d) => d.clone(),
+            None => match crate::chapter::find_chapters_dir() {
+                Ok((d, from)) => {
+                    if !self.quiet {
+                        eprintln!("chapters: {} ({from})", d.display());
+                    }
+                    d
+                }
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    return Err(2);
+                }
+            },
+        };
+        Ok(BuildOptions {
             out_dir: self.out.clone(),
             chapters: self.chapters.clone(),
-            chapters_dir: self
-                .chapters_dir
-                .clone()
-                .unwrap_or_else(crate::chapter::default_chapters_dir),
+            chapters_dir,
             quiet: self.quiet,
             use_cache: !self.no_cache,
-        }
+        })
     }
 }
 
@@ -148,65 +162,75 @@ fn fail(e: &BuildError) -> i32 {
 /// Runs the command line; returns the process exit code.
 pub fn main_with(cli: Cli) -> i32 {
     match cli.command {
-        Command::Build(sel) => match pipeline::build(&sel.options()) {
-            Ok((reports, written)) => {
-                if !sel.quiet {
+        Command::Build(sel) => match sel.options().map(|o| pipeline::build(&o)) {
+            Err(code) => code,
+            Ok(result) => match result {
+                Ok((reports, written)) => {
+                    if !sel.quiet {
+                        for r in &reports {
+                            eprintln!("{}: {} quantities", r.id, r.registry.len());
+                        }
+                        eprintln!("wrote {} files under {}", written.len(), sel.out.display());
+                    }
+                    0
+                }
+                Err(e) => fail(&e),
+            },
+        },
+        Command::Check(sel) => match sel.options().map(|o| (pipeline::build(&o), o)) {
+            Err(code) => code,
+            Ok((result, options)) => match result {
+                Ok((reports, _)) => {
+                    let mut drifted = 0;
                     for r in &reports {
-                        eprintln!("{}: {} quantities", r.id, r.registry.len());
-                    }
-                    eprintln!("wrote {} files under {}", written.len(), sel.out.display());
-                }
-                0
-            }
-            Err(e) => fail(&e),
-        },
-        Command::Check(sel) => match pipeline::build(&sel.options()) {
-            Ok((reports, _)) => {
-                let mut drifted = 0;
-                for r in &reports {
-                    let path = golden::golden_path(&r.id);
-                    match golden::read_golden(&path) {
-                        Ok(g) => {
-                            let drifts = golden::compare(&r.registry, &g);
-                            for d in &drifts {
-                                println!("drift: {d}");
+                        let path = golden::golden_path_for(&options.chapters_dir, &r.id);
+                        match golden::read_golden(&path) {
+                            Ok(g) => {
+                                let drifts = golden::compare(&r.registry, &g);
+                                for d in &drifts {
+                                    println!("drift: {d}");
+                                }
+                                drifted += drifts.len();
+                                println!(
+                                    "{}: {} quantities, {} drifted",
+                                    r.id,
+                                    r.registry.len(),
+                                    drifts.len()
+                                );
                             }
-                            drifted += drifts.len();
-                            println!(
-                                "{}: {} quantities, {} drifted",
-                                r.id,
-                                r.registry.len(),
-                                drifts.len()
-                            );
-                        }
-                        Err(e) => {
-                            println!("{}: no golden values ({e})", r.id);
-                            drifted += 1;
+                            Err(e) => {
+                                println!("{}: no golden values ({e})", r.id);
+                                drifted += 1;
+                            }
                         }
                     }
+                    i32::from(drifted > 0)
                 }
-                i32::from(drifted > 0)
-            }
-            Err(e) => fail(&e),
+                Err(e) => fail(&e),
+            },
         },
-        Command::Bless(sel) => match pipeline::build(&sel.options()) {
-            Ok((reports, _)) => {
-                for r in &reports {
-                    match golden::bless(&r.id, &r.registry) {
-                        Ok(p) => println!(
-                            "blessed {} quantities into {}",
-                            r.registry.len(),
-                            p.display()
-                        ),
-                        Err(e) => {
-                            eprintln!("error: writing the goldens of {}: {e}", r.id);
-                            return 1;
+        Command::Bless(sel) => match sel.options().map(|o| (pipeline::build(&o), o)) {
+            Err(code) => code,
+            Ok((result, options)) => match result {
+                Ok((reports, _)) => {
+                    for r in &reports {
+                        let path = golden::golden_path_for(&options.chapters_dir, &r.id);
+                        match golden::bless(&path, &r.registry) {
+                            Ok(p) => println!(
+                                "blessed {} quantities into {}",
+                                r.registry.len(),
+                                p.display()
+                            ),
+                            Err(e) => {
+                                eprintln!("error: writing the goldens of {}: {e}", r.id);
+                                return 1;
+                            }
                         }
                     }
+                    0
                 }
-                0
-            }
-            Err(e) => fail(&e),
+                Err(e) => fail(&e),
+            },
         },
         Command::List => {
             for ch in crate::chapters::all() {

@@ -57,6 +57,18 @@ pub fn golden_path(chapter: &str) -> PathBuf {
     golden_dir().join(format!("{chapter}.json"))
 }
 
+/// The goldens that go with a chapters folder: `tests/golden` beside it (its repository's), or
+/// the source tree's when it has none (a chapters folder copied elsewhere).
+pub fn golden_path_for(chapters_dir: &Path, chapter: &str) -> PathBuf {
+    let beside = chapters_dir
+        .parent()
+        .map(|p| p.join("tests").join("golden"))
+        .filter(|d| d.is_dir());
+    beside
+        .unwrap_or_else(golden_dir)
+        .join(format!("{chapter}.json"))
+}
+
 fn finite(v: f64) -> Option<f64> {
     v.is_finite().then_some(v)
 }
@@ -123,8 +135,8 @@ pub fn compare(registry: &Registry, golden: &BTreeMap<String, Pinned>) -> Vec<Dr
 }
 
 /// Writes the golden file of `chapter` atomically.
-pub fn bless(chapter: &str, registry: &Registry) -> std::io::Result<PathBuf> {
-    let path = golden_path(chapter);
+pub fn bless(path: &Path, registry: &Registry) -> std::io::Result<PathBuf> {
+    let path = path.to_path_buf();
     crate::report::output::write_atomic(&path, to_golden(registry))?;
     Ok(path)
 }
