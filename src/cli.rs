@@ -103,6 +103,9 @@ pub enum Command {
         /// Largest tracing step, mm.
         #[arg(long, default_value_t = 2.0)]
         max_step_mm: f64,
+        /// Longest length followed from a seed each way, mm.
+        #[arg(long, default_value_t = 1000.0)]
+        max_length_mm: f64,
         /// Degree of the polynomial the curvature (Eq. 8) is computed on.
         #[arg(long, default_value_t = 3)]
         curvature_degree: usize,
@@ -271,6 +274,7 @@ pub fn main_with(cli: Cli) -> i32 {
             seeds,
             units,
             max_step_mm,
+            max_length_mm,
             curvature_degree,
             out,
             quiet,
@@ -282,6 +286,7 @@ pub fn main_with(cli: Cli) -> i32 {
             seeds: &seeds,
             units,
             max_step_mm,
+            max_length_mm,
             curvature_degree,
             out: &out,
             quiet,

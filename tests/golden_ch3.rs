@@ -65,7 +65,7 @@ fn chapter3_goldens_and_published_bounds() {
     // Regression goldens.
     let path = golden::golden_path("ch3");
     if std::env::var("FASCICLE_BLESS").is_ok_and(|s| s == "1") {
-        golden::bless("ch3", &q).expect("write goldens");
+        golden::bless(&golden::golden_path("ch3"), &q).expect("write goldens");
         eprintln!("blessed {} quantities into {}", q.len(), path.display());
         return;
     }

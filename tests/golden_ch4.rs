@@ -35,7 +35,7 @@ fn chapter4_goldens() {
     }
     let path = golden::golden_path("ch4");
     if std::env::var("FASCICLE_BLESS").is_ok_and(|s| s == "1") {
-        golden::bless("ch4", &q).expect("write goldens");
+        golden::bless(&golden::golden_path("ch4"), &q).expect("write goldens");
         eprintln!("blessed {} quantities into {}", q.len(), path.display());
         return;
     }

@@ -62,7 +62,7 @@ fn chapter5_goldens() {
     }
     let path = golden::golden_path("ch5");
     if std::env::var("FASCICLE_BLESS").is_ok_and(|s| s == "1") {
-        golden::bless("ch5", &q).expect("write goldens");
+        golden::bless(&golden::golden_path("ch5"), &q).expect("write goldens");
         eprintln!("blessed {} quantities into {}", q.len(), path.display());
         return;
     }

@@ -38,7 +38,7 @@ fn chapter6_goldens() {
     );
     let path = golden::golden_path("ch6");
     if std::env::var("FASCICLE_BLESS").is_ok_and(|s| s == "1") {
-        golden::bless("ch6", &q).expect("write goldens");
+        golden::bless(&golden::golden_path("ch6"), &q).expect("write goldens");
         eprintln!("blessed {} quantities into {}", q.len(), path.display());
         return;
     }

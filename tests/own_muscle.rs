@@ -224,7 +224,7 @@ fn the_potential_on_opposite_faces_gives_normal_fibres_of_the_thickness() {
         fascicle::own_muscle::tracts::field_from_file(&run.labelled, &run.field_file(), file)
             .unwrap();
     let seeds = fascicle::own_muscle::tracts::Seeds::Origin(None).points(&run.labelled, &field);
-    let tracts = fascicle::own_muscle::tracts::trace(&field, &seeds, 2.0);
+    let tracts = fascicle::own_muscle::tracts::trace(&field, &seeds, 2.0, 1000.0);
     let rows = fascicle::own_muscle::tracts::measure(&field, &run.labelled, &seeds, &tracts, 3);
     assert_eq!(rows.len(), 2 * 3 * 6);
     for r in rows {

@@ -18,6 +18,7 @@ pub struct TractsArgs<'a> {
     pub seeds: &'a str,
     pub units: Units,
     pub max_step_mm: f64,
+    pub max_length_mm: f64,
     pub curvature_degree: usize,
     pub out: &'a Path,
     pub quiet: bool,
@@ -43,6 +44,12 @@ fn compute(a: &TractsArgs) -> Result<Vec<(&'static str, Vec<u8>)>, OwnError> {
         return Err(usage(format!(
             "--max-step-mm {} is not a step: expected a length in (0, 100] mm",
             a.max_step_mm
+        )));
+    }
+    if !(a.max_length_mm.is_finite() && a.max_length_mm > 0.0 && a.max_length_mm <= 1e5) {
+        return Err(usage(format!(
+            "--max-length-mm {} is not a length: expected (0, 1e5] mm",
+            a.max_length_mm
         )));
     }
     if !(2..=20).contains(&a.curvature_degree) {
@@ -82,7 +89,7 @@ fn compute(a: &TractsArgs) -> Result<Vec<(&'static str, Vec<u8>)>, OwnError> {
     if !a.quiet {
         eprintln!("tracing {} tracts", points.len());
     }
-    let traced = tracts::trace(&field, &points, a.max_step_mm);
+    let traced = tracts::trace(&field, &points, a.max_step_mm, a.max_length_mm);
     let rows = tracts::measure(&field, &labelled, &points, &traced, a.curvature_degree);
     let lines: Vec<formats::Polyline> = traced.iter().map(|t| t.points.clone()).collect();
     if !a.quiet {

@@ -3,7 +3,9 @@
 //! stress and `J` as VTK XML unstructured grids (`fem::write_vtu`; relaxed, and contracted at the
 //! evaluation activation when the FE reached it; with the labelled calibration, its `.feb` and
 //! `mg_model_contracted_calibrated.vtu`), the complete tracts as a legacy-VTK polyline
-//! file (relaxed and contracted), the three regions' closed surfaces as binary STL, and one
+//! file (relaxed and contracted), the muscle's fibre-field mesh as Gmsh `.msh` (the two
+//! interfaces as physical surfaces) with the tract seeds as CSV (what `fascicle fibres` and
+//! `fascicle tracts` take), the three regions' closed surfaces as binary STL, and one
 //! per-fascicle CSV per probe image (3D and linearized length and pennation to both lines, fraction
 //! in the FOV, filters, and the image's aponeurosis lines), each as `(file name, bytes)`.
 
@@ -14,6 +16,15 @@ use crate::geometry::mg::surface::write_stl_binary;
 use crate::geometry::mg::Region;
 use crate::ultrasound::{AponeurosisLine, FallbackRule, LineRule};
 use std::fmt::Write;
+
+/// Seed points as CSV rows `x,y,z` (mm, shortest round-trip decimals), with a header.
+pub fn seeds_csv(seeds: &[nalgebra::Vector3<f64>]) -> String {
+    let mut s = String::from("x_mm,y_mm,z_mm\n");
+    for p in seeds {
+        let _ = writeln!(s, "{:?},{:?},{:?}", p.x, p.y, p.z);
+    }
+    s
+}
 
 /// Tracts as a legacy VTK polydata file of polylines (`crate::formats::polydata`).
 pub use crate::formats::polydata::write as tracts_vtk;
@@ -149,6 +160,18 @@ pub fn model_exports(
             tracts_vtk("fascicle: contracted complete tracts (mm)", &c.fascicles).into_bytes(),
         ));
     }
+    // The fibre-field mesh and the tract seeds, for `fascicle fibres` and `fascicle tracts`
+    // (tests/own_muscle_round_trip.rs feeds them back and gets chapter 4's tracts).
+    let run = &model.inputs.described();
+    let (_, tets, _) = super::relaxed::muscle_mesh(run)?;
+    out.push((
+        "mg_muscle.msh".into(),
+        crate::formats::msh::write(&super::relaxed::muscle_volume(&tets)).into_bytes(),
+    ));
+    out.push((
+        "tract_seeds.csv".into(),
+        seeds_csv(&super::relaxed::origin_seeds(&tets, run.seed_spacing_mm)).into_bytes(),
+    ));
     for (region, name) in [
         (Region::Muscle, "muscle"),
         (Region::SuperficialApo, "superficial_aponeurosis"),

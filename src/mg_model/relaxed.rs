@@ -26,15 +26,14 @@
 use crate::flow::{solve_field, FibreField, FieldSettings, Formulation};
 use crate::geometry::mg::{MgParams, MgSolid, Region, Resolution, SurfaceLabel};
 use crate::mesh::TetMesh;
-use crate::tract::{trace_all, Tract, TractEnd, TractSettings};
-use crate::ultrasound::{angle_to_plane, end_tangent, FascicleEnd};
+use crate::tract::measure::{chord_pennation_deg, end_pennation_deg};
+use crate::tract::{trace_all, TractEnd, TractSettings};
+use crate::ultrasound::FascicleEnd;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
-/// The radius around a tract's ends whose aponeurosis normals are averaged for the chord
-/// pennation (Handsfield et al. 2017, `compPennation.m`: 5 mm).
-pub const CHORD_NORMAL_RADIUS_MM: f64 = 5.0;
+pub use crate::tract::measure::CHORD_NORMAL_RADIUS_MM;
 
 /// Label of the superficial interface outside the origin zone (a slip wall).
 pub const SUPERFICIAL_SLIP: u32 = 11;
@@ -253,45 +252,6 @@ fn end_kind(end: &TractEnd) -> String {
     }
 }
 
-/// The chord pennation of a tract from `first` to `last` (see [`TractRecord::pa_chord_deg`]):
-/// the mean of the area-weighted normals of the origin faces within the radius of `first` and
-/// of the insertion faces within it of `last`, the insertion's turned inward so both point from
-/// the deep side to the superficial one.
-fn chord_angle(mesh: &TetMesh, first: Vector3<f64>, last: Vector3<f64>) -> Option<f64> {
-    let (origin, insertion) = (
-        SurfaceLabel::SuperficialInterface.id(),
-        SurfaceLabel::DeepInterface.id(),
-    );
-    let r2 = CHORD_NORMAL_RADIUS_MM * CHORD_NORMAL_RADIUS_MM;
-    let mut normal = Vector3::zeros();
-    for (f, face) in mesh.faces.iter().enumerate() {
-        let (end, sign) = if face.label == origin {
-            (first, 1.0)
-        } else if face.label == insertion {
-            (last, -1.0)
-        } else {
-            continue;
-        };
-        if (mesh.face_centroid(f) - end).norm_squared() <= r2 {
-            normal += sign * mesh.face_area(f) * mesh.face_normal(f);
-        }
-    }
-    let n = normal.try_normalize(0.0)?;
-    let chord = (last - first).try_normalize(0.0)?;
-    angle_to_plane(&chord, &n).ok().map(f64::to_degrees)
-}
-
-fn end_angle(field: &FibreField, tract: &Tract, end: FascicleEnd, label: u32) -> Option<f64> {
-    let point = match (end, tract.origin_end, tract.insertion_end) {
-        (FascicleEnd::First, TractEnd::Surface { point, .. }, _) => point,
-        (FascicleEnd::Last, _, TractEnd::Surface { point, .. }) => point,
-        _ => return None,
-    };
-    let normal = field.surface_normal_at(point, label)?;
-    let t = end_tangent(&tract.points, end).ok()?;
-    angle_to_plane(&t, &normal).ok().map(f64::to_degrees)
-}
-
 /// The muscle mesh (faces relabelled for the boundary condition), its potential and fibre field.
 pub struct Field {
     pub solid: MgSolid,
@@ -302,8 +262,10 @@ pub struct Field {
     pub field: FibreField,
 }
 
-/// Builds the muscle mesh of `spec` and solves its fibre field.
-pub fn fibre_field(spec: &RunSpec) -> Result<Field, RunError> {
+/// The muscle mesh of `spec` with its faces labelled for the boundary condition (origin
+/// [`SurfaceLabel::SuperficialInterface`], insertion [`SurfaceLabel::DeepInterface`]), the solid
+/// and the number of hexahedra it was split from.
+pub fn muscle_mesh(spec: &RunSpec) -> Result<(MgSolid, TetMesh, usize), RunError> {
     let solid = MgSolid::new(&spec.geometry)?;
     let muscle = solid.mesh(resolution(spec), &[Region::Muscle]);
     let mut tets = muscle.labelled_tets(&solid);
@@ -314,6 +276,49 @@ pub fn fibre_field(spec: &RunSpec) -> Result<Field, RunError> {
     {
         relabel_zones(&mut tets, origin_fraction, insertion_fraction);
     }
+    Ok((solid, tets, muscle.hex.hexes.len()))
+}
+
+/// The muscle mesh of `spec` as a volume mesh for the own-muscle commands: its tetrahedra, and
+/// the origin and insertion faces as the surfaces [`EXPORT_ORIGIN`] and [`EXPORT_INSERTION`].
+pub fn muscle_volume(tets: &TetMesh) -> crate::mesh::volume::VolumeMesh {
+    use crate::mesh::volume::{Cell, VolumeMesh};
+    let mut v = VolumeMesh {
+        nodes: tets.nodes.clone(),
+        regions: vec!["muscle".to_string()],
+        ..VolumeMesh::default()
+    };
+    v.cells = tets
+        .tets
+        .iter()
+        .map(|t| Cell {
+            kind: crate::fem::model::ElementKind::Tet4,
+            nodes: t.to_vec(),
+            region: 0,
+        })
+        .collect();
+    for (name, label) in [
+        (EXPORT_ORIGIN, SurfaceLabel::SuperficialInterface.id()),
+        (EXPORT_INSERTION, SurfaceLabel::DeepInterface.id()),
+    ] {
+        let facets = tets
+            .faces
+            .iter()
+            .filter(|f| f.label == label)
+            .map(|f| f.nodes.to_vec())
+            .collect();
+        v.surfaces.insert(name.to_string(), facets);
+    }
+    v
+}
+
+/// The surface names of [`muscle_volume`].
+pub const EXPORT_ORIGIN: &str = "superficial_interface";
+pub const EXPORT_INSERTION: &str = "deep_interface";
+
+/// Builds the muscle mesh of `spec` and solves its fibre field.
+pub fn fibre_field(spec: &RunSpec) -> Result<Field, RunError> {
+    let (solid, tets, hexes) = muscle_mesh(spec)?;
     let solved = solve_field(
         &tets,
         &[SurfaceLabel::SuperficialInterface.id()],
@@ -328,7 +333,7 @@ pub fn fibre_field(spec: &RunSpec) -> Result<Field, RunError> {
     )?;
     Ok(Field {
         solid,
-        hexes: muscle.hex.hexes.len(),
+        hexes,
         tets,
         iterations: solved.iterations,
         residual: solved.relative_residual,
@@ -374,10 +379,10 @@ pub fn run(spec: &RunSpec) -> Result<RunResult, RunError> {
             complete.push(TractRecord {
                 seed: [seed.x, seed.y, seed.z],
                 length_mm: tract.length(),
-                pa_deep_deg: end_angle(&field, tract, FascicleEnd::Last, insertion),
-                pa_superficial_deg: end_angle(&field, tract, FascicleEnd::First, origin),
+                pa_deep_deg: end_pennation_deg(&field, tract, FascicleEnd::Last, insertion),
+                pa_superficial_deg: end_pennation_deg(&field, tract, FascicleEnd::First, origin),
                 pa_chord_deg: match (tract.points.first(), tract.points.last()) {
-                    (Some(a), Some(b)) => chord_angle(&tets, *a, *b),
+                    (Some(a), Some(b)) => chord_pennation_deg(&tets, *a, *b, origin, insertion),
                     _ => None,
                 },
                 points: if spec.keep_polylines {

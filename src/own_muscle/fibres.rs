@@ -3,7 +3,7 @@
 //! for ParaView and `fascicle tracts`, an FEBio `.feb` whose muscle material reads the field as a
 //! per-element fibre map, and a JSON summary.
 //!
-//! A cell's fibre is the field's direction in its tetrahedron (TET4) or the volume-weighted mean
+//! A cell's fibre is the field's direction in its tetrahedron, as it is (TET4), or the volume-weighted mean
 //! of the directions in its 24 tetrahedra, normalised (HEX8). The `.feb` carries the passive
 //! muscle of Table 4.2 B (`fem::MuscleParams::dissertation`, activation 0, K = 10 MPa) and holds
 //! the origin surface's nodes fixed, with no load: it runs as it is (to zero displacement) and is
@@ -67,12 +67,25 @@ pub fn solve(
         })?;
     let directions = solved.field.element_directions();
     let mut sums = vec![Vector3::zeros(); labelled.volume.cells.len()];
+    let mut first_tet = vec![usize::MAX; labelled.volume.cells.len()];
     for (t, &cell) in labelled.split.parent.iter().enumerate() {
         sums[cell] += mesh.tet_volume(t) * directions[t];
+        first_tet[cell] = first_tet[cell].min(t);
     }
-    let cell_fibres = sums
+    // A TET4 cell's fibre is its tetrahedron's direction as it is (bit for bit: the chapters'
+    // tracts are reproduced from the file exactly).
+    let cell_fibres = labelled
+        .volume
+        .cells
         .iter()
-        .map(|s| s.try_normalize(0.0).unwrap_or_else(Vector3::zeros))
+        .zip(&sums)
+        .enumerate()
+        .map(|(c, (cell, s))| match cell.kind {
+            crate::fem::model::ElementKind::Tet4 => directions[first_tet[c]],
+            crate::fem::model::ElementKind::Hex8 => {
+                s.try_normalize(0.0).unwrap_or_else(Vector3::zeros)
+            }
+        })
         .collect();
     Ok(FibreRun {
         labelled,

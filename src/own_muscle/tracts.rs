@@ -1,8 +1,9 @@
 //! `fascicle tracts`: the fascicle tracts of §4.3.4 on a user's fibre field (streamlines of the
 //! field from seeds, by `crate::tract`, the chapters' tracer) and what each one measures:
-//! length; pennation three ways (the end tangent against the origin surface's tangent plane at
-//! the origin end, the same at the insertion end, and the chord, end to end, against the
-//! insertion surface's tangent plane: the straight-line reading a 2D measurement makes);
+//! length; pennation three ways, as chapter 4 measures its tracts (`crate::tract::measure`: the
+//! end tangent against the origin surface's tangent plane at the origin end, the same at the
+//! insertion end, and the chord, end to end, against the mean surface normal near its ends:
+//! Handsfield et al.'s `compPennation.m`);
 //! curvature by Eq. 8 on a polynomial fit of the stated degree (`crate::curvature`, §6.2.1);
 //! and whether it runs from the origin to the insertion (complete).
 //!
@@ -17,6 +18,7 @@ use super::{LabelledMesh, OwnError, INSERTION_LABEL, ORIGIN_LABEL};
 use crate::curvature::mean_curvature_per_m;
 use crate::flow::{potential_of_directions, FibreField};
 use crate::formats::vtu::FieldFile;
+use crate::tract::measure::{chord_pennation_deg, end_pennation_deg};
 use crate::tract::{trace_all, Tract, TractEnd, TractSettings};
 use crate::ultrasound::FascicleEnd;
 use nalgebra::Vector3;
@@ -54,8 +56,14 @@ pub fn field_from_file(
     let split = &labelled.split;
     let mesh = &split.mesh;
     let element: Vec<Vector3<f64>> = split.parent.iter().map(|&c| file.fibre[c]).collect();
-    let nodal = match &file.direction {
-        Some(d) => split.extend_nodal(d),
+    let unit = |d: &Vector3<f64>| d.try_normalize(0.0).unwrap_or_else(Vector3::zeros);
+    let nodal: Vec<Vector3<f64>> = match &file.direction {
+        // The file's own values as they are (bit for bit), the centre nodes' means made unit.
+        Some(d) => {
+            let mut all = split.extend_nodal(d);
+            all[d.len()..].iter_mut().for_each(|v| *v = unit(v));
+            all
+        }
         None => {
             let mut sum = vec![Vector3::zeros(); mesh.nodes.len()];
             for (t, tet) in mesh.tets.iter().enumerate() {
@@ -63,13 +71,9 @@ pub fn field_from_file(
                     sum[n] += mesh.tet_volume(t) * element[t];
                 }
             }
-            sum
+            sum.iter().map(unit).collect()
         }
     };
-    let nodal: Vec<Vector3<f64>> = nodal
-        .iter()
-        .map(|d| d.try_normalize(0.0).unwrap_or_else(Vector3::zeros))
-        .collect();
     let phi = match &file.potential {
         Some(p) => split.extend_nodal(p),
         None => potential_of_directions(mesh, &element).map_err(|e| OwnError::Failed {
@@ -237,16 +241,6 @@ fn end_name(end: &TractEnd, labelled: &LabelledMesh) -> String {
     }
 }
 
-/// The angle (degrees) of `d` to the tangent plane of surface `label` at the tract end `end`.
-fn angle_at(field: &FibreField, end: &TractEnd, label: u32, d: Vector3<f64>) -> f64 {
-    match end {
-        TractEnd::Surface { label: l, point } if *l == label => field
-            .surface_normal_at(*point, label)
-            .map_or(f64::NAN, |n| crate::arch::angle_to_plane(d, n).to_degrees()),
-        _ => f64::NAN,
-    }
-}
-
 /// Measures each tract (see the module documentation); curvature by a fit of `degree` over 100
 /// samples.
 pub fn measure(
@@ -260,10 +254,9 @@ pub fn measure(
         .iter()
         .zip(tracts)
         .map(|(seed, t)| {
-            let tangent = |end| crate::ultrasound::end_tangent(&t.points, end).ok();
-            let first = tangent(FascicleEnd::First);
-            let last = tangent(FascicleEnd::Last);
-            let chord = t.points[t.points.len() - 1] - t.points[0];
+            let nan = |v: Option<f64>| v.unwrap_or(f64::NAN);
+            let (first, last) = (t.points[0], t.points[t.points.len() - 1]);
+            let mesh = &labelled.split.mesh;
             let curvature = mean_curvature_per_m(&t.points, degree, 100).ok();
             TractRow {
                 seed: *seed,
@@ -272,13 +265,25 @@ pub fn measure(
                 origin_end: end_name(&t.origin_end, labelled),
                 insertion_end: end_name(&t.insertion_end, labelled),
                 length_mm: t.length(),
-                pennation_origin_deg: first.map_or(f64::NAN, |d| {
-                    angle_at(field, &t.origin_end, ORIGIN_LABEL, d)
-                }),
-                pennation_insertion_deg: last.map_or(f64::NAN, |d| {
-                    angle_at(field, &t.insertion_end, INSERTION_LABEL, d)
-                }),
-                pennation_chord_deg: angle_at(field, &t.insertion_end, INSERTION_LABEL, chord),
+                pennation_origin_deg: nan(end_pennation_deg(
+                    field,
+                    t,
+                    FascicleEnd::First,
+                    ORIGIN_LABEL,
+                )),
+                pennation_insertion_deg: nan(end_pennation_deg(
+                    field,
+                    t,
+                    FascicleEnd::Last,
+                    INSERTION_LABEL,
+                )),
+                pennation_chord_deg: nan(chord_pennation_deg(
+                    mesh,
+                    first,
+                    last,
+                    ORIGIN_LABEL,
+                    INSERTION_LABEL,
+                )),
                 curvature_mean_per_m: curvature.map_or(f64::NAN, |c| c.mean_per_m),
                 curvature_max_per_m: curvature.map_or(f64::NAN, |c| c.max_per_m),
             }
@@ -286,10 +291,17 @@ pub fn measure(
         .collect()
 }
 
-/// Traces from every seed with the chapters' tracer.
-pub fn trace(field: &FibreField, seeds: &[Vector3<f64>], max_step_mm: f64) -> Vec<Tract> {
+/// Traces from every seed with the chapters' tracer (its default settings, with the largest step
+/// and the longest length followed from a seed each way given).
+pub fn trace(
+    field: &FibreField,
+    seeds: &[Vector3<f64>],
+    max_step_mm: f64,
+    max_length_mm: f64,
+) -> Vec<Tract> {
     let settings = TractSettings {
         max_step_mm,
+        max_length_mm,
         ..TractSettings::default()
     };
     trace_all(field, seeds, &settings)

@@ -10,6 +10,7 @@
 
 pub mod inputs;
 pub mod integrate;
+pub mod measure;
 pub mod resample;
 
 use nalgebra::Vector3;
