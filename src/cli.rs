@@ -2,8 +2,8 @@
 //!
 //! Exit codes: 0 success, 1 a drift (check) or a failed computation, 2 a bad input or usage.
 
-use crate::golden;
 use crate::pipeline::{self, BuildError, BuildOptions};
+use crate::report::golden;
 use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
 

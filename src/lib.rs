@@ -8,22 +8,18 @@
 //! (+ proximal).
 
 pub mod arch;
-pub mod bmode;
 pub mod cache;
 pub mod chapter;
-pub mod curvature;
 pub mod fem;
 pub mod flow;
 pub mod formats;
 pub mod geometry;
-pub mod golden;
 pub mod inputs;
 pub mod mesh;
 pub mod mg_model;
 pub mod own_muscle;
 pub mod pipeline;
 pub mod plot;
-pub mod png;
 pub mod quote;
 pub mod report;
 pub mod stats;

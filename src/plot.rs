@@ -340,7 +340,7 @@ pub fn png(chart: &Chart, id: &str) -> Result<Vec<u8>, PlotError> {
             message,
         })?;
     }
-    Ok(crate::png::encode_rgb(w, h, &buffer))
+    Ok(crate::report::png::encode_rgb(w, h, &buffer))
 }
 
 /// A figure from a chart and its series CSV.

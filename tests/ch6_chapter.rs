@@ -149,7 +149,7 @@ fn image_errors_are_means_over_the_compared_fascicles() {
 fn curvature_with_the_chapters_settings_is_one_over_r_on_an_arc_and_zero_on_a_line() {
     let c = inputs().curvature;
     // A 52 mm arc of radius 150 mm bent by 20° (a mildly curved fascicle): κ = 6.67 1/m, which
-    // a cubic captures within 0.3 % (crate::curvature's measured accuracy).
+    // a cubic captures within 0.3 % (crate::tract::curvature's measured accuracy).
     let r = 150.0;
     let arc: Vec<Vector3<f64>> = (0..=60)
         .map(|i| {

@@ -5,8 +5,8 @@
 //!   rewrites the file from this run (review the diff before committing).
 //! - Published bounds: the chapter's validation claims, which no re-blessing moves.
 
-use fascicle::golden;
 use fascicle::pipeline::{run_chapters, BuildOptions};
+use fascicle::report::golden;
 use fascicle::report::Registry;
 
 fn chapter3() -> Registry {

@@ -3,8 +3,8 @@
 //! from this run). Chapter 4 is not finished (the FE contraction does not converge yet, see the
 //! report); these goldens pin what it computes now so that any drift is seen.
 
-use fascicle::golden;
 use fascicle::pipeline::{run_chapters, BuildOptions};
+use fascicle::report::golden;
 
 #[test]
 fn chapter4_goldens() {

@@ -10,8 +10,8 @@
 //! and §5.5, "the magnitude of percentage difference was < 20 % for fascicle length at all
 //! locations" (the ≥ 75 % rows; here over the relaxed state, the one computed).
 
-use fascicle::golden;
 use fascicle::pipeline::{run_chapters, BuildOptions};
+use fascicle::report::golden;
 
 #[test]
 fn chapter5_goldens() {

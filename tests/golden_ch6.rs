@@ -4,8 +4,8 @@
 //! are absent (`ch6.contracted.computed` = 0); when it lands they appear as drifts, to be reviewed
 //! and re-blessed.
 
-use fascicle::golden;
 use fascicle::pipeline::{run_chapters, BuildOptions};
+use fascicle::report::golden;
 
 #[test]
 fn chapter6_goldens() {

@@ -257,86 +257,54 @@ fn bad_inputs_are_refused_with_the_file_and_nothing_written() {
     std::fs::write(&mesh, msh::write(&slab)).unwrap();
     let out = dir.join("out");
     let o = s(&out);
-    refused(
-        &[
+    let refuse_fibres = |mesh: &str, origin: &str, insertion: &str, words: &[&str]| {
+        let args = [
             "fibres",
-            s(&mesh),
+            mesh,
             "--origin",
-            "tendon",
+            origin,
             "--insertion",
-            SLAB_INSERTION,
+            insertion,
             "--out",
             o,
-        ],
-        &out,
+        ];
+        refused(&args, &out, words)
+    };
+    refuse_fibres(
+        s(&mesh),
+        "tendon",
+        SLAB_INSERTION,
         &[
             "slab.msh",
             "--origin 'tendon' is not a surface",
             "'superficial_aponeurosis'",
         ],
     );
-    refused(
-        &[
-            "fibres",
-            s(&mesh),
-            "--origin",
-            SLAB_ORIGIN,
-            "--insertion",
-            SLAB_ORIGIN,
-            "--out",
-            o,
-        ],
-        &out,
+    refuse_fibres(
+        s(&mesh),
+        SLAB_ORIGIN,
+        SLAB_ORIGIN,
         &["expected two surfaces"],
     );
     let mut metres = slab.clone();
     metres.nodes.iter_mut().for_each(|p| *p *= 1e-3);
     let in_m = dir.join("metres.msh");
     std::fs::write(&in_m, msh::write(&metres)).unwrap();
-    refused(
-        &[
-            "fibres",
-            s(&in_m),
-            "--origin",
-            SLAB_ORIGIN,
-            "--insertion",
-            SLAB_INSERTION,
-            "--out",
-            o,
-        ],
-        &out,
+    refuse_fibres(
+        s(&in_m),
+        SLAB_ORIGIN,
+        SLAB_INSERTION,
         &["metres.msh", "0.0900 mm across", "--units m"],
     );
     let v2 = dir.join("v2.msh");
     std::fs::write(&v2, msh::write(&slab).replacen("4.1 0 8", "2.2 0 8", 1)).unwrap();
-    refused(
-        &[
-            "fibres",
-            s(&v2),
-            "--origin",
-            SLAB_ORIGIN,
-            "--insertion",
-            SLAB_INSERTION,
-            "--out",
-            o,
-        ],
-        &out,
+    refuse_fibres(
+        s(&v2),
+        SLAB_ORIGIN,
+        SLAB_INSERTION,
         &["v2.msh:2:", "expected 4.1"],
     );
-    refused(
-        &[
-            "fibres",
-            s(&dir.join("none.msh")),
-            "--origin",
-            "a",
-            "--insertion",
-            "b",
-            "--out",
-            o,
-        ],
-        &out,
-        &["none.msh"],
-    );
+    refuse_fibres(s(&dir.join("none.msh")), "a", "b", &["none.msh"]);
     // With a field written, the tracts' own inputs.
     ok(&fascicle(
         &[

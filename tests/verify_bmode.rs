@@ -1,7 +1,7 @@
-//! Verification of `fascicle::bmode`: image geometry, determinism, contrast of the structures,
+//! Verification of `fascicle::ultrasound::bmode`: image geometry, determinism, contrast of the structures,
 //! the speckle statistics and the depth attenuation law, and input errors.
 
-use fascicle::bmode::*;
+use fascicle::ultrasound::bmode::*;
 use fascicle::ultrasound::Probe;
 use nalgebra::Vector2;
 

@@ -1,6 +1,6 @@
-//! Verification of `fascicle::curvature` (Equation 8, §6.2.1) on curves with analytic curvature.
+//! Verification of `fascicle::tract::curvature` (Equation 8, §6.2.1) on curves with analytic curvature.
 
-use fascicle::curvature::*;
+use fascicle::tract::curvature::*;
 use nalgebra::{Rotation3, Vector3};
 use std::f64::consts::PI;
 

@@ -7,12 +7,12 @@
 
 use super::quantities::{eq7, paired_changes, visible};
 use super::{LocationResult, Results, COMMAND, INPUTS, MODEL_INPUTS};
-use crate::bmode;
 use crate::chapter::ChapterError;
 use crate::plot::palette::{BLACK, BLUE, GREEN, MID_GREY, RED};
 use crate::plot::{figure, Chart, Mark};
 use crate::report::{Figure, Registry};
 use crate::stats::ols;
+use crate::ultrasound::bmode;
 use crate::ultrasound::StateMeasurement;
 use std::fmt::Write;
 
@@ -404,14 +404,14 @@ fn appendix1(l: &LocationResult, contracted: bool) -> Result<Figure, ChapterErro
     let mut fig = make(
         &chart,
         &format!("ch5_app1_{}_{st}", l.key),
-        &format!("Simulated image at {} ({st}): fascicles' in-FOV parts, their linearized segments, the aponeurosis lines, the FOV box; the PNG beside it is a B-mode-like rendering of the same image (crate::bmode, an illustration).", l.location.bracket()),
+        &format!("Simulated image at {} ({st}): fascicles' in-FOV parts, their linearized segments, the aponeurosis lines, the FOV box; the PNG beside it is a B-mode-like rendering of the same image (crate::ultrasound::bmode, an illustration).", l.location.bracket()),
         csv,
     )?;
     fig.png = Some(bmode_png(l, m, deepest)?);
     Ok(fig)
 }
 
-/// The B-mode-like raster of one image (`crate::bmode`): 3 mm of subcutaneous tissue above the
+/// The B-mode-like raster of one image (`crate::ultrasound::bmode`): 3 mm of subcutaneous tissue above the
 /// superficial line, down to 5 mm below the deepest point drawn.
 fn bmode_png(
     l: &LocationResult,

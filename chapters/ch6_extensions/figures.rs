@@ -1,16 +1,16 @@
 //! Chapter 6's figures: maps (site × angle) and curves (against the angle) of the rotation and
 //! tilt sweeps, the alignment and probe-size comparisons, the curvature distribution and its
-//! relation to the linearization errors, and B-mode-like frames (`crate::bmode`, PNG) beside the
+//! relation to the linearization errors, and B-mode-like frames (`crate::ultrasound::bmode`, PNG) beside the
 //! line drawing of the same image (SVG). Every figure keeps its plotted series as CSV.
 
 use super::studies::{self, Sweep};
 use super::Accessor;
 use super::{Results, COMMAND, INPUTS, MODEL_INPUTS};
-use crate::bmode::{render, BmodeOptions, Scene};
 use crate::chapter::ChapterError;
 use crate::plot::palette::{BLACK, BLUE, MID_GREY, RED};
 use crate::plot::{colormap, figure, Chart, Colorbar, Mark};
 use crate::report::{Figure, Registry, Tolerance};
+use crate::ultrasound::bmode::{render, BmodeOptions, Scene};
 use crate::ultrasound::{PairMeasurement, Probe};
 use std::fmt::Write;
 
@@ -411,7 +411,7 @@ fn drawing(
     let mut csv = String::from("kind,id,a_mm,d_mm\n");
     let lines = &pair.relaxed.lines;
     for (name, line) in [("superficial", &lines.superficial), ("deep", &lines.deep)] {
-        let pts = crate::bmode::line_polyline(line, probe.length_mm);
+        let pts = crate::ultrasound::bmode::line_polyline(line, probe.length_mm);
         for p in &pts {
             let _ = writeln!(csv, "{name},,{:.4},{:.4}", p.x, p.y);
         }
@@ -526,7 +526,7 @@ fn bmode_case(
     let mut f = fig(
         &chart,
         &format!("ch6_bmode_{name}"),
-        "Line drawing (SVG) of the relaxed image: fitted aponeurosis lines and the 2D curved fascicles; beside it (PNG) the B-mode-like frame of the same scene (crate::bmode: hyperechoic aponeuroses and perimysium, speckle, depth attenuation; seeded).",
+        "Line drawing (SVG) of the relaxed image: fitted aponeurosis lines and the 2D curved fascicles; beside it (PNG) the B-mode-like frame of the same scene (crate::ultrasound::bmode: hyperechoic aponeuroses and perimysium, speckle, depth attenuation; seeded).",
         csv,
     )?;
     f.png = Some(image.to_png());

@@ -8,9 +8,9 @@
 //!    slopes compared with Bolsterlee et al. (2016a);
 //! 3. probe size (§6.2.2): two coupled 46 mm arrays with an 18 mm gap, 40 mm deep
 //!    (`crate::ultrasound::composite`), against the 60 mm probe;
-//! 4. fascicle curvature (§6.2.1, Equation 8, `crate::curvature`), relaxed and contracted, by
+//! 4. fascicle curvature (§6.2.1, Equation 8, `crate::tract::curvature`), relaxed and contracted, by
 //!    region and against the linearization errors, compared with Muramatsu et al. (2002);
-//! 5. B-mode-like frames of representative probes (`crate::bmode`) beside their line drawings.
+//! 5. B-mode-like frames of representative probes (`crate::ultrasound::bmode`) beside their line drawings.
 //!
 //! The studies are in `studies` (their maths in its module text). The FE contraction does not
 //! reach 50 % activation yet (chapter 4): every contracted result is reported as not computed

@@ -1,6 +1,6 @@
 //! The five studies of §6.2 on the shared MG model, each a function over the core's simulated
 //! ultrasound (`crate::mg_model::imaging`, `crate::ultrasound`) and curvature
-//! (`crate::curvature`):
+//! (`crate::tract::curvature`):
 //!
 //! - **errors of one image** ([`metrics`]): over the compared fascicles `C` of a state (≥ 75 % in
 //!   the FOV, passing the 3D filters, linearizable, finite 3D pennation), the mean signed and
@@ -25,10 +25,10 @@
 
 use super::inputs::Inputs;
 use crate::chapter::ChapterError;
-use crate::curvature::mean_curvature_per_m;
 use crate::mg_model::imaging::Placement;
 use crate::mg_model::MgModel;
 use crate::stats::{least_squares_line, ols, Ols};
+use crate::tract::curvature::mean_curvature_per_m;
 use crate::ultrasound::composite::{measure_pair_composite, CoupledProbe};
 use crate::ultrasound::{
     summarize, AponeurosisOptions, ArchitectureTable, FascicleRecord, PairMeasurement, PairOptions,

@@ -4,7 +4,7 @@
 //! end tangent against the origin surface's tangent plane at the origin end, the same at the
 //! insertion end, and the chord, end to end, against the mean surface normal near its ends:
 //! Handsfield et al.'s `compPennation.m`);
-//! curvature by Eq. 8 on a polynomial fit of the stated degree (`crate::curvature`, §6.2.1);
+//! curvature by Eq. 8 on a polynomial fit of the stated degree (`crate::tract::curvature`, §6.2.1);
 //! and whether it runs from the origin to the insertion (complete).
 //!
 //! The field is read back from the `.vtu` of `fascicle fibres`: the element directions are the
@@ -15,9 +15,9 @@
 //! of the cells' fibres at each node.
 
 use super::{LabelledMesh, OwnError, INSERTION_LABEL, ORIGIN_LABEL};
-use crate::curvature::mean_curvature_per_m;
 use crate::flow::{potential_of_directions, FibreField};
 use crate::formats::vtu::FieldFile;
+use crate::tract::curvature::mean_curvature_per_m;
 use crate::tract::measure::{chord_pennation_deg, end_pennation_deg};
 use crate::tract::{trace_all, Tract, TractEnd, TractSettings};
 use crate::ultrasound::FascicleEnd;

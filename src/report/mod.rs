@@ -6,8 +6,10 @@
 //! tests, so they cannot disagree.
 
 pub mod figure;
+pub mod golden;
 pub mod grade;
 pub mod output;
+pub mod png;
 pub mod published;
 pub mod quantity;
 pub mod render;

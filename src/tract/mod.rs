@@ -8,6 +8,7 @@
 //! [`integrate`] until it leaves the mesh; the two halves are joined so that the points run from
 //! the origin end to the insertion end. [`resample`] spaces a polyline evenly in arc length.
 
+pub mod curvature;
 pub mod inputs;
 pub mod integrate;
 pub mod measure;

@@ -31,6 +31,7 @@
 //! y superficial, z proximal).
 
 pub mod aponeurosis;
+pub mod bmode;
 pub mod composite;
 pub mod curved;
 pub mod drawing;

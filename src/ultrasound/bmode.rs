@@ -38,7 +38,7 @@
 //!
 //! **Display.** `grey = 255 · min(1, A / A_sat)^γ` (power-law compression, γ = 0.5 by default),
 //! rounded; the RGB raster repeats the grey value in each channel and is PNG-encoded with
-//! [`crate::png::encode_rgb`]. Everything is sequential and seeded: the same scene, options and
+//! [`crate::report::png::encode_rgb`]. Everything is sequential and seeded: the same scene, options and
 //! seed give the same bytes.
 
 use nalgebra::Vector2;
@@ -273,7 +273,7 @@ impl BmodeImage {
 
     /// PNG bytes of the image.
     pub fn to_png(&self) -> Vec<u8> {
-        crate::png::encode_rgb(
+        crate::report::png::encode_rgb(
             self.grid.width as u32,
             self.grid.height as u32,
             &self.to_rgb(),
