@@ -9,6 +9,7 @@
 //! | legacy VTK polydata ([`polydata`]) | yes | yes | tracts as polylines |
 //! | MRtrix `.tck` ([`tck`]) | yes | yes | tracts (float32, mm) |
 //! | TrackVis `.trk` v2 ([`trk`]) | yes | yes | tracts (float32, voxmm with a RAS affine) |
+//! | STL, binary and ASCII ([`stl`]) | yes | yes | surfaces (empty, non-finite and, on request, open ones refused) |
 //!
 //! A mesh is read into a [`VolumeMesh`]: nodes (mm), TET4 / HEX8 cells with a region each, and
 //! named surfaces as triangle / quadrilateral facets. Errors name the file, the line where the
@@ -17,6 +18,7 @@
 pub mod feb_mesh;
 pub mod msh;
 pub mod polydata;
+pub mod stl;
 pub mod tck;
 pub mod trk;
 pub mod vtu;

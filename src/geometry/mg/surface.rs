@@ -15,8 +15,6 @@
 //! The muscle's proximal end face and the superficial aponeurosis's form `ProximalEnd`; the
 //! muscle's distal end face and the deep aponeurosis's form `DistalEnd`.
 
-use std::io::{self, Write};
-
 use nalgebra::Vector3;
 
 use super::solid::{MgSolid, Region};
@@ -271,50 +269,4 @@ pub fn face_nodes(cell: [usize; 3], face: CellFace) -> [[usize; 3]; 4] {
     }
 }
 
-/// Writes triangles as an ASCII STL solid named `name` (facet normals from the vertex order).
-pub fn write_stl_ascii(
-    out: &mut impl Write,
-    name: &str,
-    triangles: &[[Vector3<f64>; 3]],
-) -> io::Result<()> {
-    writeln!(out, "solid {name}")?;
-    for [a, b, c] in triangles {
-        let n = (b - a).cross(&(c - a));
-        let n = if n.norm() > 0.0 { n.normalize() } else { n };
-        writeln!(out, "  facet normal {:e} {:e} {:e}", n.x, n.y, n.z)?;
-        writeln!(out, "    outer loop")?;
-        for p in [a, b, c] {
-            writeln!(out, "      vertex {:e} {:e} {:e}", p.x, p.y, p.z)?;
-        }
-        writeln!(out, "    endloop")?;
-        writeln!(out, "  endfacet")?;
-    }
-    writeln!(out, "endsolid {name}")
-}
-
-/// Writes triangles as a binary STL (80-byte header, count, 50 bytes per facet, f32 little endian).
-pub fn write_stl_binary(
-    out: &mut impl Write,
-    header: &str,
-    triangles: &[[Vector3<f64>; 3]],
-) -> io::Result<()> {
-    let mut head = [0u8; 80];
-    for (h, b) in head.iter_mut().zip(header.bytes()) {
-        *h = b;
-    }
-    out.write_all(&head)?;
-    let count = u32::try_from(triangles.len())
-        .map_err(|_| io::Error::new(io::ErrorKind::InvalidInput, "too many triangles for STL"))?;
-    out.write_all(&count.to_le_bytes())?;
-    for [a, b, c] in triangles {
-        let n = (b - a).cross(&(c - a));
-        let n = if n.norm() > 0.0 { n.normalize() } else { n };
-        for v in [n, *a, *b, *c] {
-            for x in v.iter() {
-                out.write_all(&(*x as f32).to_le_bytes())?;
-            }
-        }
-        out.write_all(&[0, 0])?;
-    }
-    Ok(())
-}
+pub use crate::formats::stl::{write_stl_ascii, write_stl_binary};
