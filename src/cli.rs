@@ -1,4 +1,4 @@
-//! The command line: `fascicle build | check | bless | list | fem | fibres | tracts`.
+//! The command line: `fascicle build | check | bless | list | fem | fibres | tracts | probe`.
 //!
 //! Exit codes: 0 success, 1 a drift (check) or a failed computation, 2 a bad input or usage.
 
@@ -109,6 +109,45 @@ pub enum Command {
         /// Degree of the polynomial the curvature (Eq. 8) is computed on.
         #[arg(long, default_value_t = 3)]
         curvature_degree: usize,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+        /// No progress output.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// The virtual ultrasound probe of §4.3.5 over your tracts and aponeuroses: writes table.csv,
+    /// table.json (Table 4.3's rows per placement), fascicles_<x>_<z>.csv, the simulated images
+    /// (SVG, PNG) and probe.html.
+    Probe {
+        /// The relaxed tracts: .tck, .trk, .vtk (legacy polydata) or .csv (tract,x,y,z).
+        #[arg(long)]
+        tracts: PathBuf,
+        /// The same tracts deformed (same count and points per tract): the contracted state.
+        #[arg(long)]
+        tracts_contracted: Option<PathBuf>,
+        /// The superficial aponeurosis: a closed .stl, or a .csv of x,y,z muscle-interface points.
+        #[arg(long)]
+        superficial: PathBuf,
+        /// The deep aponeurosis (as --superficial).
+        #[arg(long)]
+        deep: PathBuf,
+        /// The superficial aponeurosis, contracted (with --deep-contracted).
+        #[arg(long)]
+        superficial_contracted: Option<PathBuf>,
+        /// The deep aponeurosis, contracted.
+        #[arg(long)]
+        deep_contracted: Option<PathBuf>,
+        /// Each tract's 3D pennation, rows tract,relaxed_deg,contracted_deg (computed from the
+        /// surfaces when omitted).
+        #[arg(long)]
+        pennation: Option<PathBuf>,
+        /// The probe and the analysis (probe.toml; see the README).
+        #[arg(long)]
+        probe: PathBuf,
+        /// The length unit of the tract and surface files.
+        #[arg(long, value_enum, default_value = "mm")]
+        units: crate::own_muscle::Units,
         /// Output folder.
         #[arg(long)]
         out: PathBuf,
@@ -288,6 +327,31 @@ pub fn main_with(cli: Cli) -> i32 {
             max_step_mm,
             max_length_mm,
             curvature_degree,
+            out: &out,
+            quiet,
+        }),
+        Command::Probe {
+            tracts,
+            tracts_contracted,
+            superficial,
+            deep,
+            superficial_contracted,
+            deep_contracted,
+            pennation,
+            probe,
+            units,
+            out,
+            quiet,
+        } => crate::commands::probe::run(&crate::commands::probe::ProbeArgs {
+            tracts: &tracts,
+            tracts_contracted: tracts_contracted.as_deref(),
+            superficial: &superficial,
+            deep: &deep,
+            superficial_contracted: superficial_contracted.as_deref(),
+            deep_contracted: deep_contracted.as_deref(),
+            pennation: pennation.as_deref(),
+            probe: &probe,
+            units,
             out: &out,
             quiet,
         }),

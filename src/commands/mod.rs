@@ -1,10 +1,11 @@
-//! The commands that take a user's files (`fascicle fem`, `fascicle fibres`, `fascicle tracts`),
+//! The commands that take a user's files (`fascicle fem`, `fibres`, `tracts` and `probe`),
 //! each thin over the library: read and check every input, compute, then write every output at
 //! once (a staging folder renamed into place, `report::output::Staging`), so a failure leaves
 //! nothing half-written. Exit codes: 0 done, 1 a failed computation, 2 a bad input or usage.
 
 pub mod fem;
 pub mod fibres;
+pub mod probe;
 pub mod tracts;
 
 use crate::own_muscle::OwnError;
@@ -30,11 +31,11 @@ fn check_out(out: &Path) -> Result<(), i32> {
 }
 
 /// Writes `files` (name, bytes) into `out` all at once and lists them; exit 1 on a write error.
-fn write_all(out: &Path, files: &[(&str, Vec<u8>)], quiet: bool) -> i32 {
+fn write_all<N: AsRef<str>>(out: &Path, files: &[(N, Vec<u8>)], quiet: bool) -> i32 {
     let result = (|| {
         let mut staging = Staging::new(out)?;
         for (name, bytes) in files {
-            staging.write(name, bytes)?;
+            staging.write(name.as_ref(), bytes)?;
         }
         staging.commit()
     })();

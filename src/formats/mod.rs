@@ -10,11 +10,13 @@
 //! | MRtrix `.tck` ([`tck`]) | yes | yes | tracts (float32, mm) |
 //! | TrackVis `.trk` v2 ([`trk`]) | yes | yes | tracts (float32, voxmm with a RAS affine) |
 //! | STL, binary and ASCII ([`stl`]) | yes | yes | surfaces (empty, non-finite and, on request, open ones refused) |
+//! | CSV ([`csv_points`]) | yes | yes | points `x,y,z` (seeds, surface samples), tracts `tract,x,y,z` |
 //!
 //! A mesh is read into a [`VolumeMesh`]: nodes (mm), TET4 / HEX8 cells with a region each, and
 //! named surfaces as triangle / quadrilateral facets. Errors name the file, the line where the
 //! format has lines, and what was expected.
 
+pub mod csv_points;
 pub mod feb_mesh;
 pub mod msh;
 pub mod polydata;
@@ -102,7 +104,7 @@ pub fn read_text(path: &Path) -> Result<String, FormatError> {
 /// A tract as the formats carry it: its points, mm.
 pub type Polyline = Vec<Vector3<f64>>;
 
-/// Reads tracts by extension: `.tck`, `.trk`, `.vtk` (legacy polydata).
+/// Reads tracts by extension: `.tck`, `.trk`, `.vtk` (legacy polydata), `.csv` (`tract,x,y,z`).
 pub fn read_tracts(path: &Path) -> Result<Vec<Polyline>, FormatError> {
     let shown = path.display().to_string();
     let ext = path
@@ -113,11 +115,12 @@ pub fn read_tracts(path: &Path) -> Result<Vec<Polyline>, FormatError> {
         "tck" => tck::parse(&read_bytes(path)?, &shown)?,
         "trk" => trk::parse(&read_bytes(path)?, &shown)?,
         "vtk" => polydata::parse(&read_text(path)?, &shown)?,
+        "csv" => csv_points::parse_tracts(&read_text(path)?, &shown)?,
         _ => {
             return Err(FormatError::syntax(
                 &shown,
                 0,
-                "unknown tract format: expected .tck, .trk or .vtk (legacy polydata)",
+                "unknown tract format: expected .tck, .trk, .vtk (legacy polydata) or .csv (tract,x,y,z)",
             ))
         }
     };
@@ -133,7 +136,12 @@ pub fn read_tracts(path: &Path) -> Result<Vec<Polyline>, FormatError> {
     Ok(tracts)
 }
 
-fn read_bytes(path: &Path) -> Result<Vec<u8>, FormatError> {
+/// Reads points (`x,y,z` rows, mm) from a CSV file.
+pub fn read_points(path: &Path) -> Result<Vec<Vector3<f64>>, FormatError> {
+    csv_points::parse_points(&read_text(path)?, &path.display().to_string())
+}
+
+pub(crate) fn read_bytes(path: &Path) -> Result<Vec<u8>, FormatError> {
     if path.is_dir() {
         return Err(FormatError::io(path, "is a folder, expected a file"));
     }

@@ -65,6 +65,12 @@ pub fn write_stl_binary(
 /// count must have).
 pub fn parse(bytes: &[u8], file: &str) -> Result<Vec<Triangle>, FormatError> {
     let err = |line: usize, m: String| FormatError::syntax(file, line, m);
+    if bytes.is_empty() {
+        return Err(err(
+            0,
+            "the file is empty: expected a binary or ASCII STL".into(),
+        ));
+    }
     let binary_count = (bytes.len() >= 84)
         .then(|| u32::from_le_bytes([bytes[80], bytes[81], bytes[82], bytes[83]]) as usize);
     let triangles: Vec<Triangle> = match binary_count {

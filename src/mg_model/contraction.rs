@@ -179,13 +179,6 @@ pub fn deformed_end_angle(
 }
 
 /// Definition iii (the mean of the two end angles, either alone if one is missing).
-fn mean_angle(deep: Option<f64>, superficial: Option<f64>) -> Option<f64> {
-    match (deep, superficial) {
-        (Some(a), Some(b)) => Some(0.5 * (a + b)),
-        (a, b) => a.or(b),
-    }
-}
-
 fn v3(p: &Vector3<f64>) -> [f64; 3] {
     [p.x, p.y, p.z]
 }
@@ -492,7 +485,10 @@ impl<'a> Carrier<'a> {
                         .collect();
                     deformed_end_angle(&t, end, &carried)
                 };
-                mean_angle(angle(1, FascicleEnd::Last), angle(0, FascicleEnd::First))
+                crate::ultrasound::pennation3d::mean_of_ends(
+                    angle(1, FascicleEnd::Last),
+                    angle(0, FascicleEnd::First),
+                )
             })
             .collect()
     }

@@ -5,106 +5,73 @@
 //! `mg_model_contracted_calibrated.vtu`), the complete tracts as a legacy-VTK polyline
 //! file (relaxed and contracted), the muscle's fibre-field mesh as Gmsh `.msh` (the two
 //! interfaces as physical surfaces) with the tract seeds as CSV (what `fascicle fibres` and
-//! `fascicle tracts` take), the three regions' closed surfaces as binary STL, and one
+//! `fascicle tracts` take), the three regions' closed surfaces as binary STL, the state the probe
+//! sees (interface samples relaxed and contracted as CSV, each tract's 3D pennation, and
+//! `probe.toml`: what `fascicle probe` takes with `tracts_relaxed.vtk` and
+//! `tracts_contracted.vtk`), and one
 //! per-fascicle CSV per probe image (3D and linearized length and pennation to both lines, fraction
 //! in the FOV, filters, and the image's aponeurosis lines), each as `(file name, bytes)`.
 
 use super::contraction::{self, Snapshot};
 use super::imaging::Placement;
 use super::MgModel;
+use crate::formats::csv_points::write_points;
 use crate::geometry::mg::surface::write_stl_binary;
 use crate::geometry::mg::Region;
-use crate::ultrasound::{AponeurosisLine, FallbackRule, LineRule};
+use crate::ultrasound::records_csv;
 use std::fmt::Write;
 
 /// Seed points as CSV rows `x,y,z` (mm, shortest round-trip decimals), with a header.
-pub fn seeds_csv(seeds: &[nalgebra::Vector3<f64>]) -> String {
-    let mut s = String::from("x_mm,y_mm,z_mm\n");
-    for p in seeds {
-        let _ = writeln!(s, "{:?},{:?},{:?}", p.x, p.y, p.z);
-    }
-    s
-}
+pub use crate::formats::csv_points::write_points as seeds_csv;
 
 /// Tracts as a legacy VTK polydata file of polylines (`crate::formats::polydata`).
 pub use crate::formats::polydata::write as tracts_vtk;
 
-/// The columns of one aponeurosis line in the per-fascicle CSV.
-const LINE_COLUMNS: &str = "slope,intercept_mm,r_squared,regression_r_squared,rule,points";
-
-fn line_fields(line: &AponeurosisLine) -> String {
-    let rule = match line.rule {
-        LineRule::Regression => "regression",
-        LineRule::Picks => "picks",
-        LineRule::Fallback(FallbackRule::NearestMuscle) => "fallback_nearest_muscle",
-        LineRule::Fallback(FallbackRule::MostSuperficial) => "fallback_most_superficial",
-    };
-    format!(
-        "{},{},{},{},{rule},{}",
-        line.slope, line.intercept, line.r_squared, line.regression_r_squared, line.n_points
-    )
+/// The per-fascicle CSV of one probe image (`crate::ultrasound::records`); the contracted rows
+/// only when the FE reached the evaluation state.
+pub fn placement_csv(p: &Placement) -> String {
+    records_csv(&p.pair, &p.table, p.contracted)
 }
 
-/// The per-fascicle CSV of one probe image: one row per fascicle and state, with the linearized
-/// pennation to the deep line (the reported angle) and to the superficial line, and the state's
-/// two aponeurosis lines (`d = slope · a + intercept` in image coordinates, mm; the R² of the
-/// points used and of the regression through every surface sample in the FOV; the rule that made
-/// the line; the number of points it was fitted through), repeated on each row so that every row
-/// stands alone.
-pub fn placement_csv(p: &Placement) -> String {
-    let line_header = |side: &str| {
-        LINE_COLUMNS
-            .split(',')
-            .map(|c| format!("{side}_line_{c}"))
-            .collect::<Vec<_>>()
-            .join(",")
-    };
-    let mut s = format!(
-        "state,fascicle,fraction_in_fov,length_3d_mm,pennation_3d_deg,linearized_length_mm,linearized_pennation_deg,linearized_pennation_superficial_deg,curved_length_2d_mm,passes_filters,present,{},{}\n",
-        line_header("superficial"),
-        line_header("deep"),
-    );
-    let opt = |v: Option<f64>| v.map(|v| format!("{v}")).unwrap_or_default();
-    for (state, records, image) in [
-        ("relaxed", &p.table.relaxed_records, &p.pair.relaxed),
-        (
-            "contracted",
-            &p.table.contracted_records,
-            &p.pair.contracted,
-        ),
-    ] {
-        if state == "contracted" && !p.contracted {
-            continue;
-        }
-        let lines = format!(
-            "{},{}",
-            line_fields(&image.lines.superficial),
-            line_fields(&image.lines.deep)
-        );
-        for r in records {
-            let superficial = image
-                .fascicles
-                .get(r.id)
-                .filter(|f| f.id == r.id)
-                .and_then(|f| f.linearized.as_ref().ok())
-                .map(|l| l.pennation_superficial_rad.to_degrees());
-            let _ = writeln!(
-                s,
-                "{state},{},{},{},{},{},{},{},{},{},{},{lines}",
-                r.id,
-                r.fraction_in_fov,
-                r.length_3d_mm,
-                r.pennation_3d_rad.to_degrees(),
-                opt(r.linearized_length_mm),
-                opt(r.linearized_pennation_rad.map(f64::to_degrees)),
-                opt(superficial),
-                r.curved_length_2d_mm,
-                r.passes_filters,
-                r.present
-            );
-        }
+/// Each complete tract's 3D pennation (definition iii, degrees; 90° where no angle was formed)
+/// relaxed and contracted, rows `tract,relaxed_deg,contracted_deg` (what `fascicle probe
+/// --pennation` reads); the relaxed angle stands in for the contracted one when the contraction
+/// did not reach the evaluation state.
+pub fn pennation_csv(model: &MgModel) -> String {
+    let mut s = String::from("tract,relaxed_deg,contracted_deg\n");
+    let contracted = model.contracted.as_ref().map(|c| &c.pa_deg);
+    for (i, r) in model.relaxed_pa_deg.iter().enumerate() {
+        let c = contracted.and_then(|c| c.get(i)).unwrap_or(r);
+        let _ = writeln!(s, "{i},{r:?},{c:?}");
     }
     s
+}
+
+/// The probe of the chapter's placements as `fascicle probe` reads it (`own_muscle::probe`): the
+/// `[probe]` footprint, the placements' offsets, the model's reference point, and the analysis
+/// settings of `[probe]` and `[filters]`.
+pub fn probe_toml(model: &MgModel, placements: &[Placement]) -> String {
+    let p = &model.inputs.probe;
+    let f = model.inputs.ultrasound_filters();
+    let r = model.reference;
+    let offsets: Vec<String> = placements
+        .iter()
+        .map(|q| format!("[{:?}, {:?}]", q.probe.offset_mm[0], q.probe.offset_mm[1]))
+        .collect();
+    format!(
+        "# The probe of chapter 4's Table 4.3, for `fascicle probe` (written by the build).\n[probe]\nlength_mm = {:?}\nwidth_mm = {:?}\noffsets_mm = [{}]\nreference_mm = [{:?}, {:?}, {:?}]\n\n[analysis]\nmin_r_squared = {:?}\nmin_fraction_in_fov = {:?}\nmax_length_3d_mm = {:?}\nmax_pennation_3d_deg = {:?}\nsurface_sample_mm = {:?}\n",
+        p.length_mm,
+        p.width_mm,
+        offsets.join(", "),
+        r.x,
+        r.y,
+        r.z,
+        p.min_r_squared,
+        f.min_fraction_in_fov,
+        f.max_length_3d_mm,
+        f.max_pennation_3d_rad.to_degrees(),
+        p.surface_sample_mm,
+    )
 }
 
 /// Every model export (see the module documentation) and one CSV per placement, named
@@ -186,6 +153,35 @@ pub fn model_exports(
         .expect("writing to memory");
         out.push((format!("{name}.stl"), bytes));
     }
+    // The state the probe sees, for `fascicle probe` (tests/own_muscle_round_trip.rs feeds it back
+    // and gets Table 4.3): the interface samples the aponeurosis lines are fitted through, each
+    // tract's 3D pennation, and the probe.
+    out.push((
+        "superficial_interface.csv".into(),
+        write_points(&model.superficial).into_bytes(),
+    ));
+    out.push((
+        "deep_interface.csv".into(),
+        write_points(&model.deep).into_bytes(),
+    ));
+    if let Some(c) = &model.contracted {
+        out.push((
+            "superficial_interface_contracted.csv".into(),
+            write_points(&c.superficial).into_bytes(),
+        ));
+        out.push((
+            "deep_interface_contracted.csv".into(),
+            write_points(&c.deep).into_bytes(),
+        ));
+    }
+    out.push((
+        "tracts_pennation.csv".into(),
+        pennation_csv(model).into_bytes(),
+    ));
+    out.push((
+        "probe.toml".into(),
+        probe_toml(model, placements).into_bytes(),
+    ));
     for p in placements {
         let [x, z] = p.probe.offset_mm;
         out.push((

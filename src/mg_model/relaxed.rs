@@ -99,10 +99,7 @@ impl TractRecord {
     /// Pennation by definition iii: the mean of the two end angles (either alone if one is
     /// missing).
     pub fn pa_mean_deg(&self) -> Option<f64> {
-        match (self.pa_deep_deg, self.pa_superficial_deg) {
-            (Some(a), Some(b)) => Some(0.5 * (a + b)),
-            (a, b) => a.or(b),
-        }
+        crate::ultrasound::pennation3d::mean_of_ends(self.pa_deep_deg, self.pa_superficial_deg)
     }
 }
 

@@ -9,6 +9,7 @@
 //! cut needs no option for it.
 
 pub mod fibres;
+pub mod probe;
 pub mod tracts;
 
 use crate::formats::{self, FormatError};
@@ -49,6 +50,9 @@ pub const EXTENT_MM: std::ops::RangeInclusive<f64> = 1.0..=2000.0;
 pub enum OwnError {
     #[error("{0}")]
     Format(#[from] FormatError),
+    /// A TOML input (`probe.toml`): the message names the file and the key.
+    #[error("{0}")]
+    Toml(#[from] crate::inputs::InputError),
     #[error("{file}: {error}")]
     Volume { file: String, error: VolumeError },
     #[error("{file}: {message}")]
@@ -80,24 +84,30 @@ pub fn read_mesh(path: &Path, units: Units) -> Result<VolumeMesh, OwnError> {
         *p *= scale;
     }
     let (lo, hi) = mesh.bbox();
-    let extent = (hi - lo).max();
-    if !EXTENT_MM.contains(&extent) {
-        let hint = if extent < *EXTENT_MM.start() {
-            "a mesh in metres or centimetres? pass --units m or --units cm"
-        } else {
-            "a mesh in micrometres? pass --units um"
-        };
-        return Err(OwnError::input(
-            path,
-            format!(
-                "the mesh is {extent:.4} mm across (with --units {}), expected a muscle of {} to {} mm: {hint}",
-                format!("{units:?}").to_lowercase(),
-                EXTENT_MM.start(),
-                EXTENT_MM.end()
-            ),
-        ));
-    }
+    check_extent(path, (hi - lo).max(), units, "mesh")?;
     Ok(mesh)
+}
+
+/// Refuses geometry (a `what` read from `path`, already scaled to mm) whose largest extent is
+/// outside [`EXTENT_MM`], with a hint on `--units`.
+pub fn check_extent(path: &Path, extent: f64, units: Units, what: &str) -> Result<(), OwnError> {
+    if EXTENT_MM.contains(&extent) {
+        return Ok(());
+    }
+    let hint = if extent < *EXTENT_MM.start() {
+        format!("a {what} in metres or centimetres? pass --units m or --units cm")
+    } else {
+        format!("a {what} in micrometres? pass --units um")
+    };
+    Err(OwnError::input(
+        path,
+        format!(
+            "the {what} is {extent:.4} mm across (with --units {}), expected a muscle of {} to {} mm: {hint}",
+            format!("{units:?}").to_lowercase(),
+            EXTENT_MM.start(),
+            EXTENT_MM.end()
+        ),
+    ))
 }
 
 /// A volume mesh split into tetrahedra with its origin and insertion faces labelled.

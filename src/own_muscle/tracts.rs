@@ -121,33 +121,13 @@ impl Seeds {
             return Ok(Seeds::Grid(spacing(s)?));
         }
         let path = Path::new(text);
-        let body = std::fs::read_to_string(path).map_err(|e| {
-            format!("'{text}' is not origin, origin:SPACING, grid:SPACING or a readable CSV of x,y,z seeds ({e})")
-        })?;
-        let mut points = Vec::new();
-        for (i, line) in body.lines().enumerate() {
-            let cells: Vec<&str> = line.split(',').map(str::trim).collect();
-            if line.trim().is_empty() {
-                continue;
-            }
-            let values: Option<Vec<f64>> = cells.iter().map(|c| c.parse().ok()).collect();
-            match values {
-                Some(v) if v.len() == 3 && v.iter().all(|x| x.is_finite()) => {
-                    points.push(Vector3::new(v[0], v[1], v[2]))
-                }
-                _ if i == 0 => {} // a header
-                _ => {
-                    return Err(format!(
-                        "{text}:{}: expected three finite numbers x,y,z (mm), found '{}'",
-                        i + 1,
-                        crate::quote::clip(line)
-                    ))
-                }
-            }
+        if !path.is_file() {
+            return Err(format!(
+                "'{}' is not origin, origin:SPACING, grid:SPACING or a readable CSV file of x,y,z seeds",
+                crate::quote::clip(text)
+            ));
         }
-        if points.is_empty() {
-            return Err(format!("{text}: no seed points (rows x,y,z in mm)"));
-        }
+        let points = crate::formats::read_points(path).map_err(|e| e.to_string())?;
         Ok(Seeds::Points(points))
     }
 

@@ -86,6 +86,16 @@ fn tera() -> tera::Tera {
     t
 }
 
+/// Renders one page from `template` (named `name`, whose extension sets the escaping) with the
+/// report's filters (for pages outside the report, e.g. `fascicle probe`'s).
+pub fn render_page(
+    name: &str,
+    template: &str,
+    context: &tera::Context,
+) -> Result<String, RenderError> {
+    render_one(name, template, context)
+}
+
 fn render_one(name: &str, template: &str, context: &tera::Context) -> Result<String, RenderError> {
     let mut t = tera();
     t.add_raw_template(name, template)

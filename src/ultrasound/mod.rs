@@ -40,6 +40,7 @@ pub mod linearize;
 pub mod measure;
 pub mod pennation3d;
 pub mod probe;
+pub mod records;
 pub mod table;
 
 pub use aponeurosis::{
@@ -55,6 +56,7 @@ pub use measure::{
 };
 pub use pennation3d::{angle_to_line_3d, angle_to_plane, end_tangent, FascicleEnd};
 pub use probe::{reference_point, Probe, ProbeCoords, ProbeFrame};
+pub use records::records_csv;
 pub use table::{
     passes_filters, summarize, ArchitectureTable, Change, FascicleRecord, Filters, MethodTable,
     Pennation3d, StateRow,

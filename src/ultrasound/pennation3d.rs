@@ -81,3 +81,12 @@ pub fn angle_to_line_3d(
     let l = unit(line, "line")?;
     Ok(t.cross(&l).norm().atan2(t.dot(&l).abs()))
 }
+
+/// Definition iii of §4.3.4 from the angles at a fascicle's two ends: their mean, or the one
+/// angle formed, or `None`.
+pub fn mean_of_ends(a: Option<f64>, b: Option<f64>) -> Option<f64> {
+    match (a, b) {
+        (Some(a), Some(b)) => Some(0.5 * (a + b)),
+        (a, b) => a.or(b),
+    }
+}
