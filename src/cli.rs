@@ -126,6 +126,11 @@ pub enum Command {
         /// The same tracts deformed (same count and points per tract): the contracted state.
         #[arg(long)]
         tracts_contracted: Option<PathBuf>,
+        /// Or the contracted state as an FE solution: a .vtu of the reference mesh with point data
+        /// `displacement` (as exports/ch4/mg_model_contracted.vtu); the tracts and aponeurosis
+        /// samples are carried by it.
+        #[arg(long, conflicts_with = "tracts_contracted")]
+        displacement: Option<PathBuf>,
         /// The superficial aponeurosis: a closed .stl, or a .csv of x,y,z muscle-interface points.
         #[arg(long)]
         superficial: PathBuf,
@@ -333,6 +338,7 @@ pub fn main_with(cli: Cli) -> i32 {
         Command::Probe {
             tracts,
             tracts_contracted,
+            displacement,
             superficial,
             deep,
             superficial_contracted,
@@ -345,6 +351,7 @@ pub fn main_with(cli: Cli) -> i32 {
         } => crate::commands::probe::run(&crate::commands::probe::ProbeArgs {
             tracts: &tracts,
             tracts_contracted: tracts_contracted.as_deref(),
+            displacement: displacement.as_deref(),
             superficial: &superficial,
             deep: &deep,
             superficial_contracted: superficial_contracted.as_deref(),

@@ -159,6 +159,29 @@ impl Muscle {
     }
 }
 
+/// One HEX8 over x in [-20, 20], y in [0, 20], z in [-50, 50] (moved `shift_z` along z) with
+/// the displacement (0, 0, 0.5 y - 5), as an ASCII VTK unstructured grid.
+fn shear_vtu(shift_z: f64) -> String {
+    let mut points = String::new();
+    let mut u = String::new();
+    for [x, y, z] in [
+        [-20.0, 0.0, -50.0],
+        [20.0, 0.0, -50.0],
+        [20.0, 20.0, -50.0],
+        [-20.0, 20.0, -50.0],
+        [-20.0, 0.0, 50.0],
+        [20.0, 0.0, 50.0],
+        [20.0, 20.0, 50.0],
+        [-20.0, 20.0, 50.0],
+    ] {
+        points += &format!("{x} {y} {}\n", z + shift_z);
+        u += &format!("0 0 {}\n", 0.5 * y - 5.0);
+    }
+    format!(
+        "<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"0.1\">\n<UnstructuredGrid>\n<Piece NumberOfPoints=\"8\" NumberOfCells=\"1\">\n<Points>\n<DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">\n{points}</DataArray>\n</Points>\n<Cells>\n<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">0 1 2 3 4 5 6 7</DataArray>\n<DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">8</DataArray>\n<DataArray type=\"UInt8\" Name=\"types\" format=\"ascii\">12</DataArray>\n</Cells>\n<PointData>\n<DataArray type=\"Float64\" Name=\"displacement\" NumberOfComponents=\"3\" format=\"ascii\">\n{u}</DataArray>\n</PointData>\n</Piece>\n</UnstructuredGrid>\n</VTKFile>\n"
+    )
+}
+
 fn close(got: &Value, want: f64, what: &str) {
     let g = got
         .as_f64()
@@ -310,6 +333,42 @@ fn straight_tracts_between_flat_aponeuroses_give_the_closed_form() {
             );
         }
     }
+    // The contracted state as an FE solution: one HEX8 over the muscle, u_z = 0.5 y - 5 (the
+    // superficial side moves 5 mm distally, the deep side 5 mm proximally), interpolated exactly by
+    // the trilinear element, carries each run of 40 mm to 30 mm: the same table.
+    std::fs::write(m.path("solved.vtu"), shear_vtu(0.0)).unwrap();
+    let out_fe = m.path("out_fe");
+    let o = m.run(
+        &out_fe,
+        &[
+            ("--tracts-contracted", String::new()),
+            ("--displacement", s(&m.path("solved.vtu")).into()),
+        ],
+        "2",
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let json_fe: Value =
+        serde_json::from_str(&std::fs::read_to_string(out_fe.join("table.json")).unwrap()).unwrap();
+    assert_eq!(
+        json_fe["unlocated_points"],
+        serde_json::json!({"tracts": 0, "surfaces": 0})
+    );
+    for method in ["three_d", "linearized"] {
+        for state in ["relaxed", "contracted"] {
+            for key in ["length_mm", "pennation_rad", "all_length_mm"] {
+                let (got, want) = (
+                    &json_fe["placements"][0][method][state][key],
+                    &json["placements"][0][method][state][key],
+                );
+                assert_eq!(got["n"], want["n"], "{method} {state} {key}");
+                close(
+                    &got["mean"],
+                    want["mean"].as_f64().unwrap(),
+                    &format!("FE {method} {state} {key}"),
+                );
+            }
+        }
+    }
     let out_one = m.path("out_one");
     let o = m.run(&out_one, &[], "1");
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -348,6 +407,18 @@ fn bad_inputs_are_refused_with_the_file_and_nothing_written() {
             file("nan.csv", "tract,x,y,z\n0,0,20,-20\n0,NaN,0,20\n"),
         )],
         &["nan.csv:3", "finite"],
+    );
+    refused(
+        &m,
+        &[(
+            "--tracts",
+            file("short.csv", "tract,x,y,z\n0,0,20,-20\n0,0,0,20\n1,0,10,0\n"),
+        )],
+        &[
+            "short.csv",
+            "tract 1 has 1 points",
+            "at least two distinct points",
+        ],
     );
     // An open surface: the box without its last face.
     let mut open = closed_box([-20.0, 20.0, -50.0], [20.0, 21.0, 50.0]);
@@ -446,5 +517,27 @@ fn bad_inputs_are_refused_with_the_file_and_nothing_written() {
         &m,
         &[("--tracts", s(&m.path("none.csv")).into())],
         &["none.csv"],
+    );
+    std::fs::write(m.path("elsewhere.vtu"), shear_vtu(200.0)).unwrap();
+    refused(
+        &m,
+        &[
+            ("--tracts-contracted", String::new()),
+            ("--displacement", s(&m.path("elsewhere.vtu")).into()),
+        ],
+        &["elsewhere.vtu", "tract 0 has no point inside this mesh"],
+    );
+    std::fs::write(
+        m.path("no_u.vtu"),
+        shear_vtu(0.0).replace("Name=\"displacement\"", "Name=\"velocity\""),
+    )
+    .unwrap();
+    refused(
+        &m,
+        &[
+            ("--tracts-contracted", String::new()),
+            ("--displacement", s(&m.path("no_u.vtu")).into()),
+        ],
+        &["no_u.vtu", "no point data 'displacement'"],
     );
 }

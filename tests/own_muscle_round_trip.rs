@@ -226,8 +226,47 @@ fn chapter_4_s_table_4_3_comes_back_through_fascicle_probe() {
     }
     let refs: Vec<&str> = args.iter().map(String::as_str).collect();
     fascicle(&refs);
-    let table: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("table.json")).unwrap()).unwrap();
+    let read_table = |out: &std::path::Path| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(out.join("table.json")).unwrap()).unwrap()
+    };
+    let table = read_table(&out);
+    // The contracted state as the FE solution instead: the relaxed tracts and interfaces carried
+    // by the exported displacement give the same table (the chapter carries them the same way).
+    if model.contracted.is_some() {
+        let solved = if model.is_calibrated() {
+            "mg_model_contracted_calibrated.vtu"
+        } else {
+            "mg_model_contracted.vtu"
+        };
+        let carried = dir.join("probe_displacement");
+        let by_fe = vec![
+            "probe".to_string(),
+            "--tracts".into(),
+            p("tracts_relaxed.vtk"),
+            "--displacement".into(),
+            p(solved),
+            "--superficial".into(),
+            p("superficial_interface.csv"),
+            "--deep".into(),
+            p("deep_interface.csv"),
+            "--pennation".into(),
+            p("tracts_pennation.csv"),
+            "--probe".into(),
+            p("probe.toml"),
+            "--out".into(),
+            carried.to_str().unwrap().into(),
+            "--quiet".into(),
+        ];
+        let refs: Vec<&str> = by_fe.iter().map(String::as_str).collect();
+        fascicle(&refs);
+        let by_displacement = read_table(&carried);
+        assert!(by_displacement["unlocated_points"]["tracts"].is_u64());
+        same_numbers(
+            &by_displacement["placements"],
+            &table["placements"],
+            "carried by the displacement",
+        );
+    }
     let placements = table["placements"].as_array().unwrap();
     assert_eq!(placements.len(), chapter.len());
     for (got, want) in placements.iter().zip(&chapter) {

@@ -1,11 +1,13 @@
 //! `fascicle probe --tracts FILE --superficial SURF --deep SURF --probe probe.toml --out DIR`: the
 //! simulated ultrasound of §4.3.5-§4.3.6 on a user's tracts and aponeuroses
-//! (`crate::own_muscle::probe`), relaxed and, with `--tracts-contracted`, contracted. Writes
+//! (`crate::own_muscle::probe`), relaxed and, with `--tracts-contracted` or an FE solution
+//! `--displacement FILE.vtu` (`crate::own_muscle::displacement`), contracted. Writes
 //! `table.csv` and `table.json` (the rows of Table 4.3 per probe placement: 3D, curved 2D and
 //! linearized), `fascicles_<x>_<z>.csv` (per fascicle, as chapter 4 exports them), the simulated
 //! images `image_<x>_<z>_<state>.svg` / `.png` and `probe.html` (all of it on one page).
 
 use super::{check_out, fail, write_all};
+use crate::own_muscle::displacement::Displacement;
 use crate::own_muscle::probe::{self, Aponeurosis, ProbeFile, ProbeImage, ProbedModel};
 use crate::own_muscle::{OwnError, Units};
 use crate::stats::Summary;
@@ -17,6 +19,7 @@ use std::path::Path;
 pub struct ProbeArgs<'a> {
     pub tracts: &'a Path,
     pub tracts_contracted: Option<&'a Path>,
+    pub displacement: Option<&'a Path>,
     pub superficial: &'a Path,
     pub deep: &'a Path,
     pub superficial_contracted: Option<&'a Path>,
@@ -58,7 +61,20 @@ fn read_model(a: &ProbeArgs, file: &ProbeFile) -> Result<ProbedModel, OwnError> 
     let spacing = file.analysis.surface_sample_mm;
     let surface = |path: &Path, side| probe::read_surface(path, side, &depth, spacing, a.units);
     let relaxed = probe::read_tracts(a.tracts, a.units)?;
+    let displacement = match a.displacement {
+        Some(path) => Some(Displacement::read(path, a.units)?),
+        None => None,
+    };
+    let mut unlocated = None;
     let contracted = match a.tracts_contracted {
+        None => match &displacement {
+            Some(d) => {
+                let (c, n) = d.carry_tracts(&relaxed)?;
+                unlocated = Some([n, 0]);
+                Some(c)
+            }
+            None => None,
+        },
         Some(path) => {
             let c = probe::read_tracts(path, a.units)?;
             if let Some((i, _)) = relaxed
@@ -81,7 +97,6 @@ fn read_model(a: &ProbeArgs, file: &ProbeFile) -> Result<ProbedModel, OwnError> 
             }
             Some(c)
         }
-        None => None,
     };
     let superficial = surface(a.superficial, Aponeurosis::Superficial)?;
     let deep = surface(a.deep, Aponeurosis::Deep)?;
@@ -93,6 +108,14 @@ fn read_model(a: &ProbeArgs, file: &ProbeFile) -> Result<ProbedModel, OwnError> 
             surface(s, Aponeurosis::Superficial)?,
             surface(d, Aponeurosis::Deep)?,
         ),
+        _ if displacement.is_some() => {
+            let d = displacement.as_ref().expect("matched");
+            let (s, d2) = (d.carry(&superficial), d.carry(&deep));
+            if let Some(u) = &mut unlocated {
+                u[1] = s.unlocated + d2.unlocated;
+            }
+            (s.points, d2.points)
+        }
         _ => {
             if file.analysis.contracted_lines == probe::LinesKey::Refit {
                 return Err(usage(format!("{}: analysis.contracted_lines = \"refit\" fits the contracted lines to the contracted aponeuroses: give --superficial-contracted and --deep-contracted", a.probe.display())));
@@ -131,6 +154,7 @@ fn read_model(a: &ProbeArgs, file: &ProbeFile) -> Result<ProbedModel, OwnError> 
         relaxed_pa_deg,
         contracted_pa_deg,
         reference,
+        unlocated,
     })
 }
 
@@ -144,6 +168,9 @@ fn compute(a: &ProbeArgs) -> Result<Vec<(String, Vec<u8>)>, OwnError> {
             model.relaxed.len(),
             file.probe.offsets_mm.len()
         );
+        if let Some([tracts, surfaces]) = model.unlocated.filter(|u| u[0] + u[1] > 0) {
+            eprintln!("note: {tracts} tract points and {surfaces} surface samples lie outside the displacement's mesh and moved with a located neighbour");
+        }
     }
     let images = probe::image(&model, &file).map_err(|e| {
         OwnError::input(
@@ -238,6 +265,7 @@ fn compute(a: &ProbeArgs) -> Result<Vec<(String, Vec<u8>)>, OwnError> {
     let inputs = [
         ("tracts, relaxed", Some(a.tracts)),
         ("tracts, contracted", a.tracts_contracted),
+        ("contracted state (FE displacement)", a.displacement),
         ("superficial aponeurosis", Some(a.superficial)),
         ("deep aponeurosis", Some(a.deep)),
         (
@@ -274,6 +302,7 @@ fn compute(a: &ProbeArgs) -> Result<Vec<(String, Vec<u8>)>, OwnError> {
         "reference_mm": [model.reference.x, model.reference.y, model.reference.z],
         "tracts": model.relaxed.len(),
         "contracted": contracted,
+        "unlocated_points": model.unlocated.map(|[t, s]| serde_json::json!({"tracts": t, "surfaces": s})),
         "angles": "radians in three_d and linearized (the library's unit); degrees in table.csv",
         "placements": json,
     });

@@ -41,13 +41,18 @@ impl PointLocator {
             .iter()
             .flat_map(|b| b.connectivity.iter().map(move |c| (b.kind, c.clone())))
             .collect();
+        Self::of_cells(&model.nodes, elems)
+    }
+
+    /// Bins the cells `(kind, nodes)` over `nodes` (global element index: the cells' order).
+    pub fn of_cells(nodes: &[Vector3<f64>], elems: Vec<(ElementKind, Vec<usize>)>) -> Self {
         let mut lo = Vector3::repeat(f64::INFINITY);
         let mut hi = Vector3::repeat(f64::NEG_INFINITY);
-        for x in &model.nodes {
+        for x in nodes {
             lo = lo.inf(x);
             hi = hi.sup(x);
         }
-        if model.nodes.is_empty() {
+        if nodes.is_empty() {
             lo = Vector3::zeros();
             hi = Vector3::zeros();
         }
@@ -68,8 +73,8 @@ impl PointLocator {
                 Vector3::repeat(f64::NEG_INFINITY),
             );
             for &n in &loc.elems[e].1 {
-                a = a.inf(&model.nodes[n]);
-                b = b.sup(&model.nodes[n]);
+                a = a.inf(&nodes[n]);
+                b = b.sup(&nodes[n]);
             }
             let (ia, ib) = (loc.bin_of(&a), loc.bin_of(&b));
             for k in ia[2]..=ib[2] {
@@ -99,22 +104,54 @@ impl PointLocator {
 
     /// The element containing reference point `x`, or `None` outside the mesh.
     pub fn locate(&self, model: &Model, x: &Vector3<f64>) -> Option<Location> {
+        self.locate_in(&model.nodes, x)
+    }
+
+    /// The cell containing `x` among those binned over `nodes`, or `None` outside the mesh.
+    pub fn locate_in(&self, nodes: &[Vector3<f64>], x: &Vector3<f64>) -> Option<Location> {
         let bin = &self.bins[self.index(self.bin_of(x))];
         bin.iter().find_map(|&e| {
-            let (kind, nodes) = &self.elems[e];
-            let xs: Vec<Vector3<f64>> = nodes.iter().map(|&n| model.nodes[n]).collect();
+            let (kind, cell) = &self.elems[e];
+            let xs: Vec<Vector3<f64>> = cell.iter().map(|&n| nodes[n]).collect();
             natural_coordinates(*kind, &xs, x).map(|xi| Location { element: e, xi })
         })
     }
 
     /// Displacement of a located point in a solved step.
     pub fn displacement(&self, loc: &Location, step: &StepResult) -> Vector3<f64> {
+        self.interpolate(loc, &step.displacements)
+    }
+
+    /// The nodal vectors `values` interpolated at a located point, `Σ_a N_a(ξ) v_a`.
+    pub fn interpolate(&self, loc: &Location, values: &[Vector3<f64>]) -> Vector3<f64> {
         let (kind, nodes) = &self.elems[loc.element];
         shape_functions(*kind, &loc.xi)
             .iter()
             .zip(nodes)
-            .map(|(n, &a)| step.displacements[a] * *n)
+            .map(|(n, &a)| values[a] * *n)
             .sum()
+    }
+
+    /// The points carried by the nodal displacements `u`: each located point moves by `u` at its
+    /// location, an unlocated one with its nearest located predecessor (none: it stays), the rule
+    /// chapter 4 carries its tracts and aponeurosis samples by.
+    pub fn carry(
+        &self,
+        points: &[Vector3<f64>],
+        locations: &[Option<Location>],
+        u: &[Vector3<f64>],
+    ) -> Vec<Vector3<f64>> {
+        let mut last = Vector3::zeros();
+        points
+            .iter()
+            .zip(locations)
+            .map(|(p, l)| {
+                if let Some(l) = l {
+                    last = self.interpolate(l, u);
+                }
+                p + last
+            })
+            .collect()
     }
 
     /// Deformed position of reference point `x` in a solved step, `None` outside the mesh.

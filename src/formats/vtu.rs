@@ -6,7 +6,8 @@
 //! array), and the point data `potential` (the solved potential, or the flow's pressure) and
 //! `direction` (the unit fibre direction at the node). The reader reads what the writer writes:
 //! ASCII `DataArray`s (an `appended` or `binary` file from another tool is refused with that
-//! reason).
+//! reason). [`parse_displacement`] reads the same grid with the point data `displacement` instead,
+//! a solved FE state as `fem::write_vtu` writes it (`fascicle probe --displacement`).
 
 use super::{Cell, FormatError, VolumeMesh};
 use crate::fem::model::ElementKind;
@@ -171,15 +172,19 @@ impl Reader<'_> {
     }
 }
 
-/// Reads a fibre field written by [`write`] (or any ASCII `.vtu` with TET4 / HEX8 cells and a
-/// cell vector array `fibre`).
-pub fn parse(text: &str, file: &str) -> Result<FieldFile, FormatError> {
-    let r = Reader { file };
-    let root = xml::parse(text).map_err(|e| FormatError::syntax(file, e.line, e.message))?;
+/// The mesh of an ASCII unstructured grid and the `<Piece>` its data arrays are in.
+struct Grid<'n> {
+    mesh: VolumeMesh,
+    piece: &'n XmlNode,
+    n_points: usize,
+    n_cells: usize,
+}
+
+fn read_grid<'n>(r: &Reader, root: &'n XmlNode) -> Result<Grid<'n>, FormatError> {
     if root.tag != "VTKFile" || root.attr("type") != Some("UnstructuredGrid") {
         return r.err(root.line, "expected <VTKFile type=\"UnstructuredGrid\">");
     }
-    let grid = r.child(&root, "UnstructuredGrid")?;
+    let grid = r.child(root, "UnstructuredGrid")?;
     let piece = r.child(grid, "Piece")?;
     let count = |name: &str| -> Result<usize, FormatError> {
         piece
@@ -275,6 +280,30 @@ pub fn parse(text: &str, file: &str) -> Result<FieldFile, FormatError> {
         });
         start = end;
     }
+    Ok(Grid {
+        mesh,
+        piece,
+        n_points,
+        n_cells,
+    })
+}
+
+fn parse_xml(text: &str, file: &str) -> Result<XmlNode, FormatError> {
+    xml::parse(text).map_err(|e| FormatError::syntax(file, e.line, e.message))
+}
+
+/// Reads a fibre field written by [`write`] (or any ASCII `.vtu` with TET4 / HEX8 cells and a
+/// cell vector array `fibre`).
+pub fn parse(text: &str, file: &str) -> Result<FieldFile, FormatError> {
+    let r = Reader { file };
+    let root = parse_xml(text, file)?;
+    let Grid {
+        mesh,
+        piece,
+        n_points,
+        n_cells,
+    } = read_grid(&r, &root)?;
+    let cell_data = piece.children.iter().find(|c| c.tag == "CellData");
     let Some(fibre) = cell_data.and_then(|d| r.array(d, "fibre")) else {
         return r.err(
             piece.line,
@@ -297,6 +326,27 @@ pub fn parse(text: &str, file: &str) -> Result<FieldFile, FormatError> {
         potential,
         direction,
     })
+}
+
+/// Reads a solved state as a `.vtu` carries it (the files `exports/ch4/mg_model_*.vtu`, or
+/// ParaView's ASCII save of an FE result): the reference mesh and the nodal point data
+/// `displacement` (three components per point).
+pub fn parse_displacement(
+    text: &str,
+    file: &str,
+) -> Result<(VolumeMesh, Vec<Vector3<f64>>), FormatError> {
+    let r = Reader { file };
+    let root = parse_xml(text, file)?;
+    let g = read_grid(&r, &root)?;
+    let point_data = g.piece.children.iter().find(|c| c.tag == "PointData");
+    let Some(a) = point_data.and_then(|d| r.array(d, "displacement")) else {
+        return r.err(
+            g.piece.line,
+            "no point data 'displacement': expected the nodal displacements (three components per point)",
+        );
+    };
+    let u = r.vectors(a, g.n_points)?;
+    Ok((g.mesh, u))
 }
 
 #[cfg(test)]

@@ -445,15 +445,10 @@ impl<'a> Carrier<'a> {
         locs: &[Option<Location>],
         step: &StepResult,
     ) -> Vec<[f64; 3]> {
-        let mut last = Vector3::zeros();
-        pts.iter()
-            .zip(locs)
-            .map(|(p, l)| {
-                if let Some(l) = l {
-                    last = self.locator.displacement(l, step);
-                }
-                v3(&(p + last))
-            })
+        self.locator
+            .carry(pts, locs, &step.displacements)
+            .iter()
+            .map(v3)
             .collect()
     }
 

@@ -8,6 +8,7 @@
 //! face that is neither origin nor insertion is a zero-flux (slip) wall, so a mesh with the slit
 //! cut needs no option for it.
 
+pub mod displacement;
 pub mod fibres;
 pub mod probe;
 pub mod tracts;

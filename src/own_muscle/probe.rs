@@ -539,6 +539,9 @@ pub struct ProbedModel {
     pub relaxed_pa_deg: Vec<f64>,
     pub contracted_pa_deg: Vec<f64>,
     pub reference: Vector3<f64>,
+    /// With a displacement: the tract points and surface samples outside its mesh (carried with
+    /// a located neighbour).
+    pub unlocated: Option<[usize; 2]>,
 }
 
 /// One probe placement's images and rows.
