@@ -1,6 +1,7 @@
 //! The own-muscle commands (`fascicle fibres`, `fascicle tracts`) on closed-form cases through the
 //! binary, as a user runs them: the parallelogram slab of FIBRE-FIELDS.md, meshed with HEX8 and
-//! with TET4, written as a Gmsh 4.1 file and as an FEBio file, gives straight fibres of length
+//! with TET4, written as a Gmsh 4.1 file, as an FEBio file and as meshio's `.vtu` (surfaces by
+//! their physical tag), gives straight fibres of length
 //! √(T² + Δ²) at atan(T / Δ); the 1 / 0 potential on a box's opposite faces gives fibres normal
 //! to them, of length T; the `.feb` the command writes runs in `fascicle fem`; outputs are the
 //! same bytes for any thread count; bad inputs are refused with exit 2, the file and what was
@@ -53,15 +54,25 @@ fn column(csv: &str, name: &str) -> Vec<String> {
 }
 
 fn fibres_then_tracts(mesh: &Path, dir: &Path, threads: &str) -> (String, Vec<u8>) {
+    fibres_then_tracts_between(mesh, dir, threads, SLAB_ORIGIN, SLAB_INSERTION)
+}
+
+fn fibres_then_tracts_between(
+    mesh: &Path,
+    dir: &Path,
+    threads: &str,
+    origin: &str,
+    insertion: &str,
+) -> (String, Vec<u8>) {
     let f = dir.join("fibres");
     ok(&fascicle(
         &[
             "fibres",
             s(mesh),
             "--origin",
-            SLAB_ORIGIN,
+            origin,
             "--insertion",
-            SLAB_INSERTION,
+            insertion,
             "--out",
             s(&f),
             "--quiet",
@@ -75,9 +86,9 @@ fn fibres_then_tracts(mesh: &Path, dir: &Path, threads: &str) -> (String, Vec<u8
             s(mesh),
             s(&f.join("fibres.vtu")),
             "--origin",
-            SLAB_ORIGIN,
+            origin,
             "--insertion",
-            SLAB_INSERTION,
+            insertion,
             "--seeds",
             "origin:4",
             "--out",
@@ -372,4 +383,59 @@ fn bad_inputs_are_refused_with_the_file_and_nothing_written() {
     ];
     refused(&args, &out, &["fibres.vtu", "is not the mesh given"]);
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The slab as meshio writes a Gmsh mesh to ASCII `.vtu` (`binary=False`): a comment, the points
+/// one `{:.11e}` value per line, volume cells and the two named surfaces' quads as cells, the
+/// physical tag (1 the muscle, 2 the origin, 3 the insertion) as `gmsh:physical`.
+fn slab_vtu(mesh: &VolumeMesh) -> String {
+    let mut cells: Vec<(u8, u32, &Vec<usize>)> = Vec::new();
+    for c in &mesh.cells {
+        cells.push((if c.nodes.len() == 8 { 12 } else { 10 }, 1, &c.nodes));
+    }
+    for (name, tag) in [(SLAB_ORIGIN, 2), (SLAB_INSERTION, 3)] {
+        for f in &mesh.surfaces[name] {
+            cells.push((if f.len() == 4 { 9 } else { 5 }, tag, f));
+        }
+    }
+    let join = |v: Vec<String>| v.join(" ");
+    let mut offset = 0;
+    let offsets: Vec<String> = cells
+        .iter()
+        .map(|(_, _, n)| {
+            offset += n.len();
+            offset.to_string()
+        })
+        .collect();
+    format!(
+        "<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"0.1\" byte_order=\"LittleEndian\">\n<!--This file was created by meshio v5.3.5-->\n<UnstructuredGrid>\n<Piece NumberOfPoints=\"{}\" NumberOfCells=\"{}\">\n<Points>\n<DataArray type=\"Float64\" Name=\"Points\" NumberOfComponents=\"3\" format=\"ascii\">\n{}\n</DataArray>\n</Points>\n<Cells>\n<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n{}\n</DataArray>\n<DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">\n{}\n</DataArray>\n<DataArray type=\"Int64\" Name=\"types\" format=\"ascii\">\n{}\n</DataArray>\n</Cells>\n<CellData>\n<DataArray type=\"Int64\" Name=\"gmsh:physical\" format=\"ascii\">\n{}\n</DataArray>\n</CellData>\n</Piece>\n</UnstructuredGrid>\n</VTKFile>\n",
+        mesh.nodes.len(),
+        cells.len(),
+        mesh.nodes
+            .iter()
+            .flat_map(|p| [p.x, p.y, p.z])
+            .map(|v| format!("{v:.11e}"))
+            .collect::<Vec<_>>()
+            .join("\n"),
+        join(cells.iter().flat_map(|(_, _, n)| n.iter().map(|i| i.to_string())).collect()),
+        offsets.join(" "),
+        join(cells.iter().map(|(t, _, _)| t.to_string()).collect()),
+        join(cells.iter().map(|(_, tag, _)| tag.to_string()).collect()),
+    )
+}
+
+#[test]
+fn a_vtu_mesh_from_meshio_gives_the_same_closed_form() {
+    for (name, tets) in [("hex8", false), ("tet4", true)] {
+        let dir = scratch(&format!("slab-vtu-{name}"));
+        let mesh = dir.join("slab.vtu");
+        std::fs::write(
+            &mesh,
+            slab_vtu(&parallelogram_slab([4, 3, 12], SIZE, OFFSET, tets)),
+        )
+        .unwrap();
+        let (csv, _) = fibres_then_tracts_between(&mesh, &dir, "2", "2", "3");
+        assert_closed_form(&csv);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }

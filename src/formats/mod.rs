@@ -1,11 +1,11 @@
-//! The file formats of the own-muscle commands (`fascicle fibres`, `fascicle tracts`), readers and
+//! The file formats of the own-muscle commands (`fascicle fibres`, `tracts`, `probe`), readers and
 //! writers side by side, each with its format test:
 //!
 //! | format | read | write | what it carries |
 //! |---|---|---|---|
 //! | Gmsh `.msh` 4.1 ASCII ([`msh`]) | yes | yes | volume mesh, physical groups as regions and surfaces |
 //! | FEBio `.feb` ([`feb_mesh`]) | yes | via `fem::write_feb` | `<Nodes>`, `<Elements>`, `<Surface>` |
-//! | VTK XML `.vtu` ([`vtu`]) | the fibre fields it writes | yes | mesh, per-cell fibres, nodal potential and direction |
+//! | VTK XML `.vtu` ASCII ([`vtu`]) | yes | yes | fibre fields (mesh, per-cell fibres, nodal potential and direction); any grid as a mesh (labelled triangles / quads as surfaces, meshio's `gmsh:physical`); nodal `displacement` |
 //! | legacy VTK polydata ([`polydata`]) | yes | yes | tracts as polylines |
 //! | MRtrix `.tck` ([`tck`]) | yes | yes | tracts (float32, mm) |
 //! | TrackVis `.trk` v2 ([`trk`]) | yes | yes | tracts (float32, voxmm with a RAS affine) |
@@ -76,10 +76,11 @@ pub fn read_volume_mesh(path: &Path) -> Result<VolumeMesh, FormatError> {
             msh::parse(&text, &shown)
         }
         "feb" => feb_mesh::read(path),
+        "vtu" => vtu::parse_mesh(&read_text(path)?, &shown),
         _ => Err(FormatError::syntax(
             &shown,
             0,
-            "unknown mesh format: expected a Gmsh .msh (4.1, ASCII) or an FEBio .feb file",
+            "unknown mesh format: expected a Gmsh .msh (4.1, ASCII), an FEBio .feb or a VTK .vtu (ASCII) file",
         )),
     }
 }

@@ -6,7 +6,8 @@
 //! array), and the point data `potential` (the solved potential, or the flow's pressure) and
 //! `direction` (the unit fibre direction at the node). The reader reads what the writer writes:
 //! ASCII `DataArray`s (an `appended` or `binary` file from another tool is refused with that
-//! reason). [`parse_displacement`] reads the same grid with the point data `displacement` instead,
+//! reason). [`parse_mesh`] reads any such grid as a volume mesh with labelled surfaces (the
+//! `fibres` and `tracts` MESH); [`parse_displacement`] reads the same grid with the point data `displacement` instead,
 //! a solved FE state as `fem::write_vtu` writes it (`fascicle probe --displacement`).
 
 use super::{Cell, FormatError, VolumeMesh};
@@ -178,7 +179,13 @@ struct Grid<'n> {
     piece: &'n XmlNode,
     n_points: usize,
     n_cells: usize,
+    /// Surface facets among the cells.
+    facets: usize,
 }
+
+/// The integer cell data that labels regions and surfaces, the first found of: this writer's,
+/// meshio's for a Gmsh mesh, VTK's and a plain name.
+const LABEL_ARRAYS: [&str; 4] = ["region", "gmsh:physical", "CellEntityIds", "label"];
 
 fn read_grid<'n>(r: &Reader, root: &'n XmlNode) -> Result<Grid<'n>, FormatError> {
     if root.tag != "VTKFile" || root.attr("type") != Some("UnstructuredGrid") {
@@ -213,18 +220,29 @@ fn read_grid<'n>(r: &Reader, root: &'n XmlNode) -> Result<Grid<'n>, FormatError>
     let types_v = r.numbers(types, 1, n_cells)?;
     let total = offsets_v.last().copied().unwrap_or(0.0) as usize;
     let ids = r.numbers(connectivity, 1, total)?;
-    let mut regions = vec![0usize; n_cells];
     let cell_data = piece.children.iter().find(|c| c.tag == "CellData");
-    if let Some(a) = cell_data.and_then(|d| r.array(d, "region")) {
-        for (k, v) in r.numbers(a, 1, n_cells)?.into_iter().enumerate() {
-            regions[k] = v as usize;
+    let labels = match cell_data.and_then(|d| {
+        LABEL_ARRAYS
+            .iter()
+            .find_map(|name| r.array(d, name).map(|a| (*name, a)))
+    }) {
+        Some((name, a)) => {
+            let v = r.numbers(a, 1, n_cells)?;
+            if let Some((k, x)) = v
+                .iter()
+                .enumerate()
+                .find(|(_, x)| x.fract() != 0.0 || **x < 0.0 || **x > u32::MAX as f64)
+            {
+                return r.err(
+                    a.line,
+                    format!("cell data '{name}' of cell {k} is {x}: expected a non-negative integer label"),
+                );
+            }
+            Some((name, v.into_iter().map(|x| x as u32).collect::<Vec<u32>>()))
         }
-    }
-    let mut mesh = VolumeMesh {
-        nodes,
-        ..VolumeMesh::default()
+        None => None,
     };
-    if let Some(names) = grid
+    let names: Vec<String> = grid
         .children
         .iter()
         .find(|c| c.tag == "FieldData")
@@ -233,27 +251,37 @@ fn read_grid<'n>(r: &Reader, root: &'n XmlNode) -> Result<Grid<'n>, FormatError>
                 .iter()
                 .find(|a| a.attr("Name") == Some("region_names"))
         })
-    {
-        let bytes: Vec<u8> = names
-            .text
-            .split_whitespace()
-            .filter_map(|b| b.parse().ok())
-            .collect();
-        for name in bytes.split(|&b| b == 0).filter(|n| !n.is_empty()) {
-            mesh.regions
-                .push(String::from_utf8_lossy(name).into_owned());
-        }
-    }
+        .map(|names| {
+            let bytes: Vec<u8> = names
+                .text
+                .split_whitespace()
+                .filter_map(|b| b.parse().ok())
+                .collect();
+            bytes
+                .split(|&b| b == 0)
+                .filter(|n| !n.is_empty())
+                .map(|n| String::from_utf8_lossy(n).into_owned())
+                .collect()
+        })
+        .unwrap_or_default();
+    let mut mesh = VolumeMesh {
+        nodes,
+        regions: names.clone(),
+        ..VolumeMesh::default()
+    };
+    let mut facets = 0;
     let mut start = 0;
     for k in 0..n_cells {
         let end = offsets_v[k] as usize;
         let (kind, per) = match types_v[k] as u32 {
-            10 => (ElementKind::Tet4, 4),
-            12 => (ElementKind::Hex8, 8),
+            10 => (Some(ElementKind::Tet4), 4),
+            12 => (Some(ElementKind::Hex8), 8),
+            5 => (None, 3),
+            9 => (None, 4),
             t => {
                 return r.err(
                     types.line,
-                    format!("cell {k} is VTK type {t}: expected 10 (tetra) or 12 (hexahedron)"),
+                    format!("cell {k} is VTK type {t}: expected 10 (tetra) or 12 (hexahedron) in the volume, 5 (triangle) or 9 (quad) on surfaces; remesh with first-order cells"),
                 )
             }
         };
@@ -270,21 +298,56 @@ fn read_grid<'n>(r: &Reader, root: &'n XmlNode) -> Result<Grid<'n>, FormatError>
                 format!("cell {k} names point {n}, beyond the {n_points} points"),
             );
         }
-        while mesh.regions.len() <= regions[k] {
-            mesh.regions.push(format!("region {}", mesh.regions.len()));
-        }
+        start = end;
+        let label = labels.as_ref().map(|(_, v)| v[k]);
+        let Some(kind) = kind else {
+            let Some(label) = label else {
+                return r.err(
+                    types.line,
+                    format!("cell {k} is a surface facet but no cell data names the surfaces: expected an integer array {}", LABEL_ARRAYS.map(|n| format!("'{n}'")).join(", ")),
+                );
+            };
+            mesh.surfaces
+                .entry(label.to_string())
+                .or_default()
+                .push(nodes);
+            facets += 1;
+            continue;
+        };
+        let region = match (label, labels.as_ref().map(|(n, _)| *n)) {
+            (Some(l), Some("region")) if !names.is_empty() => {
+                if l as usize >= names.len() {
+                    return r.err(
+                        types.line,
+                        format!(
+                            "cell {k}'s region {l} is beyond the {} region_names",
+                            names.len()
+                        ),
+                    );
+                }
+                l as usize
+            }
+            (Some(l), _) => mesh.region_index(&l.to_string()),
+            (None, _) => mesh.region_index("0"),
+        };
         mesh.cells.push(Cell {
             kind,
             nodes,
-            region: regions[k],
+            region,
         });
-        start = end;
+    }
+    if mesh.cells.is_empty() {
+        return r.err(
+            piece.line,
+            "no volume cells: expected tetrahedra (10) or hexahedra (12)",
+        );
     }
     Ok(Grid {
         mesh,
         piece,
         n_points,
         n_cells,
+        facets,
     })
 }
 
@@ -302,7 +365,14 @@ pub fn parse(text: &str, file: &str) -> Result<FieldFile, FormatError> {
         piece,
         n_points,
         n_cells,
+        facets,
     } = read_grid(&r, &root)?;
+    if facets > 0 {
+        return r.err(
+            piece.line,
+            format!("{facets} surface cells in a fibre field: expected volume cells only, as `fascicle fibres` writes it"),
+        );
+    }
     let cell_data = piece.children.iter().find(|c| c.tag == "CellData");
     let Some(fibre) = cell_data.and_then(|d| r.array(d, "fibre")) else {
         return r.err(
@@ -326,6 +396,18 @@ pub fn parse(text: &str, file: &str) -> Result<FieldFile, FormatError> {
         potential,
         direction,
     })
+}
+
+/// Reads a volume mesh from an ASCII `.vtu` (VTK XML unstructured grid), as meshio (from Gmsh),
+/// ParaView or this writer write it: TET4 (10) and HEX8 (12) cells are the volume, triangle (5)
+/// and quad (9) cells the surfaces. The first integer cell data of `region`, `gmsh:physical`,
+/// `CellEntityIds`, `label` labels them: a volume label is a region (named by `region_names`
+/// where this writer gave them, else by the number), a surface label is a surface named by the
+/// number (`--origin 2`).
+pub fn parse_mesh(text: &str, file: &str) -> Result<VolumeMesh, FormatError> {
+    let r = Reader { file };
+    let root = parse_xml(text, file)?;
+    Ok(read_grid(&r, &root)?.mesh)
 }
 
 /// Reads a solved state as a `.vtu` carries it (the files `exports/ch4/mg_model_*.vtu`, or
@@ -378,8 +460,67 @@ mod tests {
         };
         let text = write(&field);
         assert_eq!(parse(&text, "f.vtu").unwrap(), field);
+        // A fibre field file names its regions; read as a mesh it is the same mesh.
+        assert_eq!(parse_mesh(&text, "f.vtu").unwrap(), field.mesh);
         let binary = text.replacen("format=\"ascii\"", "format=\"binary\"", 2);
         let e = parse(&binary, "f.vtu").unwrap_err().to_string();
         assert!(e.contains("only ascii arrays are read"), "{e}");
+    }
+
+    /// meshio's ASCII layout for a Gmsh mesh (`meshio.write(..., binary=False)`, its
+    /// `vtu/_vtu.py`): a comment, `Points` one `{:.11e}` value per line, connectivity / offsets /
+    /// types, the physical tag as `gmsh:physical` on every cell.
+    #[test]
+    fn a_meshio_grid_gives_regions_and_numbered_surfaces() {
+        let text = r#"<?xml version="1.0"?>
+<VTKFile type="UnstructuredGrid" version="0.1" byte_order="LittleEndian">
+  <!--This file was created by meshio v5.3.5-->
+  <UnstructuredGrid>
+    <Piece NumberOfPoints="4" NumberOfCells="3">
+      <Points>
+        <DataArray type="Float64" Name="Points" NumberOfComponents="3" format="ascii">
+0.00000000000e+00
+0.00000000000e+00
+0.00000000000e+00
+1.00000000000e+00
+0.00000000000e+00
+0.00000000000e+00
+0.00000000000e+00
+1.00000000000e+00
+0.00000000000e+00
+0.00000000000e+00
+0.00000000000e+00
+1.00000000000e+00
+        </DataArray>
+      </Points>
+      <Cells>
+        <DataArray type="Int64" Name="connectivity" format="ascii">0 1 2 0 1 2 3 0 1 3</DataArray>
+        <DataArray type="Int64" Name="offsets" format="ascii">3 7 10</DataArray>
+        <DataArray type="Int64" Name="types" format="ascii">5 10 5</DataArray>
+      </Cells>
+      <CellData>
+        <DataArray type="Int64" Name="gmsh:physical" format="ascii">2 1 3</DataArray>
+        <DataArray type="Int64" Name="gmsh:geometrical" format="ascii">1 1 2</DataArray>
+      </CellData>
+    </Piece>
+  </UnstructuredGrid>
+</VTKFile>
+"#;
+        let mesh = parse_mesh(text, "m.vtu").unwrap();
+        assert_eq!(mesh.cells.len(), 1);
+        assert_eq!(mesh.cells[0].nodes, vec![0, 1, 2, 3]);
+        assert_eq!(mesh.regions, vec!["1".to_string()]);
+        assert_eq!(mesh.surfaces["2"], vec![vec![0, 1, 2]]);
+        assert_eq!(mesh.surfaces["3"], vec![vec![0, 1, 3]]);
+        // Unlabelled facets, a fractional label and a quadratic cell are refused.
+        let e = parse_mesh(&text.replace("gmsh:physical", "tag"), "m.vtu").unwrap_err();
+        assert!(
+            e.to_string().contains("no cell data names the surfaces"),
+            "{e}"
+        );
+        let e = parse_mesh(&text.replace(">2 1 3<", ">2 1.5 3<"), "m.vtu").unwrap_err();
+        assert!(e.to_string().contains("non-negative integer label"), "{e}");
+        let e = parse_mesh(&text.replace(">5 10 5<", ">5 24 5<"), "m.vtu").unwrap_err();
+        assert!(e.to_string().contains("VTK type 24"), "{e}");
     }
 }
