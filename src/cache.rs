@@ -13,8 +13,12 @@
 //! run even with the disk cache disabled (`--no-cache`). Within one process, two threads that
 //! ask for the same step and inputs at once (tests of one binary sharing a cache folder) compute
 //! it once: the second waits for the first and then reads its result.
+//!
+//! [`Context`] is the state a build's steps run in (the inputs folder, this cache, progress): the
+//! chapters and the shared MG model take it alike.
 
 use serde::{de::DeserializeOwned, Serialize};
+use sha2::{Digest, Sha256};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex, OnceLock, TryLockError};
@@ -32,7 +36,7 @@ fn key<K: Serialize>(step: &str, inputs: &K) -> (serde_json::Value, String) {
     let key_json = serde_json::to_value(inputs).expect("step inputs are serialisable");
     let source = env!("FASCICLE_SOURCE_HASH");
     let key_text = format!("{step}\n{source}\n{key_json}");
-    let hash = crate::chapter::sha256_hex(key_text.as_bytes());
+    let hash = sha256_hex(key_text.as_bytes());
     (key_json, hash)
 }
 
@@ -249,6 +253,51 @@ fn diff_keys(
             prefix.to_string()
         }),
         _ => {}
+    }
+}
+
+/// SHA-256 of bytes, as lowercase hex.
+pub fn sha256_hex(bytes: &[u8]) -> String {
+    let digest = Sha256::digest(bytes);
+    digest.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// The shared state of a build: where the inputs are (one folder per chapter and the shared MG
+/// model's), the step cache, and whether to report progress. The chapters and the shared model
+/// (`mg_model`) both run in it.
+pub struct Context {
+    /// The folder holding one folder per chapter (`chapters/` of the repository by default).
+    pub chapters_dir: PathBuf,
+    pub cache: Cache,
+    pub quiet: bool,
+}
+
+impl Context {
+    /// The folder of chapter `folder` (e.g. `ch3_ex_vivo`).
+    pub fn chapter_dir(&self, folder: &str) -> PathBuf {
+        self.chapters_dir.join(folder)
+    }
+
+    /// Prints a progress line unless quiet.
+    pub fn say(&self, message: &str) {
+        if !self.quiet {
+            eprintln!("{message}");
+        }
+    }
+
+    /// A progress bar of `len` steps (hidden when quiet).
+    pub fn progress(&self, len: u64, what: &str) -> indicatif::ProgressBar {
+        if self.quiet {
+            return indicatif::ProgressBar::hidden();
+        }
+        let bar = indicatif::ProgressBar::new(len);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template("  {msg:<28} [{bar:30}] {pos}/{len} {elapsed}")
+                .expect("a valid progress template")
+                .progress_chars("=> "),
+        );
+        bar.set_message(what.to_string());
+        bar
     }
 }
 

@@ -2,9 +2,7 @@
 //! progress) and returns its report: named quantities, printed numbers, tables, figures and the
 //! narrative (DESIGN.md, "Data flow").
 
-use crate::cache::Cache;
 use crate::report::{Figure, Published, Registry, Table};
-use sha2::{Digest, Sha256};
 use std::path::{Path, PathBuf};
 
 /// Everything a chapter produced.
@@ -29,42 +27,9 @@ pub struct ChapterReport {
     pub exports: Vec<(String, Vec<u8>)>,
 }
 
-/// The shared state of a build that chapters use.
-pub struct Context {
-    /// The folder holding one folder per chapter (`chapters/` of the repository by default).
-    pub chapters_dir: PathBuf,
-    pub cache: Cache,
-    pub quiet: bool,
-}
-
-impl Context {
-    /// The folder of chapter `folder` (e.g. `ch3_ex_vivo`).
-    pub fn chapter_dir(&self, folder: &str) -> PathBuf {
-        self.chapters_dir.join(folder)
-    }
-
-    /// Prints a progress line unless quiet.
-    pub fn say(&self, message: &str) {
-        if !self.quiet {
-            eprintln!("{message}");
-        }
-    }
-
-    /// A progress bar of `len` steps (hidden when quiet).
-    pub fn progress(&self, len: u64, what: &str) -> indicatif::ProgressBar {
-        if self.quiet {
-            return indicatif::ProgressBar::hidden();
-        }
-        let bar = indicatif::ProgressBar::new(len);
-        bar.set_style(
-            indicatif::ProgressStyle::with_template("  {msg:<28} [{bar:30}] {pos}/{len} {elapsed}")
-                .expect("a valid progress template")
-                .progress_chars("=> "),
-        );
-        bar.set_message(what.to_string());
-        bar
-    }
-}
+/// The shared state of a build (`crate::cache::Context`: the chapters folder, the step cache,
+/// progress), re-exported where the chapters have always found it.
+pub use crate::cache::Context;
 
 /// The chapters folder of the source tree this binary was built from.
 pub fn default_chapters_dir() -> PathBuf {
@@ -97,11 +62,7 @@ pub fn find_chapters_dir() -> Result<(PathBuf, &'static str), String> {
     ))
 }
 
-/// SHA-256 of bytes, as lowercase hex.
-pub fn sha256_hex(bytes: &[u8]) -> String {
-    let digest = Sha256::digest(bytes);
-    digest.iter().map(|b| format!("{b:02x}")).collect()
-}
+pub use crate::cache::sha256_hex;
 
 /// Why a chapter could not be computed.
 #[derive(Debug, thiserror::Error)]
@@ -114,6 +75,17 @@ pub enum ChapterError {
     /// A computation that failed (a solve that did not converge, a degenerate geometry).
     #[error("{step}: {message}")]
     Compute { step: String, message: String },
+}
+
+impl From<crate::mg_model::ModelError> for ChapterError {
+    fn from(e: crate::mg_model::ModelError) -> Self {
+        match e {
+            crate::mg_model::ModelError::Input(e) => ChapterError::Input(e),
+            crate::mg_model::ModelError::Compute { step, message } => {
+                ChapterError::Compute { step, message }
+            }
+        }
+    }
 }
 
 impl ChapterError {
@@ -139,23 +111,7 @@ pub struct ChapterEntry {
     pub contents: fn() -> Vec<(&'static str, &'static str)>,
 }
 
-/// Reads a chapter's file `name`, returning its text and its (path, SHA-256) for the manifest.
-pub fn read_chapter_file(
-    dir: &Path,
-    name: &str,
-) -> Result<(PathBuf, String, (String, String)), ChapterError> {
-    let path = dir.join(name);
-    let text = crate::inputs::read_text(&path)?;
-    let shown = format!(
-        "chapters/{}/{}",
-        dir.file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_default(),
-        name
-    );
-    let hash = sha256_hex(text.as_bytes());
-    Ok((path, text, (shown, hash)))
-}
+pub use crate::inputs::read_hashed as read_chapter_file;
 
 /// The three files every chapter folder holds, loaded and checked: its typed inputs
 /// (`inputs.toml`), its printed numbers (`published.toml`) and its narrative template

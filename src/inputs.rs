@@ -284,3 +284,22 @@ fn backticked(message: &str) -> Option<String> {
     let len = message[start..].find('`')?;
     Some(message[start..start + len].to_string())
 }
+
+/// Reads the input file `name` of a chapter's folder `dir`, returning its path, its text and its
+/// (path as the manifest shows it, SHA-256).
+pub fn read_hashed(
+    dir: &Path,
+    name: &str,
+) -> Result<(PathBuf, String, (String, String)), InputError> {
+    let path = dir.join(name);
+    let text = read_text(&path)?;
+    let shown = format!(
+        "chapters/{}/{}",
+        dir.file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default(),
+        name
+    );
+    let hash = crate::cache::sha256_hex(text.as_bytes());
+    Ok((path, text, (shown, hash)))
+}

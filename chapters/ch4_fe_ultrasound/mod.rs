@@ -125,7 +125,7 @@ pub struct Results {
 
 fn solid(ctx: &Context, params: &MgParams) -> Result<MgSolid, ChapterError> {
     MgSolid::new(params).map_err(|e| {
-        crate::mg_model::input_error(ctx, "geometry", format!("a buildable solid: {e}"))
+        crate::mg_model::input_error(ctx, "geometry", format!("a buildable solid: {e}")).into()
     })
 }
 

@@ -221,6 +221,7 @@ pub fn sweep(
                 let mut spec = model.contraction_spec(e);
                 spec.end_time = model.inputs.fe.evaluation_time();
                 cached_contraction(ctx, "ch4/fe_stiffness", &spec, &model.relaxed)
+                    .map_err(ChapterError::from)
             })
             .collect(),
     };

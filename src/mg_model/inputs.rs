@@ -6,10 +6,11 @@
 
 use super::contraction::FeSpec;
 use super::relaxed::{Boundary, RunSpec};
-use crate::chapter::{read_chapter_file, Context};
+use crate::cache::Context;
 use crate::flow::Formulation;
 use crate::geometry::mg::MgParams;
 use crate::inputs::{count_in, in_range, positive, Check, Validate};
+use crate::inputs::{read_hashed, InputError};
 use serde::{Deserialize, Serialize};
 
 /// The folder under `chapters/` that holds the model's `inputs.toml`.
@@ -382,10 +383,8 @@ impl Validate for ModelInputs {
 impl ModelInputs {
     /// Loads and checks `chapters/mg_model/inputs.toml`, returning it with its (path, SHA-256)
     /// for the manifest of the chapter that uses it.
-    pub fn load(
-        ctx: &Context,
-    ) -> Result<(ModelInputs, (String, String)), crate::chapter::ChapterError> {
-        let (path, text, hash) = read_chapter_file(&ctx.chapter_dir(FOLDER), "inputs.toml")?;
+    pub fn load(ctx: &Context) -> Result<(ModelInputs, (String, String)), InputError> {
+        let (path, text, hash) = read_hashed(&ctx.chapter_dir(FOLDER), "inputs.toml")?;
         Ok((crate::inputs::parse(&path, &text)?, hash))
     }
 

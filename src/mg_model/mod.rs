@@ -15,7 +15,7 @@ pub mod inputs;
 pub mod measure;
 pub mod relaxed;
 
-use crate::chapter::{ChapterError, Context};
+use crate::cache::Context;
 use crate::geometry::mg::{MgSolid, Region, SurfaceLabel, SurfaceSampling};
 use contraction::FeResult;
 pub use inputs::ModelInputs;
@@ -75,9 +75,28 @@ fn angles(a: &[Option<f64>]) -> Vec<f64> {
     a.iter().map(|a| a.unwrap_or(90.0)).collect()
 }
 
+/// Why the shared model could not be built: a bad input (exit 2) or a failed computation. The
+/// chapters take it as their own error (`From` in `chapter.rs`).
+#[derive(Debug, thiserror::Error)]
+pub enum ModelError {
+    #[error(transparent)]
+    Input(#[from] crate::inputs::InputError),
+    #[error("{step}: {message}")]
+    Compute { step: String, message: String },
+}
+
+impl ModelError {
+    pub fn compute(step: &str, message: impl std::fmt::Display) -> ModelError {
+        ModelError::Compute {
+            step: step.into(),
+            message: message.to_string(),
+        }
+    }
+}
+
 /// An input error in the model's file, naming `key`.
-pub fn input_error(ctx: &Context, key: &str, expected: impl Into<String>) -> ChapterError {
-    ChapterError::Input(crate::inputs::InputError::new(
+pub fn input_error(ctx: &Context, key: &str, expected: impl Into<String>) -> ModelError {
+    ModelError::Input(crate::inputs::InputError::new(
         &ctx.chapter_dir(inputs::FOLDER).join("inputs.toml"),
         key,
         expected,
@@ -90,14 +109,14 @@ pub fn cached_run(
     ctx: &Context,
     step: &str,
     spec: &relaxed::RunSpec,
-) -> Result<RunResult, ChapterError> {
+) -> Result<RunResult, ModelError> {
     ctx.cache
         .get_or_compute(step, spec, || relaxed::run(spec))
         .map_err(|e| match e {
             relaxed::RunError::Solid(s) => {
                 input_error(ctx, "geometry", format!("a buildable solid ({step}): {s}"))
             }
-            other => ChapterError::compute(step, other),
+            other => ModelError::compute(step, other),
         })
 }
 
@@ -107,7 +126,7 @@ pub fn cached_contraction(
     step: &str,
     spec: &contraction::FeSpec,
     relaxed: &RunResult,
-) -> Result<FeResult, ChapterError> {
+) -> Result<FeResult, ModelError> {
     cached_contraction_with(ctx, step, spec, relaxed, &|_, _, _| {})
 }
 
@@ -127,7 +146,7 @@ fn cached_contraction_with(
     spec: &contraction::FeSpec,
     relaxed: &RunResult,
     early: &EvaluationWork,
-) -> Result<FeResult, ChapterError> {
+) -> Result<FeResult, ModelError> {
     // The step is looked up (and its lock waited for) on the calling thread; only the solve,
     // with the work it starts, runs in the scope.
     ctx.cache
@@ -140,7 +159,7 @@ fn cached_contraction_with(
                 contraction::run_with(spec, relaxed, &on_evaluation)
             })
         })
-        .map_err(|e| ChapterError::compute(step, e))
+        .map_err(|e| ModelError::compute(step, e))
 }
 
 /// The continuation of `base` (the state `spec` continues from: the result of the run
@@ -153,12 +172,12 @@ pub fn cached_continuation(
     spec: &contraction::ContinuedSpec,
     base: &FeResult,
     relaxed: &RunResult,
-) -> Result<FeResult, ChapterError> {
+) -> Result<FeResult, ModelError> {
     ctx.cache
         .get_or_compute(step, spec, || {
             contraction::continue_modulus(spec, base, relaxed)
         })
-        .map_err(|e| ChapterError::compute(step, e))
+        .map_err(|e| ModelError::compute(step, e))
 }
 
 /// The deformed states of `fe` at the evaluation activation and at t = 1, when it reached them
@@ -246,13 +265,13 @@ impl MgModel {
     }
 
     /// Loads `chapters/mg_model/inputs.toml` and builds the model (cached steps).
-    pub fn build(ctx: &Context) -> Result<MgModel, ChapterError> {
+    pub fn build(ctx: &Context) -> Result<MgModel, ModelError> {
         MgModel::build_with(ctx, &|_, _, _| {})
     }
 
     /// [`MgModel::build`], starting `early` as soon as a contraction solved in this build
     /// reaches the evaluation activation ([`EvaluationWork`]).
-    pub fn build_with(ctx: &Context, early: &EvaluationWork) -> Result<MgModel, ChapterError> {
+    pub fn build_with(ctx: &Context, early: &EvaluationWork) -> Result<MgModel, ModelError> {
         let (inputs, input_hash) = ModelInputs::load(ctx)?;
         MgModel::from_inputs(ctx, inputs, input_hash, early)
     }
@@ -263,7 +282,7 @@ impl MgModel {
         inputs: ModelInputs,
         input_hash: (String, String),
         early: &EvaluationWork,
-    ) -> Result<MgModel, ChapterError> {
+    ) -> Result<MgModel, ModelError> {
         let solid = MgSolid::new(&inputs.geometry)
             .map_err(|e| input_error(ctx, "geometry", format!("a buildable solid: {e}")))?;
         ctx.say("  the MG model: mesh, fibre field and tracts (as described)");
@@ -300,7 +319,7 @@ impl MgModel {
         let superficial = superficial_surface.relaxed_points();
         let deep = deep_surface.relaxed_points();
         let reference = crate::ultrasound::reference_point(&mesh.hex.nodes)
-            .ok_or_else(|| ChapterError::compute("mg/reference", "an empty or non-finite mesh"))?;
+            .ok_or_else(|| ModelError::compute("mg/reference", "an empty or non-finite mesh"))?;
         let relaxed_fascicles = relaxed.complete_polylines();
         let relaxed_pa_deg = relaxed
             .complete
