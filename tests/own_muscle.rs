@@ -7,28 +7,19 @@
 //! same bytes for any thread count; bad inputs are refused with exit 2, the file and what was
 //! expected, and nothing written.
 
+mod common;
+use common::{fascicle, s};
 use fascicle::flow::Formulation;
 use fascicle::formats::{msh, VolumeMesh};
 use fascicle::mesh::samples::{parallelogram_slab, SLAB_INSERTION, SLAB_ORIGIN};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
 const SIZE: [f64; 3] = [20.0, 10.0, 60.0];
 const OFFSET: f64 = 30.0;
 
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("fascicle-own-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn fascicle(args: &[&str], threads: &str) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_fascicle"))
-        .args(args)
-        .env("RAYON_NUM_THREADS", threads)
-        .output()
-        .unwrap()
+    common::scratch("own", name)
 }
 
 fn ok(out: &Output) {
@@ -37,10 +28,6 @@ fn ok(out: &Output) {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
 }
 
 /// The columns of tracts.csv by header name.

@@ -8,30 +8,17 @@
 //! same bytes for any thread count; bad inputs are refused with exit 2, the file and what was
 //! expected, and nothing written.
 
+mod common;
+use common::{fascicle, s};
 use fascicle::formats::csv_points::write_tracts;
 use fascicle::formats::stl::write_stl_binary;
 use nalgebra::Vector3;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
 fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("fascicle-probe-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn fascicle(args: &[&str], threads: &str) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_fascicle"))
-        .args(args)
-        .env("RAYON_NUM_THREADS", threads)
-        .output()
-        .unwrap()
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
+    common::scratch("probe", name)
 }
 
 /// The 12 outward-wound triangles of the box `[lo, hi]`.

@@ -10,7 +10,7 @@
 
 use super::MgModel;
 use crate::ultrasound::{
-    measure_pair, summarize, AponeurosisOptions, ArchitectureTable, ContractedLines, Filters,
+    image_placement, AponeurosisOptions, ArchitectureTable, ContractedLines, Filters,
     PairMeasurement, PairOptions, Pennation3d, Probe, StateGeometry, UltrasoundError,
 };
 
@@ -98,10 +98,12 @@ impl MgModel {
         probes
             .iter()
             .map(|probe| {
-                let pair =
-                    measure_pair(probe, self.reference, &relaxed, &contracted, &pair_options)?;
-                let table = summarize(
-                    &pair,
+                let (pair, table) = image_placement(
+                    probe,
+                    self.reference,
+                    &relaxed,
+                    &contracted,
+                    &pair_options,
                     Pennation3d {
                         relaxed: &relaxed_pa,
                         contracted: &contracted_pa,

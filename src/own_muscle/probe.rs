@@ -48,7 +48,7 @@ use crate::formats::{self, stl, Polyline};
 use crate::inputs::{in_range, positive, Check, Validate};
 use crate::stats::Summary;
 use crate::ultrasound::{
-    angle_to_plane, end_tangent, measure_pair, reference_point, summarize, AponeurosisOptions,
+    angle_to_plane, end_tangent, image_placement, reference_point, AponeurosisOptions,
     ArchitectureTable, ContractedLines, FallbackRule, FascicleEnd, Filters, PairMeasurement,
     PairOptions, Pennation3d, Probe, StateGeometry, UltrasoundError,
 };
@@ -580,9 +580,12 @@ pub fn image(model: &ProbedModel, file: &ProbeFile) -> Result<Vec<ProbeImage>, U
         .probes()
         .into_iter()
         .map(|probe| {
-            let pair = measure_pair(&probe, model.reference, &relaxed, &contracted, &options)?;
-            let table = summarize(
-                &pair,
+            let (pair, table) = image_placement(
+                &probe,
+                model.reference,
+                &relaxed,
+                &contracted,
+                &options,
                 Pennation3d {
                     relaxed: &relaxed_pa,
                     contracted: &contracted_pa,

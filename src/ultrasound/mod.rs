@@ -58,8 +58,8 @@ pub use pennation3d::{angle_to_line_3d, angle_to_plane, end_tangent, FascicleEnd
 pub use probe::{reference_point, Probe, ProbeCoords, ProbeFrame};
 pub use records::records_csv;
 pub use table::{
-    passes_filters, summarize, ArchitectureTable, Change, FascicleRecord, Filters, MethodTable,
-    Pennation3d, StateRow,
+    image_placement, passes_filters, summarize, ArchitectureTable, Change, FascicleRecord, Filters,
+    MethodTable, Pennation3d, StateRow,
 };
 
 /// A rejected input of the ultrasound simulation: what is wrong and what was expected.

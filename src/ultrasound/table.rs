@@ -26,9 +26,11 @@
 //! Angles are in radians. The per-fascicle records carry everything Figure 5.1 and Figure 5.3
 //! plot (fraction, 3D and linearized FL and PA, curved 2D length).
 
-use super::measure::{PairMeasurement, StateMeasurement};
+use super::measure::{measure_pair, PairMeasurement, PairOptions, StateGeometry, StateMeasurement};
+use super::probe::Probe;
 use super::UltrasoundError;
 use crate::stats::{summary, Summary};
+use nalgebra::Vector3;
 
 /// Thresholds of the filters (§4.3.6; the ≥ 75 % presence criterion of §4.4.3).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -295,6 +297,22 @@ fn method_table(
         all_window_change: window_change(relaxed, contracted, method, false),
         fascicle_change: fascicle_change(relaxed, contracted, method),
     }
+}
+
+/// Steps 1-7 for one probe placement: both states measured ([`measure_pair`]) and tabulated
+/// ([`summarize`]); the chapters and `fascicle probe` image through it.
+pub fn image_placement(
+    probe: &Probe,
+    reference: Vector3<f64>,
+    relaxed: &StateGeometry,
+    contracted: &StateGeometry,
+    options: &PairOptions,
+    pennation_3d: Pennation3d,
+    filters: &Filters,
+) -> Result<(PairMeasurement, ArchitectureTable), UltrasoundError> {
+    let pair = measure_pair(probe, reference, relaxed, contracted, options)?;
+    let table = summarize(&pair, pennation_3d, filters)?;
+    Ok((pair, table))
 }
 
 /// Step 7: the summary rows of both methods for one probe placement.

@@ -46,3 +46,25 @@ pub fn context() -> Context {
         quiet: true,
     }
 }
+
+/// A fresh, empty scratch folder `<temp>/fascicle-<what>-<pid>-<name>`.
+pub fn scratch(what: &str, name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("fascicle-{what}-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// Runs the `fascicle` binary with `args` on `threads` worker threads.
+pub fn fascicle(args: &[&str], threads: &str) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_fascicle"))
+        .args(args)
+        .env("RAYON_NUM_THREADS", threads)
+        .output()
+        .unwrap()
+}
+
+/// A path as the `&str` a command line takes.
+pub fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
