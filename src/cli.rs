@@ -129,10 +129,14 @@ pub enum Command {
         #[arg(long)]
         tracts_contracted: Option<PathBuf>,
         /// Or the contracted state as an FE solution: a .vtu of the reference mesh with point data
-        /// `displacement` (as exports/ch4/mg_model_contracted.vtu); the tracts and aponeurosis
-        /// samples are carried by it.
+        /// `displacement` (as exports/ch4/mg_model_contracted.vtu), or an FEBio logfile with
+        /// --displacement-mesh; the tracts and aponeurosis samples are carried by it.
         #[arg(long, conflicts_with = "tracts_contracted")]
         displacement: Option<PathBuf>,
+        /// With an FEBio logfile as --displacement (node_data ux;uy;uz; its last step is read):
+        /// the .feb it was solved from.
+        #[arg(long, requires = "displacement")]
+        displacement_mesh: Option<PathBuf>,
         /// The superficial aponeurosis: a closed .stl, or a .csv of x,y,z muscle-interface points.
         #[arg(long)]
         superficial: PathBuf,
@@ -341,6 +345,7 @@ pub fn main_with(cli: Cli) -> i32 {
             tracts,
             tracts_contracted,
             displacement,
+            displacement_mesh,
             superficial,
             deep,
             superficial_contracted,
@@ -354,6 +359,7 @@ pub fn main_with(cli: Cli) -> i32 {
             tracts: &tracts,
             tracts_contracted: tracts_contracted.as_deref(),
             displacement: displacement.as_deref(),
+            displacement_mesh: displacement_mesh.as_deref(),
             superficial: &superficial,
             deep: &deep,
             superficial_contracted: superficial_contracted.as_deref(),

@@ -169,6 +169,35 @@ fn shear_vtu(shift_z: f64) -> String {
     )
 }
 
+/// The HEX8 of [`shear_vtu`] as an FEBio input that prescribes the displacement at every node,
+/// and a logfile of its solve as FEBio writes `<node_data data="ux;uy;uz">`: a zero step 0 and
+/// step 4 at t = 1.
+fn shear_feb_and_log() -> (String, String) {
+    let corners = [
+        [-20.0, 0.0, -50.0],
+        [20.0, 0.0, -50.0],
+        [20.0, 20.0, -50.0],
+        [-20.0, 20.0, -50.0],
+        [-20.0, 0.0, 50.0],
+        [20.0, 0.0, 50.0],
+        [20.0, 20.0, 50.0],
+        [-20.0, 20.0, 50.0],
+    ];
+    let mut feb = String::from("<?xml version=\"1.0\"?>\n<febio_spec version=\"4.0\">\n<Module type=\"solid\"/>\n<Control><analysis>STATIC</analysis><time_steps>4</time_steps><step_size>0.25</step_size></Control>\n<Material><material id=\"1\" name=\"m\" type=\"neo-Hookean\"><E>1</E><v>0.3</v></material></Material>\n<Mesh>\n<Nodes name=\"all\">\n");
+    let mut log = String::from("*Step  = 0\n*Time  = 0\n*Data  = ux;uy;uz\n");
+    for i in 1..=8 {
+        log += &format!("{i},0,0,0\n");
+    }
+    log += "*Step  = 4\n*Time  = 1\n*Data  = ux;uy;uz\n";
+    for (i, [x, y, z]) in corners.iter().enumerate() {
+        feb += &format!("<node id=\"{}\">{x},{y},{z}</node>\n", i + 1);
+        log += &format!("{},0,0,{}\n", i + 1, 0.5 * y - 5.0);
+    }
+    // Every node prescribed (x, y held; z ramped to 0.5 y - 5 in four steps): the solve is exact.
+    feb += "</Nodes>\n<Elements type=\"hex8\" name=\"muscle\">\n<elem id=\"1\">1,2,3,4,5,6,7,8</elem>\n</Elements>\n<NodeSet name=\"every\">1,2,3,4,5,6,7,8</NodeSet>\n<NodeSet name=\"deep\">1,2,5,6</NodeSet>\n<NodeSet name=\"superficial\">3,4,7,8</NodeSet>\n</Mesh>\n<MeshDomains><SolidDomain name=\"muscle\" mat=\"m\"/></MeshDomains>\n<Boundary>\n<bc name=\"held\" node_set=\"every\" type=\"zero displacement\"><x_dof>1</x_dof><y_dof>1</y_dof><z_dof>0</z_dof></bc>\n<bc name=\"deep\" node_set=\"deep\" type=\"prescribed displacement\"><dof>z</dof><value lc=\"1\">-5</value><relative>0</relative></bc>\n<bc name=\"superficial\" node_set=\"superficial\" type=\"prescribed displacement\"><dof>z</dof><value lc=\"1\">5</value><relative>0</relative></bc>\n</Boundary>\n<LoadData><load_controller id=\"1\" type=\"loadcurve\"><interpolate>LINEAR</interpolate><points><pt>0,0</pt><pt>1,1</pt></points></load_controller></LoadData>\n<Output><logfile><node_data data=\"ux;uy;uz\" delim=\",\" file=\"u.txt\"/></logfile></Output>\n</febio_spec>\n";
+    (feb, log)
+}
+
 fn close(got: &Value, want: f64, what: &str) {
     let g = got
         .as_f64()
@@ -356,6 +385,49 @@ fn straight_tracts_between_flat_aponeuroses_give_the_closed_form() {
             }
         }
     }
+    // The same state as an FEBio logfile of the one-HEX8 .feb (its last step is read).
+    let (feb, log) = shear_feb_and_log();
+    std::fs::write(m.path("solved.feb"), feb).unwrap();
+    std::fs::write(m.path("solved.log"), log).unwrap();
+    let out_log = m.path("out_log");
+    let o = m.run(
+        &out_log,
+        &[
+            ("--tracts-contracted", String::new()),
+            ("--displacement", s(&m.path("solved.log")).into()),
+            ("--displacement-mesh", s(&m.path("solved.feb")).into()),
+        ],
+        "2",
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let json_log: Value =
+        serde_json::from_str(&std::fs::read_to_string(out_log.join("table.json")).unwrap())
+            .unwrap();
+    assert_eq!(
+        json_log["logged_step"],
+        serde_json::json!({"step": 4, "time": 1.0})
+    );
+    assert_eq!(json_log["placements"], json_fe["placements"]);
+    // And the logfile `fascicle fem` writes when it solves that .feb.
+    let solve = m.path("solve");
+    let o = fascicle(&["fem", s(&m.path("solved.feb")), "--out", s(&solve)], "2");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out_fem = m.path("out_fem");
+    let o = m.run(
+        &out_fem,
+        &[
+            ("--tracts-contracted", String::new()),
+            ("--displacement", s(&solve.join("u.txt")).into()),
+            ("--displacement-mesh", s(&m.path("solved.feb")).into()),
+        ],
+        "2",
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let json_fem: Value =
+        serde_json::from_str(&std::fs::read_to_string(out_fem.join("table.json")).unwrap())
+            .unwrap();
+    assert_eq!(json_fem["logged_step"]["time"], serde_json::json!(1.0));
+    assert_eq!(json_fem["placements"], json_fe["placements"]);
     let out_one = m.path("out_one");
     let o = m.run(&out_one, &[], "1");
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -504,6 +576,33 @@ fn bad_inputs_are_refused_with_the_file_and_nothing_written() {
         &m,
         &[("--tracts", s(&m.path("none.csv")).into())],
         &["none.csv"],
+    );
+    let (feb, log) = shear_feb_and_log();
+    std::fs::write(m.path("short.feb"), feb).unwrap();
+    std::fs::write(
+        m.path("short.log"),
+        log.lines()
+            .filter(|l| !l.starts_with("8,"))
+            .collect::<Vec<_>>()
+            .join("\n"),
+    )
+    .unwrap();
+    refused(
+        &m,
+        &[
+            ("--tracts-contracted", String::new()),
+            ("--displacement", s(&m.path("short.log")).into()),
+            ("--displacement-mesh", s(&m.path("short.feb")).into()),
+        ],
+        &["short.log", "node 8", "no displacement in the last step"],
+    );
+    refused(
+        &m,
+        &[
+            ("--tracts-contracted", String::new()),
+            ("--displacement", s(&m.path("short.log")).into()),
+        ],
+        &["short.log", "--displacement-mesh"],
     );
     std::fs::write(m.path("elsewhere.vtu"), shear_vtu(200.0)).unwrap();
     refused(

@@ -20,6 +20,7 @@ pub struct ProbeArgs<'a> {
     pub tracts: &'a Path,
     pub tracts_contracted: Option<&'a Path>,
     pub displacement: Option<&'a Path>,
+    pub displacement_mesh: Option<&'a Path>,
     pub superficial: &'a Path,
     pub deep: &'a Path,
     pub superficial_contracted: Option<&'a Path>,
@@ -62,7 +63,7 @@ fn read_model(a: &ProbeArgs, file: &ProbeFile) -> Result<ProbedModel, OwnError> 
     let surface = |path: &Path, side| probe::read_surface(path, side, &depth, spacing, a.units);
     let relaxed = probe::read_tracts(a.tracts, a.units)?;
     let displacement = match a.displacement {
-        Some(path) => Some(Displacement::read(path, a.units)?),
+        Some(path) => Some(Displacement::read(path, a.displacement_mesh, a.units)?),
         None => None,
     };
     let mut unlocated = None;
@@ -155,6 +156,7 @@ fn read_model(a: &ProbeArgs, file: &ProbeFile) -> Result<ProbedModel, OwnError> 
         contracted_pa_deg,
         reference,
         unlocated,
+        logged_step: displacement.as_ref().and_then(|d| d.step),
     })
 }
 
@@ -168,6 +170,9 @@ fn compute(a: &ProbeArgs) -> Result<Vec<(String, Vec<u8>)>, OwnError> {
             model.relaxed.len(),
             file.probe.offsets_mm.len()
         );
+        if let Some((step, time)) = model.logged_step {
+            eprintln!("displacement: the logfile's last step, {step} at t = {time}");
+        }
         if let Some([tracts, surfaces]) = model.unlocated.filter(|u| u[0] + u[1] > 0) {
             eprintln!("note: {tracts} tract points and {surfaces} surface samples lie outside the displacement's mesh and moved with a located neighbour");
         }
@@ -303,6 +308,7 @@ fn compute(a: &ProbeArgs) -> Result<Vec<(String, Vec<u8>)>, OwnError> {
         "tracts": model.relaxed.len(),
         "contracted": contracted,
         "unlocated_points": model.unlocated.map(|[t, s]| serde_json::json!({"tracts": t, "surfaces": s})),
+        "logged_step": model.logged_step.map(|(step, time)| serde_json::json!({"step": step, "time": time})),
         "angles": "radians in three_d and linearized (the library's unit); degrees in table.csv",
         "placements": json,
     });

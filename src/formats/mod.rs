@@ -5,6 +5,7 @@
 //! |---|---|---|---|
 //! | Gmsh `.msh` 4.1 ASCII ([`msh`]) | yes | yes | volume mesh, physical groups as regions and surfaces |
 //! | FEBio `.feb` ([`feb_mesh`]) | yes | via `fem::write_feb` | `<Nodes>`, `<Elements>`, `<Surface>` |
+//! | FEBio logfile ([`febio_log`]) | yes | via `fem::logfile` | node data `ux;uy;uz`, last step |
 //! | VTK XML `.vtu` ASCII ([`vtu`]) | yes | yes | fibre fields (mesh, per-cell fibres, nodal potential and direction); any grid as a mesh (labelled triangles / quads as surfaces, meshio's `gmsh:physical`); nodal `displacement` |
 //! | legacy VTK polydata ([`polydata`]) | yes | yes | tracts as polylines |
 //! | MRtrix `.tck` ([`tck`]) | yes | yes | tracts (float32, mm) |
@@ -18,6 +19,7 @@
 
 pub mod csv_points;
 pub mod feb_mesh;
+pub mod febio_log;
 pub mod msh;
 pub mod polydata;
 pub mod stl;

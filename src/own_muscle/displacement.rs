@@ -1,4 +1,5 @@
-//! The contracted state from an FE solution (`fascicle probe --displacement FILE.vtu`): the
+//! The contracted state from an FE solution (`fascicle probe --displacement FILE.vtu`, or an FEBio
+//! logfile with `--displacement-mesh FILE.feb`): the
 //! relaxed tracts and aponeurosis samples carried by the nodal displacements of a solved mesh,
 //! as §4.3.4 deforms the fascicles with the FE solution (chapter 4 through `mg_model::contraction`,
 //! with the same [`PointLocator`]): each point is located in its reference element (TET4
@@ -19,6 +20,8 @@ pub struct Displacement {
     u: Vec<Vector3<f64>>,
     locator: PointLocator,
     file: String,
+    /// The logged step and time read (FEBio logfile), for the report.
+    pub step: Option<(usize, f64)>,
 }
 
 /// What carrying a point set did.
@@ -30,20 +33,62 @@ pub struct Carried {
 }
 
 impl Displacement {
-    /// Reads a `.vtu` with point data `displacement` (`formats::vtu::parse_displacement`), the
+    /// Reads the solved state: a `.vtu` with point data `displacement`
+    /// (`formats::vtu::parse_displacement`), or an FEBio logfile of node data `ux;uy;uz`
+    /// (`formats::febio_log`, its last step) with the `.feb` it was solved from as `mesh`;
     /// positions and displacements scaled to mm.
-    pub fn read(path: &Path, units: Units) -> Result<Displacement, OwnError> {
+    pub fn read(path: &Path, mesh: Option<&Path>, units: Units) -> Result<Displacement, OwnError> {
         let shown = path.display().to_string();
         let ext = path
             .extension()
             .map(|e| e.to_string_lossy().to_ascii_lowercase());
-        if ext.as_deref() != Some("vtu") {
-            return Err(OwnError::input(
-                path,
-                "unknown displacement format: expected a .vtu (VTK XML unstructured grid, ASCII) with point data 'displacement'",
-            ));
-        }
-        let (mesh, mut u) = formats::vtu::parse_displacement(&formats::read_text(path)?, &shown)?;
+        let (mesh, mut u, step) = match (ext.as_deref(), mesh) {
+            (Some("vtu"), None) => {
+                let (mesh, u) =
+                    formats::vtu::parse_displacement(&formats::read_text(path)?, &shown)?;
+                (mesh, u, None)
+            }
+            (Some("vtu"), Some(_)) => {
+                return Err(OwnError::input(
+                    path,
+                    "a .vtu carries its own mesh: drop --displacement-mesh",
+                ))
+            }
+            (_, Some(feb)) => {
+                if feb.extension().map(|e| e.to_ascii_lowercase()) != Some("feb".into()) {
+                    return Err(OwnError::input(
+                        feb,
+                        "--displacement-mesh: expected the .feb the logfile was solved from (its node ids number the logfile's rows)",
+                    ));
+                }
+                let mesh = formats::read_volume_mesh(feb)?;
+                let log = formats::febio_log::parse_displacement(
+                    &formats::read_text(path)?,
+                    &shown,
+                    mesh.nodes.len(),
+                )?;
+                let mut u = Vec::with_capacity(mesh.nodes.len());
+                for (n, v) in log.u.iter().enumerate() {
+                    match v {
+                        Some(v) => u.push(*v),
+                        None if mesh.cells.iter().any(|c| c.nodes.contains(&n)) => {
+                            return Err(OwnError::input(
+                                path,
+                                format!("node {} of the mesh {} has no displacement in the last step: expected node_data for every node of the cells", n + 1, feb.display()),
+                            ))
+                        }
+                        None => u.push(Vector3::zeros()),
+                    }
+                }
+                (mesh, u, Some((log.step, log.time)))
+            }
+            (_, None) => {
+                return Err(OwnError::input(
+                    path,
+                    "unknown displacement format: expected a .vtu (VTK XML unstructured grid, ASCII) with point data 'displacement', or an FEBio logfile of node_data ux;uy;uz with --displacement-mesh FILE.feb",
+                ))
+            }
+        };
         if mesh.cells.is_empty() {
             return Err(OwnError::input(path, "no cells: expected a volume mesh"));
         }
@@ -68,6 +113,7 @@ impl Displacement {
             u,
             locator,
             file: shown,
+            step,
         })
     }
 
@@ -137,6 +183,7 @@ mod tests {
             u,
             locator,
             file: "cube.vtu".into(),
+            step: None,
         };
         let c = d.carry(&[Vector3::new(0.5, 0.5, 0.5), Vector3::new(0.5, 0.5, 3.0)]);
         assert!((c.points[0] - Vector3::new(0.5, 0.5, 0.55)).norm() < 1e-12);

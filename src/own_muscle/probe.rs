@@ -542,6 +542,8 @@ pub struct ProbedModel {
     /// With a displacement: the tract points and surface samples outside its mesh (carried with
     /// a located neighbour).
     pub unlocated: Option<[usize; 2]>,
+    /// With an FEBio logfile as the displacement: the step and time read (its last).
+    pub logged_step: Option<(usize, f64)>,
 }
 
 /// One probe placement's images and rows.
