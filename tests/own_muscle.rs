@@ -426,3 +426,15 @@ fn a_vtu_mesh_from_meshio_gives_the_same_closed_form() {
         let _ = std::fs::remove_dir_all(&dir);
     }
 }
+
+/// The bundled slab converted by meshio with its defaults (zlib-compressed inline binary): the
+/// closed form again, surfaces named by their Gmsh physical tags (superficial 2, deep 1).
+#[test]
+fn the_bundled_slab_as_meshio_writes_it_gives_the_closed_form() {
+    let dir = scratch("slab-meshio");
+    let mesh =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/reference/meshio/pennate_slab.vtu");
+    let (csv, _) = fibres_then_tracts_between(&mesh, &dir, "2", "2", "1");
+    assert_closed_form(&csv);
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -25,6 +25,7 @@ pub mod polydata;
 pub mod stl;
 pub mod tck;
 pub mod trk;
+pub mod vtk_binary;
 pub mod vtu;
 
 use nalgebra::Vector3;

@@ -5,12 +5,12 @@
 //! (unit vector) and `region` (index into the region names, listed in a `FieldData` string
 //! array), and the point data `potential` (the solved potential, or the flow's pressure) and
 //! `direction` (the unit fibre direction at the node). The reader reads what the writer writes:
-//! ASCII `DataArray`s (an `appended` or `binary` file from another tool is refused with that
-//! reason). [`parse_mesh`] reads any such grid as a volume mesh with labelled surfaces (the
+//! ASCII and inline binary `DataArray`s (`vtk_binary`: base64, optionally zlib-compressed, as
+//! meshio writes by default); appended data is refused with that reason. [`parse_mesh`] reads any such grid as a volume mesh with labelled surfaces (the
 //! `fibres` and `tracts` MESH); [`parse_displacement`] reads the same grid with the point data `displacement` instead,
 //! a solved FE state as `fem::write_vtu` writes it (`fascicle probe --displacement`).
 
-use super::{Cell, FormatError, VolumeMesh};
+use super::{vtk_binary, Cell, FormatError, VolumeMesh};
 use crate::fem::model::ElementKind;
 use crate::fem::xml::{self, XmlNode};
 use nalgebra::Vector3;
@@ -106,6 +106,22 @@ pub fn write(field: &FieldFile) -> String {
 
 struct Reader<'a> {
     file: &'a str,
+    /// The binary layout of `<VTKFile>`, or why its binary arrays cannot be read.
+    layout: Result<vtk_binary::Layout, String>,
+}
+
+impl<'a> Reader<'a> {
+    fn new(file: &'a str, root: &XmlNode) -> Reader<'a> {
+        let layout = match (root.attr("byte_order"), root.attr("compressor")) {
+            (Some("BigEndian"), _) => Err("byte_order=\"BigEndian\" binary arrays are not read: re-save little-endian or ascii".into()),
+            (_, Some(c)) if c != "vtkZLibDataCompressor" => Err(format!("compressor=\"{c}\" is not read: expected vtkZLibDataCompressor or none")),
+            (_, compressor) => Ok(vtk_binary::Layout {
+                header_u64: root.attr("header_type") == Some("UInt64"),
+                zlib: compressor.is_some(),
+            }),
+        };
+        Reader { file, layout }
+    }
 }
 
 impl Reader<'_> {
@@ -128,14 +144,37 @@ impl Reader<'_> {
 
     fn numbers(&self, a: &XmlNode, per: usize, count: usize) -> Result<Vec<f64>, FormatError> {
         let name = a.attr("Name").unwrap_or("?");
-        if a.attr("format") != Some("ascii") {
-            return self.err(
-                a.line,
-                format!(
-                    "DataArray '{name}' is format=\"{}\": only ascii arrays are read (ParaView: Save Data, Data Mode ascii)",
-                    a.attr("format").unwrap_or("")
-                ),
-            );
+        match a.attr("format") {
+            Some("ascii") => {}
+            Some("binary") => {
+                let layout = self
+                    .layout
+                    .clone()
+                    .or_else(|m| self.err(a.line, format!("DataArray '{name}': {m}")))?;
+                let values = vtk_binary::decode(
+                    &a.text,
+                    a.attr("type").unwrap_or(""),
+                    per.saturating_mul(count),
+                    layout,
+                )
+                .or_else(|m| self.err(a.line, format!("DataArray '{name}' (binary): {m}")))?;
+                if let Some(v) = values.iter().find(|v| !v.is_finite()) {
+                    return self.err(
+                        a.line,
+                        format!("DataArray '{name}' holds {v}, expected finite numbers"),
+                    );
+                }
+                return Ok(values);
+            }
+            other => {
+                return self.err(
+                    a.line,
+                    format!(
+                        "DataArray '{name}' is format=\"{}\": ascii and inline binary arrays are read, not appended data (ParaView: Save Data, Data Mode ascii or binary; meshio writes inline binary)",
+                        other.unwrap_or("")
+                    ),
+                );
+            }
         }
         let mut out = Vec::with_capacity(per * count);
         for t in a.text.split_whitespace() {
@@ -358,8 +397,8 @@ fn parse_xml(text: &str, file: &str) -> Result<XmlNode, FormatError> {
 /// Reads a fibre field written by [`write`] (or any ASCII `.vtu` with TET4 / HEX8 cells and a
 /// cell vector array `fibre`).
 pub fn parse(text: &str, file: &str) -> Result<FieldFile, FormatError> {
-    let r = Reader { file };
     let root = parse_xml(text, file)?;
+    let r = Reader::new(file, &root);
     let Grid {
         mesh,
         piece,
@@ -405,8 +444,8 @@ pub fn parse(text: &str, file: &str) -> Result<FieldFile, FormatError> {
 /// where this writer gave them, else by the number), a surface label is a surface named by the
 /// number (`--origin 2`).
 pub fn parse_mesh(text: &str, file: &str) -> Result<VolumeMesh, FormatError> {
-    let r = Reader { file };
     let root = parse_xml(text, file)?;
+    let r = Reader::new(file, &root);
     Ok(read_grid(&r, &root)?.mesh)
 }
 
@@ -417,8 +456,8 @@ pub fn parse_displacement(
     text: &str,
     file: &str,
 ) -> Result<(VolumeMesh, Vec<Vector3<f64>>), FormatError> {
-    let r = Reader { file };
     let root = parse_xml(text, file)?;
+    let r = Reader::new(file, &root);
     let g = read_grid(&r, &root)?;
     let point_data = g.piece.children.iter().find(|c| c.tag == "PointData");
     let Some(a) = point_data.and_then(|d| r.array(d, "displacement")) else {
@@ -462,9 +501,13 @@ mod tests {
         assert_eq!(parse(&text, "f.vtu").unwrap(), field);
         // A fibre field file names its regions; read as a mesh it is the same mesh.
         assert_eq!(parse_mesh(&text, "f.vtu").unwrap(), field.mesh);
+        // ASCII numbers labelled binary are not base64; appended data is refused by name.
         let binary = text.replacen("format=\"ascii\"", "format=\"binary\"", 2);
         let e = parse(&binary, "f.vtu").unwrap_err().to_string();
-        assert!(e.contains("only ascii arrays are read"), "{e}");
+        assert!(e.contains("(binary): '.' is not base64"), "{e}");
+        let appended = text.replace("format=\"ascii\"", "format=\"appended\"");
+        let e = parse(&appended, "f.vtu").unwrap_err().to_string();
+        assert!(e.contains("not appended data"), "{e}");
     }
 
     /// meshio's ASCII layout for a Gmsh mesh (`meshio.write(..., binary=False)`, its
@@ -522,5 +565,31 @@ mod tests {
         assert!(e.to_string().contains("non-negative integer label"), "{e}");
         let e = parse_mesh(&text.replace(">5 10 5<", ">5 24 5<"), "m.vtu").unwrap_err();
         assert!(e.to_string().contains("VTK type 24"), "{e}");
+    }
+
+    /// meshio 5.3.5's inline binary with UInt64 headers, uncompressed, Float32 points
+    /// (`tests/reference/meshio/make.py`).
+    #[test]
+    fn meshio_s_binary_grid_reads_with_its_displacement() {
+        let text = include_str!("../../tests/reference/meshio/two_tets_u64.vtu");
+        let mesh = parse_mesh(text, "two_tets_u64.vtu").unwrap();
+        assert_eq!(mesh.cells.len(), 2);
+        assert_eq!(mesh.cells[1].nodes, vec![1, 2, 3, 4]);
+        assert_eq!(mesh.regions, vec!["7".to_string()]);
+        assert_eq!(mesh.surfaces["3"], vec![vec![0, 1, 2]]);
+        assert_eq!(mesh.nodes[4], Vector3::new(1.0, 1.0, 1.0));
+        let (_, u) = parse_displacement(text, "two_tets_u64.vtu").unwrap();
+        assert!(
+            (u[4] - Vector3::new(0.0, 0.0, 0.1)).norm() < 1e-7,
+            "{}",
+            u[4]
+        );
+        // A compressor other than zlib is named in the refusal.
+        let lz = text.replace(
+            "header_type=",
+            "compressor=\"vtkLZ4DataCompressor\" header_type=",
+        );
+        let e = parse_mesh(&lz, "lz.vtu").unwrap_err().to_string();
+        assert!(e.contains("vtkLZ4DataCompressor"), "{e}");
     }
 }
