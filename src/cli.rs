@@ -54,13 +54,13 @@ pub enum Command {
         #[arg(long, default_value = ".")]
         out: PathBuf,
     },
-    /// Solve the fibre field of your own muscle mesh (Gmsh .msh 4.1 ASCII, FEBio .feb or VTK
-    /// .vtu ASCII; TET4, HEX8): writes fibres.vtu (ParaView, `fascicle tracts`), fibres.feb (FEBio, `fascicle fem`)
+    /// Solve the fibre field of your own muscle mesh (Gmsh .msh 4.1 ASCII, FEBio .feb, VTK .vtu
+    /// or legacy .vtk unstructured grid; TET4, HEX8): writes fibres.vtu (ParaView, `fascicle tracts`), fibres.feb (FEBio, `fascicle fem`)
     /// and fibres.json.
     Fibres {
         /// The volume mesh: .msh (physical groups name regions and surfaces), .feb (<Surface>
-        /// names) or .vtu (triangle / quad cells labelled by integer cell data such as meshio's
-        /// gmsh:physical: the surface is named by its number).
+        /// names), .vtu or .vtk (triangle / quad cells labelled by integer cell data such as
+        /// meshio's gmsh:physical: the surface is named by its number).
         mesh: PathBuf,
         /// The surface the fibres start from (a physical surface / <Surface> name / .vtu label).
         #[arg(long)]

@@ -438,3 +438,57 @@ fn the_bundled_slab_as_meshio_writes_it_gives_the_closed_form() {
     assert_closed_form(&csv);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The slab as meshio writes a legacy VTK 4.2 ASCII file: `CELLS` with a count before each cell,
+/// the physical tag as a `FIELD` array `gmsh:physical`.
+fn slab_vtk(mesh: &VolumeMesh) -> String {
+    let mut cells: Vec<(u8, u32, &Vec<usize>)> = Vec::new();
+    for c in &mesh.cells {
+        cells.push((if c.nodes.len() == 8 { 12 } else { 10 }, 1, &c.nodes));
+    }
+    for (name, tag) in [(SLAB_ORIGIN, 2), (SLAB_INSERTION, 3)] {
+        for f in &mesh.surfaces[name] {
+            cells.push((if f.len() == 4 { 9 } else { 5 }, tag, f));
+        }
+    }
+    let size: usize = cells.iter().map(|(_, _, n)| n.len() + 1).sum();
+    let mut s = format!(
+        "# vtk DataFile Version 4.2\nwritten by meshio v5.3.5\nASCII\nDATASET UNSTRUCTURED_GRID\nPOINTS {} double\n",
+        mesh.nodes.len()
+    );
+    for p in &mesh.nodes {
+        s += &format!("{:?} {:?} {:?}\n", p.x, p.y, p.z);
+    }
+    s += &format!("CELLS {} {size}\n", cells.len());
+    for (_, _, n) in &cells {
+        s += &format!("{}\n", n.len());
+        for i in n.iter() {
+            s += &format!("{i}\n");
+        }
+    }
+    s += &format!("CELL_TYPES {}\n", cells.len());
+    for (t, _, _) in &cells {
+        s += &format!("{t}\n");
+    }
+    s += &format!(
+        "CELL_DATA {}\nFIELD FieldData 1\ngmsh:physical 1 {} long\n",
+        cells.len(),
+        cells.len()
+    );
+    let tags: Vec<String> = cells.iter().map(|(_, t, _)| t.to_string()).collect();
+    s + &tags.join(" ") + "\n"
+}
+
+#[test]
+fn a_legacy_vtk_mesh_gives_the_same_closed_form() {
+    let dir = scratch("slab-vtk");
+    let mesh = dir.join("slab.vtk");
+    std::fs::write(
+        &mesh,
+        slab_vtk(&parallelogram_slab([4, 3, 12], SIZE, OFFSET, true)),
+    )
+    .unwrap();
+    let (csv, _) = fibres_then_tracts_between(&mesh, &dir, "2", "2", "3");
+    assert_closed_form(&csv);
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -8,6 +8,7 @@
 //! | FEBio logfile ([`febio_log`]) | yes | via `fem::logfile` | node data `ux;uy;uz`, last step |
 //! | VTK XML `.vtu` ASCII ([`vtu`]) | yes | yes | fibre fields (mesh, per-cell fibres, nodal potential and direction); any grid as a mesh (labelled triangles / quads as surfaces, meshio's `gmsh:physical`); nodal `displacement` |
 //! | legacy VTK polydata ([`polydata`]) | yes | yes | tracts as polylines |
+//! | legacy VTK unstructured grid, ASCII ([`vtk_legacy`]) | yes | no | volume mesh with labelled surfaces, nodal `displacement` |
 //! | MRtrix `.tck` ([`tck`]) | yes | yes | tracts (float32, mm) |
 //! | TrackVis `.trk` v2 ([`trk`]) | yes | yes | tracts (float32, voxmm with a RAS affine) |
 //! | STL, binary and ASCII ([`stl`]) | yes | yes | surfaces (empty, non-finite and, on request, open ones refused) |
@@ -26,6 +27,8 @@ pub mod stl;
 pub mod tck;
 pub mod trk;
 pub mod vtk_binary;
+pub mod vtk_cells;
+pub mod vtk_legacy;
 pub mod vtu;
 
 use nalgebra::Vector3;
@@ -80,10 +83,11 @@ pub fn read_volume_mesh(path: &Path) -> Result<VolumeMesh, FormatError> {
         }
         "feb" => feb_mesh::read(path),
         "vtu" => vtu::parse_mesh(&read_text(path)?, &shown),
+        "vtk" => vtk_legacy::parse_mesh(&read_text(path)?, &shown),
         _ => Err(FormatError::syntax(
             &shown,
             0,
-            "unknown mesh format: expected a Gmsh .msh (4.1, ASCII), an FEBio .feb or a VTK .vtu (ASCII) file",
+            "unknown mesh format: expected a Gmsh .msh (4.1, ASCII), an FEBio .feb, a VTK XML .vtu or a legacy VTK .vtk (unstructured grid, ASCII) file",
         )),
     }
 }

@@ -10,7 +10,7 @@
 //! `fibres` and `tracts` MESH); [`parse_displacement`] reads the same grid with the point data `displacement` instead,
 //! a solved FE state as `fem::write_vtu` writes it (`fascicle probe --displacement`).
 
-use super::{vtk_binary, Cell, FormatError, VolumeMesh};
+use super::{vtk_binary, vtk_cells, FormatError, VolumeMesh};
 use crate::fem::model::ElementKind;
 use crate::fem::xml::{self, XmlNode};
 use nalgebra::Vector3;
@@ -176,7 +176,7 @@ impl Reader<'_> {
                 );
             }
         }
-        let mut out = Vec::with_capacity(per * count);
+        let mut out = Vec::with_capacity(per.saturating_mul(count).min(a.text.len() / 2 + 1));
         for t in a.text.split_whitespace() {
             match t.parse::<f64>() {
                 Ok(v) if v.is_finite() => out.push(v),
@@ -222,9 +222,7 @@ struct Grid<'n> {
     facets: usize,
 }
 
-/// The integer cell data that labels regions and surfaces, the first found of: this writer's,
-/// meshio's for a Gmsh mesh, VTK's and a plain name.
-const LABEL_ARRAYS: [&str; 4] = ["region", "gmsh:physical", "CellEntityIds", "label"];
+use vtk_cells::LABEL_ARRAYS;
 
 fn read_grid<'n>(r: &Reader, root: &'n XmlNode) -> Result<Grid<'n>, FormatError> {
     if root.tag != "VTKFile" || root.attr("type") != Some("UnstructuredGrid") {
@@ -265,20 +263,7 @@ fn read_grid<'n>(r: &Reader, root: &'n XmlNode) -> Result<Grid<'n>, FormatError>
             .iter()
             .find_map(|name| r.array(d, name).map(|a| (*name, a)))
     }) {
-        Some((name, a)) => {
-            let v = r.numbers(a, 1, n_cells)?;
-            if let Some((k, x)) = v
-                .iter()
-                .enumerate()
-                .find(|(_, x)| x.fract() != 0.0 || **x < 0.0 || **x > u32::MAX as f64)
-            {
-                return r.err(
-                    a.line,
-                    format!("cell data '{name}' of cell {k} is {x}: expected a non-negative integer label"),
-                );
-            }
-            Some((name, v.into_iter().map(|x| x as u32).collect::<Vec<u32>>()))
-        }
+        Some((name, a)) => Some((name, r.numbers(a, 1, n_cells)?)),
         None => None,
     };
     let names: Vec<String> = grid
@@ -303,84 +288,16 @@ fn read_grid<'n>(r: &Reader, root: &'n XmlNode) -> Result<Grid<'n>, FormatError>
                 .collect()
         })
         .unwrap_or_default();
-    let mut mesh = VolumeMesh {
+    let ends: Vec<usize> = offsets_v.iter().map(|&v| v as usize).collect();
+    let (mesh, facets) = vtk_cells::to_mesh(
         nodes,
-        regions: names.clone(),
-        ..VolumeMesh::default()
-    };
-    let mut facets = 0;
-    let mut start = 0;
-    for k in 0..n_cells {
-        let end = offsets_v[k] as usize;
-        let (kind, per) = match types_v[k] as u32 {
-            10 => (Some(ElementKind::Tet4), 4),
-            12 => (Some(ElementKind::Hex8), 8),
-            5 => (None, 3),
-            9 => (None, 4),
-            t => {
-                return r.err(
-                    types.line,
-                    format!("cell {k} is VTK type {t}: expected 10 (tetra) or 12 (hexahedron) in the volume, 5 (triangle) or 9 (quad) on surfaces; remesh with first-order cells"),
-                )
-            }
-        };
-        if end < start || end - start != per || end > ids.len() {
-            return r.err(
-                offsets.line,
-                format!("cell {k}'s offsets do not give {per} nodes"),
-            );
-        }
-        let nodes: Vec<usize> = ids[start..end].iter().map(|&v| v as usize).collect();
-        if let Some(&n) = nodes.iter().find(|&&n| n >= n_points) {
-            return r.err(
-                connectivity.line,
-                format!("cell {k} names point {n}, beyond the {n_points} points"),
-            );
-        }
-        start = end;
-        let label = labels.as_ref().map(|(_, v)| v[k]);
-        let Some(kind) = kind else {
-            let Some(label) = label else {
-                return r.err(
-                    types.line,
-                    format!("cell {k} is a surface facet but no cell data names the surfaces: expected an integer array {}", LABEL_ARRAYS.map(|n| format!("'{n}'")).join(", ")),
-                );
-            };
-            mesh.surfaces
-                .entry(label.to_string())
-                .or_default()
-                .push(nodes);
-            facets += 1;
-            continue;
-        };
-        let region = match (label, labels.as_ref().map(|(n, _)| *n)) {
-            (Some(l), Some("region")) if !names.is_empty() => {
-                if l as usize >= names.len() {
-                    return r.err(
-                        types.line,
-                        format!(
-                            "cell {k}'s region {l} is beyond the {} region_names",
-                            names.len()
-                        ),
-                    );
-                }
-                l as usize
-            }
-            (Some(l), _) => mesh.region_index(&l.to_string()),
-            (None, _) => mesh.region_index("0"),
-        };
-        mesh.cells.push(Cell {
-            kind,
-            nodes,
-            region,
-        });
-    }
-    if mesh.cells.is_empty() {
-        return r.err(
-            piece.line,
-            "no volume cells: expected tetrahedra (10) or hexahedra (12)",
-        );
-    }
+        &types_v,
+        &ends,
+        &ids,
+        labels.as_ref().map(|(n, v)| (*n, v.as_slice())),
+        names,
+    )
+    .or_else(|m| r.err(cells.line, m))?;
     Ok(Grid {
         mesh,
         piece,
@@ -473,6 +390,7 @@ pub fn parse_displacement(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::formats::Cell;
 
     #[test]
     fn a_written_field_reads_back_exactly() {

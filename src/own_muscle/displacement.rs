@@ -48,10 +48,15 @@ impl Displacement {
                     formats::vtu::parse_displacement(&formats::read_text(path)?, &shown)?;
                 (mesh, u, None)
             }
-            (Some("vtu"), Some(_)) => {
+            (Some("vtk"), None) => {
+                let (mesh, u) =
+                    formats::vtk_legacy::parse_displacement(&formats::read_text(path)?, &shown)?;
+                (mesh, u, None)
+            }
+            (Some("vtu" | "vtk"), Some(_)) => {
                 return Err(OwnError::input(
                     path,
-                    "a .vtu carries its own mesh: drop --displacement-mesh",
+                    "a .vtu / .vtk carries its own mesh: drop --displacement-mesh",
                 ))
             }
             (_, Some(feb)) => {
@@ -85,7 +90,7 @@ impl Displacement {
             (_, None) => {
                 return Err(OwnError::input(
                     path,
-                    "unknown displacement format: expected a .vtu (VTK XML unstructured grid, ASCII) with point data 'displacement', or an FEBio logfile of node_data ux;uy;uz with --displacement-mesh FILE.feb",
+                    "unknown displacement format: expected a .vtu or legacy .vtk unstructured grid with point data 'displacement', or an FEBio logfile of node_data ux;uy;uz with --displacement-mesh FILE.feb",
                 ))
             }
         };
