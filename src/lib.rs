@@ -7,7 +7,6 @@
 //! Axes: x mediolateral (+ lateral), y anteroposterior (+ posterior, superficial), z proximodistal
 //! (+ proximal).
 
-pub mod arch;
 pub mod cache;
 pub mod chapter;
 pub mod fem;

@@ -240,7 +240,7 @@ fn tracts(r: &Results, solid: &Solid) -> Result<Figure, ChapterError> {
 fn histogram(r: &Results) -> Result<Figure, ChapterError> {
     let lengths = r.main.complete_lengths();
     let bins = 24;
-    let (edges, counts) = crate::arch::histogram(&lengths, 0.0, MODE_BIN_MM, bins);
+    let (edges, counts) = crate::tract::arch::histogram(&lengths, 0.0, MODE_BIN_MM, bins);
     let top = *counts.iter().max().unwrap_or(&1) as f64;
     let mut chart = Chart::new(
         "Figure 3.2C (reproduced): fibre-length distribution",

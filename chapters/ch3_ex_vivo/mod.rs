@@ -183,8 +183,8 @@ fn cached_run(ctx: &Context, step: &str, spec: &RunSpec) -> Result<RunResult, Ch
 /// Runs the chapter's computations.
 pub fn compute(ctx: &Context, inputs: Inputs) -> Result<Results, ChapterError> {
     let c = &inputs.cadaver;
-    let cadaver_volume_cm3 = crate::arch::volume_from_mass_cm3(c.mass_g, c.density_g_cm3);
-    let cadaver_pcsa_cm2 = crate::arch::pcsa_cm2(
+    let cadaver_volume_cm3 = crate::tract::arch::volume_from_mass_cm3(c.mass_g, c.density_g_cm3);
+    let cadaver_pcsa_cm2 = crate::tract::arch::pcsa_cm2(
         cadaver_volume_cm3,
         c.pennation_mean_deg.to_radians(),
         c.fiber_length_mean_mm,
@@ -565,7 +565,7 @@ pub fn quantities(r: &Results) -> Registry {
         "seeds on the mid-frontal plane inside the solid",
         ex,
     );
-    let pcsa = crate::arch::pcsa_cm2(
+    let pcsa = crate::tract::arch::pcsa_cm2(
         m.volume_eq4_mm3 / 1000.0,
         m.guide_angle_deg.to_radians(),
         a.fiber_length_regions_mm,
@@ -688,7 +688,7 @@ pub fn quantities(r: &Results) -> Registry {
     q.add(
         "ch3.published_angle.pcsa_cm2",
         "cm^2",
-        crate::arch::pcsa_cm2(
+        crate::tract::arch::pcsa_cm2(
             r.published_angle.volume_eq4_mm3 / 1000.0,
             r.published_angle.guide_angle_deg.to_radians(),
             pa.fiber_length_regions_mm,
@@ -760,7 +760,7 @@ pub fn quantities(r: &Results) -> Registry {
         q.add(
             &format!("{p}.pcsa_cm2"),
             "cm^2",
-            crate::arch::pcsa_cm2(
+            crate::tract::arch::pcsa_cm2(
                 run.volume_eq4_mm3 / 1000.0,
                 run.guide_angle_deg.to_radians(),
                 arch.fiber_length_regions_mm,

@@ -6,8 +6,8 @@
 
 use super::inputs::Inputs;
 use super::solid::{Solid, SolidSpec, DISTAL_TENDON, PROXIMAL_TENDON};
-use crate::arch::angle_to_plane;
 use crate::flow::{solve_field, FieldSettings};
+use crate::tract::arch::angle_to_plane;
 use crate::tract::{trace_all, Tract, TractSettings};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -352,7 +352,7 @@ impl RunResult {
                     .filter(|t| t.region == Some(r))
                     .map(|t| f(t))
                     .collect();
-                *o = crate::arch::mean(&vals);
+                *o = crate::tract::arch::mean(&vals);
             }
             out
         };
@@ -362,15 +362,20 @@ impl RunResult {
         let bins = (200.0 / mode_bin_mm).ceil() as usize;
         Architecture {
             complete_tracts: complete.len(),
-            fiber_length_regions_mm: crate::arch::mean(&fl),
+            fiber_length_regions_mm: crate::tract::arch::mean(&fl),
             fiber_length_region_means_mm: fl,
-            fiber_length_all_mean_mm: crate::arch::mean(&lengths),
-            fiber_length_all_sd_mm: crate::arch::sd(&lengths),
+            fiber_length_all_mean_mm: crate::tract::arch::mean(&lengths),
+            fiber_length_all_sd_mm: crate::tract::arch::sd(&lengths),
             fiber_length_min_mm: lengths.iter().copied().fold(f64::INFINITY, f64::min),
             fiber_length_max_mm: lengths.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-            fiber_length_mode_mm: crate::arch::histogram_mode(&lengths, 0.0, mode_bin_mm, bins),
-            fiber_angle_regions_deg: crate::arch::mean(&pa),
-            fiber_mean_angle_regions_deg: crate::arch::mean(&pa_mean),
+            fiber_length_mode_mm: crate::tract::arch::histogram_mode(
+                &lengths,
+                0.0,
+                mode_bin_mm,
+                bins,
+            ),
+            fiber_angle_regions_deg: crate::tract::arch::mean(&pa),
+            fiber_mean_angle_regions_deg: crate::tract::arch::mean(&pa_mean),
             guide_angle_deg: self.guide_angle_deg,
         }
     }

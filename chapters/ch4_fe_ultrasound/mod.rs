@@ -1023,7 +1023,7 @@ fn add_contracted(q: &mut Registry, r: &Results) {
             .map(|t| {
                 let points: Vec<nalgebra::Vector3<f64>> =
                     t.iter().map(|p| nalgebra::Vector3::from(*p)).collect();
-                crate::arch::polyline_length(&points)
+                crate::tract::arch::polyline_length(&points)
             })
             .collect();
         // The physiological subset is the relaxed one (≤ 75 mm, ≤ 90° when relaxed), followed

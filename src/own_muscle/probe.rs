@@ -420,7 +420,7 @@ pub fn read_tracts(path: &Path, units: Units) -> Result<Vec<Polyline>, OwnError>
     let scale = units.to_mm();
     for (i, t) in tracts.iter_mut().enumerate() {
         t.iter_mut().for_each(|p| *p *= scale);
-        if t.len() < 2 || crate::arch::polyline_length(t) <= 0.0 {
+        if t.len() < 2 || crate::tract::arch::polyline_length(t) <= 0.0 {
             return Err(OwnError::input(
                 path,
                 format!("tract {i} has {} points and no length: expected a polyline of at least two distinct points", t.len()),

@@ -339,8 +339,8 @@ pub fn summary_json(rows: &[TractRow], mesh: &Path, fibres: &Path) -> String {
             .collect();
         serde_json::json!({
             "n": v.len(),
-            "mean": if v.is_empty() { None } else { Some(crate::arch::mean(&v)) },
-            "sd": if v.len() < 2 { None } else { Some(crate::arch::sd(&v)) },
+            "mean": if v.is_empty() { None } else { Some(crate::tract::arch::mean(&v)) },
+            "sd": if v.len() < 2 { None } else { Some(crate::tract::arch::sd(&v)) },
         })
     };
     let value = serde_json::json!({

@@ -6,8 +6,10 @@
 //! fibre field −∇φ/|∇φ| of [`crate::flow::FibreField`]. From a seed it is followed down the
 //! potential (`+d`, towards the insertion, φ = 0) and up it (`−d`, towards the origin, φ = 1) by
 //! [`integrate`] until it leaves the mesh; the two halves are joined so that the points run from
-//! the origin end to the insertion end. [`resample`] spaces a polyline evenly in arc length.
+//! the origin end to the insertion end. [`resample`] spaces a polyline evenly in arc length;
+//! [`arch`] holds the architecture formulas (volume, PCSA, lengths, angles, the length mode).
 
+pub mod arch;
 pub mod curvature;
 pub mod inputs;
 pub mod integrate;
@@ -111,8 +113,8 @@ impl Tract {
     }
 }
 
-/// Arc length of a polyline (the one definition, `crate::arch`).
-pub use crate::arch::polyline_length;
+/// Arc length of a polyline (the one definition, `arch`).
+pub use arch::polyline_length;
 
 /// Trace from `seed` both ways: up the potential (along +∇φ, to the origin surface) and down it
 /// (along −∇φ), with the adaptive Dormand-Prince RK5(4) scheme (error per step ≤ tolerance_mm),

@@ -37,7 +37,7 @@ pub struct FovClip {
 }
 
 /// Arc length of a polyline (the one definition, `crate::arch`).
-pub use crate::arch::polyline_length;
+pub use crate::tract::arch::polyline_length;
 
 /// Checks a fascicle polyline: at least two points, finite, positive length.
 pub(crate) fn check_fascicle(id: usize, points: &[Vector3<f64>]) -> Result<f64, UltrasoundError> {
