@@ -566,6 +566,30 @@ fn without_a_time_stepper_steps_are_fixed_and_a_failed_step_stops_the_run() {
     }
 }
 
+/// A solve that runs out of iterations without inverting an element says where it is worst: the
+/// node with the largest out-of-balance force and the most compressed element around it.
+#[test]
+fn a_failed_solve_names_the_worst_node_and_element() {
+    let text = cube(
+        "<material id=\"1\" name=\"m\" type=\"neo-Hookean\"><E>1</E><v>0.3</v></material>",
+        Sets::NodeSets,
+        -0.5,
+    );
+    let mut model = parse_feb(&text, "cube.feb").unwrap().model;
+    model.control.max_iter = 1;
+    model.control.polish_iter = 0;
+    match solve(&model, &mut |_| {}) {
+        Err(FemError::NoConvergence { reason, .. }) => {
+            assert!(
+                reason.contains("no convergence in 1 iterations; the worst place: node ")
+                    && reason.contains("element 1 around it with J = "),
+                "{reason}"
+            );
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
 /// A node listed twice in one condition's node set is still one condition (FEBio's TestSuite
 /// vc02 does this); the same dof held by two conditions is refused.
 #[test]

@@ -750,9 +750,44 @@ impl<'m> Problem<'m> {
             state = a1;
         }
         Err(Failure::Diverged(format!(
-            "no convergence in {} iterations",
-            c.max_iter
+            "no convergence in {} iterations; {}",
+            c.max_iter,
+            self.worst_place(&r_ref, &state)
         )))
+    }
+
+    /// Where an attempt that did not converge is worst: the node with the largest out-of-balance
+    /// force `|R|` (free dofs) and, of the elements around it, the one with the smallest `J`.
+    fn worst_place(&self, r: &[f64], a: &Assembled) -> String {
+        let mut node_r = vec![0.0f64; self.dofs.len() / 3];
+        for (g, d) in self.dofs.iter().enumerate() {
+            if let Dof::Free(eq) = d {
+                node_r[g / 3] += r[*eq] * r[*eq];
+            }
+        }
+        let Some((node, r2)) = node_r.iter().enumerate().max_by(|x, y| x.1.total_cmp(y.1)) else {
+            return "no free node".into();
+        };
+        let element = self
+            .elems
+            .iter()
+            .enumerate()
+            .filter(|(_, e)| e.nodes.contains(&node))
+            .filter_map(|(k, _)| a.j.get(k).map(|j| (k, *j)))
+            .min_by(|x, y| x.1.total_cmp(&y.1));
+        match element {
+            Some((k, j)) => format!(
+                "the worst place: node {} (|R| = {:.3e}), element {} around it with J = {j:.4}",
+                node + 1,
+                r2.sqrt(),
+                k + 1
+            ),
+            None => format!(
+                "the worst place: node {} (|R| = {:.3e})",
+                node + 1,
+                r2.sqrt()
+            ),
+        }
     }
 
     /// The modified Newton direction `Δu = M⁻¹ R`, `M = P L |B| Lᵀ Pᵀ` from the symmetric
