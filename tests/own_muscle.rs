@@ -372,10 +372,9 @@ fn bad_inputs_are_refused_with_the_file_and_nothing_written() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// The slab as meshio writes a Gmsh mesh to ASCII `.vtu` (`binary=False`): a comment, the points
-/// one `{:.11e}` value per line, volume cells and the two named surfaces' quads as cells, the
-/// physical tag (1 the muscle, 2 the origin, 3 the insertion) as `gmsh:physical`.
-fn slab_vtu(mesh: &VolumeMesh) -> String {
+/// The slab's cells as VTK lists them, (VTK type, Gmsh physical tag, nodes): the volume (tag 1),
+/// then the origin's (2) and the insertion's (3) facets.
+fn vtk_cells(mesh: &VolumeMesh) -> Vec<(u8, u32, &Vec<usize>)> {
     let mut cells: Vec<(u8, u32, &Vec<usize>)> = Vec::new();
     for c in &mesh.cells {
         cells.push((if c.nodes.len() == 8 { 12 } else { 10 }, 1, &c.nodes));
@@ -385,6 +384,14 @@ fn slab_vtu(mesh: &VolumeMesh) -> String {
             cells.push((if f.len() == 4 { 9 } else { 5 }, tag, f));
         }
     }
+    cells
+}
+
+/// The slab as meshio writes a Gmsh mesh to ASCII `.vtu` (`binary=False`): a comment, the points
+/// one `{:.11e}` value per line, volume cells and the two named surfaces' quads as cells, the
+/// physical tag (1 the muscle, 2 the origin, 3 the insertion) as `gmsh:physical`.
+fn slab_vtu(mesh: &VolumeMesh) -> String {
+    let cells = vtk_cells(mesh);
     let join = |v: Vec<String>| v.join(" ");
     let mut offset = 0;
     let offsets: Vec<String> = cells
@@ -442,15 +449,7 @@ fn the_bundled_slab_as_meshio_writes_it_gives_the_closed_form() {
 /// The slab as meshio writes a legacy VTK 4.2 ASCII file: `CELLS` with a count before each cell,
 /// the physical tag as a `FIELD` array `gmsh:physical`.
 fn slab_vtk(mesh: &VolumeMesh) -> String {
-    let mut cells: Vec<(u8, u32, &Vec<usize>)> = Vec::new();
-    for c in &mesh.cells {
-        cells.push((if c.nodes.len() == 8 { 12 } else { 10 }, 1, &c.nodes));
-    }
-    for (name, tag) in [(SLAB_ORIGIN, 2), (SLAB_INSERTION, 3)] {
-        for f in &mesh.surfaces[name] {
-            cells.push((if f.len() == 4 { 9 } else { 5 }, tag, f));
-        }
-    }
+    let cells = vtk_cells(mesh);
     let size: usize = cells.iter().map(|(_, _, n)| n.len() + 1).sum();
     let mut s = format!(
         "# vtk DataFile Version 4.2\nwritten by meshio v5.3.5\nASCII\nDATASET UNSTRUCTURED_GRID\nPOINTS {} double\n",

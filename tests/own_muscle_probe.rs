@@ -139,6 +139,14 @@ impl Muscle {
         out_args
     }
 
+    /// Runs the command into the scratch folder `name` and reads its table.json.
+    fn table(&self, name: &str, replace: &[(&str, String)], threads: &str) -> Value {
+        let out = self.path(name);
+        let o = self.run(&out, replace, threads);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        serde_json::from_str(&std::fs::read_to_string(out.join("table.json")).unwrap()).unwrap()
+    }
+
     fn run(&self, out: &Path, replace: &[(&str, String)], threads: &str) -> Output {
         let args = self.args(out, replace, &["--quiet"]);
         let refs: Vec<&str> = args.iter().map(String::as_str).collect();
@@ -321,19 +329,14 @@ fn straight_tracts_between_flat_aponeuroses_give_the_closed_form() {
     };
     std::fs::write(m.path("superficial.csv"), points(20.0)).unwrap();
     std::fs::write(m.path("deep.csv"), points(0.0)).unwrap();
-    let out_csv = m.path("out_csv");
-    let o = m.run(
-        &out_csv,
+    let json_csv = m.table(
+        "out_csv",
         &[
             ("--superficial", s(&m.path("superficial.csv")).into()),
             ("--deep", s(&m.path("deep.csv")).into()),
         ],
         "1",
     );
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let json_csv: Value =
-        serde_json::from_str(&std::fs::read_to_string(out_csv.join("table.json")).unwrap())
-            .unwrap();
     for method in ["three_d", "linearized"] {
         for state in ["relaxed", "contracted"] {
             let row = &json_csv["placements"][0][method][state];
@@ -353,18 +356,14 @@ fn straight_tracts_between_flat_aponeuroses_give_the_closed_form() {
     // superficial side moves 5 mm distally, the deep side 5 mm proximally), interpolated exactly by
     // the trilinear element, carries each run of 40 mm to 30 mm: the same table.
     std::fs::write(m.path("solved.vtu"), shear_vtu(0.0)).unwrap();
-    let out_fe = m.path("out_fe");
-    let o = m.run(
-        &out_fe,
+    let json_fe = m.table(
+        "out_fe",
         &[
             ("--tracts-contracted", String::new()),
             ("--displacement", s(&m.path("solved.vtu")).into()),
         ],
         "2",
     );
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let json_fe: Value =
-        serde_json::from_str(&std::fs::read_to_string(out_fe.join("table.json")).unwrap()).unwrap();
     assert_eq!(
         json_fe["unlocated_points"],
         serde_json::json!({"tracts": 0, "surfaces": 0})
@@ -389,9 +388,8 @@ fn straight_tracts_between_flat_aponeuroses_give_the_closed_form() {
     let (feb, log) = shear_feb_and_log();
     std::fs::write(m.path("solved.feb"), feb).unwrap();
     std::fs::write(m.path("solved.log"), log).unwrap();
-    let out_log = m.path("out_log");
-    let o = m.run(
-        &out_log,
+    let json_log = m.table(
+        "out_log",
         &[
             ("--tracts-contracted", String::new()),
             ("--displacement", s(&m.path("solved.log")).into()),
@@ -399,10 +397,6 @@ fn straight_tracts_between_flat_aponeuroses_give_the_closed_form() {
         ],
         "2",
     );
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let json_log: Value =
-        serde_json::from_str(&std::fs::read_to_string(out_log.join("table.json")).unwrap())
-            .unwrap();
     assert_eq!(
         json_log["logged_step"],
         serde_json::json!({"step": 4, "time": 1.0})
@@ -412,9 +406,8 @@ fn straight_tracts_between_flat_aponeuroses_give_the_closed_form() {
     let solve = m.path("solve");
     let o = fascicle(&["fem", s(&m.path("solved.feb")), "--out", s(&solve)], "2");
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let out_fem = m.path("out_fem");
-    let o = m.run(
-        &out_fem,
+    let json_fem = m.table(
+        "out_fem",
         &[
             ("--tracts-contracted", String::new()),
             ("--displacement", s(&solve.join("u.txt")).into()),
@@ -422,10 +415,6 @@ fn straight_tracts_between_flat_aponeuroses_give_the_closed_form() {
         ],
         "2",
     );
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let json_fem: Value =
-        serde_json::from_str(&std::fs::read_to_string(out_fem.join("table.json")).unwrap())
-            .unwrap();
     assert_eq!(json_fem["logged_step"]["time"], serde_json::json!(1.0));
     assert_eq!(json_fem["placements"], json_fe["placements"]);
     let out_one = m.path("out_one");
