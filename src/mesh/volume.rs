@@ -65,14 +65,19 @@ impl VolumeMesh {
 
     /// The smallest box around the nodes.
     pub fn bbox(&self) -> (Vector3<f64>, Vector3<f64>) {
-        let mut lo = Vector3::repeat(f64::INFINITY);
-        let mut hi = Vector3::repeat(f64::NEG_INFINITY);
-        for p in &self.nodes {
-            lo = lo.inf(p);
-            hi = hi.sup(p);
-        }
-        (lo, hi)
+        bounds(&self.nodes)
     }
+}
+
+/// The smallest box `(min, max)` around `points` (infinite, inside out, for none).
+pub fn bounds(points: &[Vector3<f64>]) -> (Vector3<f64>, Vector3<f64>) {
+    points.iter().fold(
+        (
+            Vector3::repeat(f64::INFINITY),
+            Vector3::repeat(f64::NEG_INFINITY),
+        ),
+        |(lo, hi), p| (lo.inf(p), hi.sup(p)),
+    )
 }
 
 /// The faces of a HEX8 in FEBio's / Gmsh's node order (nodes 0-3 one end, 4-7 the other).

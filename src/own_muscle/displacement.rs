@@ -72,11 +72,16 @@ impl Displacement {
                     &shown,
                     mesh.nodes.len(),
                 )?;
+                let mut in_cells = vec![false; mesh.nodes.len()];
+                mesh.cells
+                    .iter()
+                    .flat_map(|c| &c.nodes)
+                    .for_each(|&n| in_cells[n] = true);
                 let mut u = Vec::with_capacity(mesh.nodes.len());
                 for (n, v) in log.u.iter().enumerate() {
                     match v {
                         Some(v) => u.push(*v),
-                        None if mesh.cells.iter().any(|c| c.nodes.contains(&n)) => {
+                        None if in_cells[n] => {
                             return Err(OwnError::input(
                                 path,
                                 format!("node {} of the mesh {} has no displacement in the last step: expected node_data for every node of the cells", n + 1, feb.display()),
@@ -101,14 +106,7 @@ impl Displacement {
         let mut nodes = mesh.nodes;
         nodes.iter_mut().for_each(|p| *p *= scale);
         u.iter_mut().for_each(|v| *v *= scale);
-        let (lo, hi) = nodes.iter().fold(
-            (
-                Vector3::repeat(f64::INFINITY),
-                Vector3::repeat(f64::NEG_INFINITY),
-            ),
-            |(lo, hi), p| (lo.inf(p), hi.sup(p)),
-        );
-        check_extent(path, (hi - lo).max(), units, "mesh")?;
+        check_extent(path, &nodes, units, "mesh")?;
         let locator = PointLocator::of_cells(
             &nodes,
             mesh.cells.into_iter().map(|c| (c.kind, c.nodes)).collect(),

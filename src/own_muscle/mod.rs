@@ -14,7 +14,8 @@ pub mod probe;
 pub mod tracts;
 
 use crate::formats::{self, FormatError};
-use crate::mesh::volume::{tetrahedralise, Tetrahedralised, VolumeError, VolumeMesh};
+use crate::mesh::volume::{bounds, tetrahedralise, Tetrahedralised, VolumeError, VolumeMesh};
+use nalgebra::Vector3;
 use std::path::Path;
 
 /// The label of the origin faces in the split mesh.
@@ -84,14 +85,20 @@ pub fn read_mesh(path: &Path, units: Units) -> Result<VolumeMesh, OwnError> {
     for p in &mut mesh.nodes {
         *p *= scale;
     }
-    let (lo, hi) = mesh.bbox();
-    check_extent(path, (hi - lo).max(), units, "mesh")?;
+    check_extent(path, &mesh.nodes, units, "mesh")?;
     Ok(mesh)
 }
 
-/// Refuses geometry (a `what` read from `path`, already scaled to mm) whose largest extent is
-/// outside [`EXTENT_MM`], with a hint on `--units`.
-pub fn check_extent(path: &Path, extent: f64, units: Units, what: &str) -> Result<(), OwnError> {
+/// Refuses geometry (the `points` of a `what` read from `path`, already scaled to mm) whose
+/// largest extent is outside [`EXTENT_MM`], with a hint on `--units`.
+pub fn check_extent(
+    path: &Path,
+    points: &[Vector3<f64>],
+    units: Units,
+    what: &str,
+) -> Result<(), OwnError> {
+    let (lo, hi) = bounds(points);
+    let extent = (hi - lo).max();
     if EXTENT_MM.contains(&extent) {
         return Ok(());
     }

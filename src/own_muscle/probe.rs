@@ -45,6 +45,7 @@
 //! is given 90°, as the chapters do.
 
 use crate::formats::{self, stl, Polyline};
+use crate::geometry::mg::measure::signed_volume;
 use crate::inputs::{in_range, positive, Check, Validate};
 use crate::stats::Summary;
 use crate::ultrasound::{
@@ -318,11 +319,11 @@ pub fn muscle_side(
     side: Aponeurosis,
     depth: &Vector3<f64>,
 ) -> Vec<stl::Triangle> {
-    let volume: f64 = triangles
-        .iter()
-        .map(|[a, b, c]| a.dot(&b.cross(c)))
-        .sum::<f64>();
-    let outward = if volume < 0.0 { -1.0 } else { 1.0 };
+    let outward = if signed_volume(triangles) < 0.0 {
+        -1.0
+    } else {
+        1.0
+    };
     let towards_muscle = match side {
         Aponeurosis::Superficial => *depth,
         Aponeurosis::Deep => -depth,
@@ -395,19 +396,8 @@ pub fn read_surface(
             ))
         }
     };
-    let (lo, hi) = bbox(&points);
-    check_extent(path, (hi - lo).max(), units, "surface")?;
+    check_extent(path, &points, units, "surface")?;
     Ok(points)
-}
-
-fn bbox(points: &[Vector3<f64>]) -> (Vector3<f64>, Vector3<f64>) {
-    points.iter().fold(
-        (
-            Vector3::repeat(f64::INFINITY),
-            Vector3::repeat(f64::NEG_INFINITY),
-        ),
-        |(lo, hi), p| (lo.inf(p), hi.sup(p)),
-    )
 }
 
 /// Reads tracts (`formats::read_tracts`) scaled to mm; a tract of fewer than two points, or of
@@ -428,8 +418,7 @@ pub fn read_tracts(path: &Path, units: Units) -> Result<Vec<Polyline>, OwnError>
         }
     }
     let all: Vec<Vector3<f64>> = tracts.iter().flatten().copied().collect();
-    let (lo, hi) = bbox(&all);
-    check_extent(path, (hi - lo).max(), units, "tract set")?;
+    check_extent(path, &all, units, "tract set")?;
     Ok(tracts)
 }
 
