@@ -192,18 +192,27 @@ fn slab_feb(mesh: &VolumeMesh) -> String {
     x + "</Mesh>\n<MeshDomains><SolidDomain name=\"muscle\" mat=\"m\"/></MeshDomains>\n</febio_spec>\n"
 }
 
-#[test]
-fn an_febio_mesh_with_named_surfaces_gives_the_same_closed_form() {
-    let dir = scratch("slab-feb");
-    let mesh = dir.join("slab.feb");
-    std::fs::write(
-        &mesh,
-        slab_feb(&parallelogram_slab([4, 3, 12], SIZE, OFFSET, false)),
-    )
-    .unwrap();
-    let (csv, _) = fibres_then_tracts(&mesh, &dir, "2");
+/// The slab written as `text` to `file` in the scratch folder `dir` gives the closed form
+/// through `fibres` and `tracts` between the surfaces `origin` and `insertion`.
+fn closed_form_from(dir: &str, file: &str, text: &str, origin: &str, insertion: &str) {
+    let dir = scratch(dir);
+    let mesh = dir.join(file);
+    std::fs::write(&mesh, text).unwrap();
+    let (csv, _) = fibres_then_tracts_between(&mesh, &dir, "2", origin, insertion);
     assert_closed_form(&csv);
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn an_febio_mesh_with_named_surfaces_gives_the_same_closed_form() {
+    let slab = parallelogram_slab([4, 3, 12], SIZE, OFFSET, false);
+    closed_form_from(
+        "slab-feb",
+        "slab.feb",
+        &slab_feb(&slab),
+        SLAB_ORIGIN,
+        SLAB_INSERTION,
+    );
 }
 
 #[test]
@@ -421,16 +430,14 @@ fn slab_vtu(mesh: &VolumeMesh) -> String {
 #[test]
 fn a_vtu_mesh_from_meshio_gives_the_same_closed_form() {
     for (name, tets) in [("hex8", false), ("tet4", true)] {
-        let dir = scratch(&format!("slab-vtu-{name}"));
-        let mesh = dir.join("slab.vtu");
-        std::fs::write(
-            &mesh,
-            slab_vtu(&parallelogram_slab([4, 3, 12], SIZE, OFFSET, tets)),
-        )
-        .unwrap();
-        let (csv, _) = fibres_then_tracts_between(&mesh, &dir, "2", "2", "3");
-        assert_closed_form(&csv);
-        let _ = std::fs::remove_dir_all(&dir);
+        let slab = parallelogram_slab([4, 3, 12], SIZE, OFFSET, tets);
+        closed_form_from(
+            &format!("slab-vtu-{name}"),
+            "slab.vtu",
+            &slab_vtu(&slab),
+            "2",
+            "3",
+        );
     }
 }
 
@@ -480,14 +487,6 @@ fn slab_vtk(mesh: &VolumeMesh) -> String {
 
 #[test]
 fn a_legacy_vtk_mesh_gives_the_same_closed_form() {
-    let dir = scratch("slab-vtk");
-    let mesh = dir.join("slab.vtk");
-    std::fs::write(
-        &mesh,
-        slab_vtk(&parallelogram_slab([4, 3, 12], SIZE, OFFSET, true)),
-    )
-    .unwrap();
-    let (csv, _) = fibres_then_tracts_between(&mesh, &dir, "2", "2", "3");
-    assert_closed_form(&csv);
-    let _ = std::fs::remove_dir_all(&dir);
+    let slab = parallelogram_slab([4, 3, 12], SIZE, OFFSET, true);
+    closed_form_from("slab-vtk", "slab.vtk", &slab_vtk(&slab), "2", "3");
 }

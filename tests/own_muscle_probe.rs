@@ -12,6 +12,7 @@ mod common;
 use common::{fascicle, s};
 use fascicle::formats::csv_points::write_tracts;
 use fascicle::formats::stl::write_stl_binary;
+use fascicle::mesh::samples::box_surface;
 use nalgebra::Vector3;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
@@ -19,38 +20,6 @@ use std::process::Output;
 
 fn scratch(name: &str) -> PathBuf {
     common::scratch("probe", name)
-}
-
-/// The 12 outward-wound triangles of the box `[lo, hi]`.
-fn closed_box(lo: [f64; 3], hi: [f64; 3]) -> Vec<[Vector3<f64>; 3]> {
-    let mut out = Vec::new();
-    for k in 0..3 {
-        let (i, j) = ((k + 1) % 3, (k + 2) % 3);
-        for (at, outward) in [(lo[k], -1.0), (hi[k], 1.0)] {
-            let corner = |u: f64, v: f64| {
-                let mut p = Vector3::zeros();
-                p[k] = at;
-                p[i] = u;
-                p[j] = v;
-                p
-            };
-            let q = [
-                corner(lo[i], lo[j]),
-                corner(hi[i], lo[j]),
-                corner(hi[i], hi[j]),
-                corner(lo[i], hi[j]),
-            ];
-            for [a, b, c] in [[q[0], q[1], q[2]], [q[0], q[2], q[3]]] {
-                let n = (b - a).cross(&(c - a));
-                out.push(if n[k] * outward > 0.0 {
-                    [a, b, c]
-                } else {
-                    [a, c, b]
-                });
-            }
-        }
-    }
-    out
 }
 
 fn stl(path: &Path, triangles: &[[Vector3<f64>; 3]]) {
@@ -91,11 +60,11 @@ impl Muscle {
         let dir = scratch(name);
         stl(
             &dir.join("superficial.stl"),
-            &closed_box([-20.0, 20.0, -50.0], [20.0, 21.0, 50.0]),
+            &box_surface([-20.0, 20.0, -50.0], [20.0, 21.0, 50.0]),
         );
         stl(
             &dir.join("deep.stl"),
-            &closed_box([-20.0, -1.0, -50.0], [20.0, 0.0, 50.0]),
+            &box_surface([-20.0, -1.0, -50.0], [20.0, 0.0, 50.0]),
         );
         std::fs::write(dir.join("relaxed.csv"), write_tracts(&tracts(40.0))).unwrap();
         std::fs::write(dir.join("contracted.csv"), write_tracts(&tracts(30.0))).unwrap();
@@ -154,21 +123,25 @@ impl Muscle {
     }
 }
 
-/// One HEX8 over x in [-20, 20], y in [0, 20], z in [-50, 50] (moved `shift_z` along z) with
+/// The corners of the one HEX8 over x in [-20, 20], y in [0, 20], z in [-50, 50], in VTK's and
+/// FEBio's node order.
+const SHEAR_HEX: [[f64; 3]; 8] = [
+    [-20.0, 0.0, -50.0],
+    [20.0, 0.0, -50.0],
+    [20.0, 20.0, -50.0],
+    [-20.0, 20.0, -50.0],
+    [-20.0, 0.0, 50.0],
+    [20.0, 0.0, 50.0],
+    [20.0, 20.0, 50.0],
+    [-20.0, 20.0, 50.0],
+];
+
+/// The HEX8 of [`SHEAR_HEX`] (moved `shift_z` along z) with
 /// the displacement (0, 0, 0.5 y - 5), as an ASCII VTK unstructured grid.
 fn shear_vtu(shift_z: f64) -> String {
     let mut points = String::new();
     let mut u = String::new();
-    for [x, y, z] in [
-        [-20.0, 0.0, -50.0],
-        [20.0, 0.0, -50.0],
-        [20.0, 20.0, -50.0],
-        [-20.0, 20.0, -50.0],
-        [-20.0, 0.0, 50.0],
-        [20.0, 0.0, 50.0],
-        [20.0, 20.0, 50.0],
-        [-20.0, 20.0, 50.0],
-    ] {
+    for [x, y, z] in SHEAR_HEX {
         points += &format!("{x} {y} {}\n", z + shift_z);
         u += &format!("0 0 {}\n", 0.5 * y - 5.0);
     }
@@ -181,23 +154,13 @@ fn shear_vtu(shift_z: f64) -> String {
 /// and a logfile of its solve as FEBio writes `<node_data data="ux;uy;uz">`: a zero step 0 and
 /// step 4 at t = 1.
 fn shear_feb_and_log() -> (String, String) {
-    let corners = [
-        [-20.0, 0.0, -50.0],
-        [20.0, 0.0, -50.0],
-        [20.0, 20.0, -50.0],
-        [-20.0, 20.0, -50.0],
-        [-20.0, 0.0, 50.0],
-        [20.0, 0.0, 50.0],
-        [20.0, 20.0, 50.0],
-        [-20.0, 20.0, 50.0],
-    ];
     let mut feb = String::from("<?xml version=\"1.0\"?>\n<febio_spec version=\"4.0\">\n<Module type=\"solid\"/>\n<Control><analysis>STATIC</analysis><time_steps>4</time_steps><step_size>0.25</step_size></Control>\n<Material><material id=\"1\" name=\"m\" type=\"neo-Hookean\"><E>1</E><v>0.3</v></material></Material>\n<Mesh>\n<Nodes name=\"all\">\n");
     let mut log = String::from("*Step  = 0\n*Time  = 0\n*Data  = ux;uy;uz\n");
     for i in 1..=8 {
         log += &format!("{i},0,0,0\n");
     }
     log += "*Step  = 4\n*Time  = 1\n*Data  = ux;uy;uz\n";
-    for (i, [x, y, z]) in corners.iter().enumerate() {
+    for (i, [x, y, z]) in SHEAR_HEX.iter().enumerate() {
         feb += &format!("<node id=\"{}\">{x},{y},{z}</node>\n", i + 1);
         log += &format!("{},0,0,{}\n", i + 1, 0.5 * y - 5.0);
     }
@@ -469,7 +432,7 @@ fn bad_inputs_are_refused_with_the_file_and_nothing_written() {
         ],
     );
     // An open surface: the box without its last face.
-    let mut open = closed_box([-20.0, 20.0, -50.0], [20.0, 21.0, 50.0]);
+    let mut open = box_surface([-20.0, 20.0, -50.0], [20.0, 21.0, 50.0]);
     open.truncate(10);
     stl(&m.path("open.stl"), &open);
     refused(

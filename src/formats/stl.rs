@@ -172,20 +172,7 @@ mod tests {
     use super::*;
 
     fn cube() -> Vec<Triangle> {
-        let c =
-            |i: usize| Vector3::new((i & 1) as f64, ((i >> 1) & 1) as f64, ((i >> 2) & 1) as f64);
-        let quads = [
-            [0, 2, 3, 1],
-            [4, 5, 7, 6],
-            [0, 1, 5, 4],
-            [2, 6, 7, 3],
-            [0, 4, 6, 2],
-            [1, 3, 7, 5],
-        ];
-        quads
-            .iter()
-            .flat_map(|q| [[c(q[0]), c(q[1]), c(q[2])], [c(q[0]), c(q[2]), c(q[3])]])
-            .collect()
+        crate::mesh::samples::box_surface([0.0; 3], [1.0; 3])
     }
 
     #[test]

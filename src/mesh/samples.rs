@@ -118,3 +118,28 @@ pub fn parallelogram_slab(
     mesh.surfaces.insert(SLAB_INSERTION.to_string(), bottom);
     mesh
 }
+
+/// The closed surface of the box `[lo, hi]` as twelve outward-wound triangles (two per face),
+/// as an STL solid or a signed-volume test wants it.
+pub fn box_surface(lo: [f64; 3], hi: [f64; 3]) -> Vec<[Vector3<f64>; 3]> {
+    // Corner i has x from bit 0, y from bit 1, z from bit 2; each quad runs outward.
+    let corner = |i: usize| {
+        let pick = |bit: usize, k: usize| if i >> bit & 1 == 1 { hi[k] } else { lo[k] };
+        Vector3::new(pick(0, 0), pick(1, 1), pick(2, 2))
+    };
+    const QUADS: [[usize; 4]; 6] = [
+        [0, 2, 3, 1],
+        [4, 5, 7, 6],
+        [0, 1, 5, 4],
+        [2, 6, 7, 3],
+        [0, 4, 6, 2],
+        [1, 3, 7, 5],
+    ];
+    QUADS
+        .iter()
+        .flat_map(|q| {
+            let [a, b, c, d] = q.map(corner);
+            [[a, b, c], [a, c, d]]
+        })
+        .collect()
+}

@@ -163,19 +163,10 @@ mod tests {
     /// (0.5, 0.5, 0.5) moves to (0.5, 0.5, 0.55); one outside moves with its predecessor.
     #[test]
     fn a_homogeneous_stretch_carries_points_exactly() {
-        let nodes: Vec<Vector3<f64>> = [
-            [0., 0., 0.],
-            [1., 0., 0.],
-            [1., 1., 0.],
-            [0., 1., 0.],
-            [0., 0., 1.],
-            [1., 0., 1.],
-            [1., 1., 1.],
-            [0., 1., 1.],
-        ]
-        .iter()
-        .map(|p| Vector3::new(p[0], p[1], p[2]))
-        .collect();
+        let nodes: Vec<Vector3<f64>> = crate::mesh::grid::CORNERS
+            .iter()
+            .map(|p| Vector3::new(p[0] as f64, p[1] as f64, p[2] as f64))
+            .collect();
         let u: Vec<Vector3<f64>> = nodes
             .iter()
             .map(|p| Vector3::new(0.0, 0.0, 0.1 * p.z))

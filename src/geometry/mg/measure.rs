@@ -393,21 +393,10 @@ mod tests {
 
     #[test]
     fn the_signed_volume_of_a_unit_cube_is_one() {
-        let c =
-            |i: usize| Vector3::new((i & 1) as f64, ((i >> 1) & 1) as f64, ((i >> 2) & 1) as f64);
-        // Six faces, outward, as two triangles each (corner indices: bit 0 = x, 1 = y, 2 = z).
-        let quads = [
-            [0, 2, 3, 1],
-            [4, 5, 7, 6],
-            [0, 1, 5, 4],
-            [2, 6, 7, 3],
-            [0, 4, 6, 2],
-            [1, 3, 7, 5],
-        ];
-        let tris: Vec<[Vector3<f64>; 3]> = quads
-            .iter()
-            .flat_map(|q| [[c(q[0]), c(q[1]), c(q[2])], [c(q[0]), c(q[2]), c(q[3])]])
-            .collect();
+        // The sample box's six faces, two outward triangles each.
+        let tris = crate::mesh::samples::box_surface([0.0; 3], [1.0; 3]);
         assert!((signed_volume(&tris) - 1.0).abs() < 1e-15);
+        let b = crate::mesh::samples::box_surface([-1.0, 0.0, 2.0], [1.0, 3.0, 7.0]);
+        assert!((signed_volume(&b) - 30.0).abs() < 1e-12);
     }
 }
