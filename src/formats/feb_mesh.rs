@@ -9,7 +9,20 @@ use std::path::Path;
 /// Reads the mesh of a `.feb` file.
 pub fn read(path: &Path) -> Result<VolumeMesh, FormatError> {
     let shown = path.display().to_string();
-    let feb = crate::fem::read_feb(path).map_err(|e| same_place(&shown, &e.to_string()))?;
+    let feb = crate::fem::read_feb(path).map_err(|e| match e {
+        // The FE reader's place and words, as a format error (the file and line said once).
+        crate::fem::FemError::Input {
+            file,
+            line,
+            tag,
+            message,
+        } => FormatError::syntax(&file, line, format!("<{tag}>: {message}")),
+        crate::fem::FemError::Io { path, message } => FormatError::Io {
+            file: path,
+            message,
+        },
+        other => FormatError::syntax(&shown, 0, other.to_string()),
+    })?;
     let mut mesh = VolumeMesh {
         nodes: feb.model.nodes.clone(),
         ..VolumeMesh::default()
@@ -38,20 +51,4 @@ pub fn read(path: &Path) -> Result<VolumeMesh, FormatError> {
         mesh.surfaces.insert(name, facets);
     }
     Ok(mesh)
-}
-
-/// The FE reader's message as a format error at the same file and line (its text already starts
-/// `file:line:`, which is not repeated).
-fn same_place(file: &str, message: &str) -> FormatError {
-    let rest = message
-        .strip_prefix(file)
-        .and_then(|r| r.strip_prefix(':'))
-        .unwrap_or(message);
-    let (line, text) = match rest.split_once(':') {
-        Some((n, text)) if n.trim().parse::<usize>().is_ok() => {
-            (n.trim().parse().unwrap_or(0), text.trim_start())
-        }
-        _ => (0, rest.trim_start()),
-    };
-    FormatError::syntax(file, line, text)
 }
