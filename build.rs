@@ -1,5 +1,14 @@
-//! Build script: embeds the git commit and a hash of the Rust sources (src/, chapters/) so that the
-//! manifest names the code that made a report and the step cache invalidates when code changes.
+//! Build script: embeds the git commit and two hashes of the Rust sources (src/, chapters/): the
+//! source hash of every file, which the manifest prints to name the code that made a report, and
+//! the step hash, which keys the step cache (`src/cache.rs`) so that a cached result is reused
+//! only when the code that computes it is unchanged.
+//!
+//! The step hash leaves out the presentation code, listed in [`PRESENTATION`]: the report's
+//! grading, tables and rendering, the plots, the chapters' figures and tables, and the command
+//! line. No cached step (the chapter 3 model runs, the MG model's relaxed run, contraction and
+//! modulus continuation) calls into them, so editing a table's layout or a figure's palette
+//! re-renders the report from the cached steps in seconds instead of recomputing the models. A
+//! module that a cached step calls must not be listed here.
 
 use sha2::{Digest, Sha256};
 use std::path::{Path, PathBuf};
@@ -18,23 +27,65 @@ fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
     }
 }
 
-fn main() {
-    let mut files = Vec::new();
-    rust_files(Path::new("src"), &mut files);
-    rust_files(Path::new("chapters"), &mut files);
-    files.sort();
+/// Presentation code, by path prefix (folders end in `/`) or file name within a chapter folder
+/// (`chapters/*/NAME`): outside the step hash (see the top comment).
+const PRESENTATION: &[&str] = &[
+    "src/report/",
+    "src/plot.rs",
+    "src/commands/",
+    "src/cli.rs",
+    "src/main.rs",
+    "src/own_muscle/",
+    "chapters/*/figures.rs",
+    "chapters/*/tables.rs",
+];
+
+fn is_presentation(path: &str) -> bool {
+    PRESENTATION
+        .iter()
+        .any(|p| match p.strip_prefix("chapters/*/") {
+            Some(name) => {
+                path.starts_with("chapters/")
+                    && path.matches('/').count() == 2
+                    && path.ends_with(name)
+            }
+            None => path.starts_with(p),
+        })
+}
+
+/// The first 12 bytes of SHA-256 over the paths and contents of `files`, as hex.
+fn hash(files: &[(String, Vec<u8>)]) -> String {
     let mut h = Sha256::new();
-    for f in &files {
-        h.update(f.to_string_lossy().replace('\\', "/").as_bytes());
-        h.update(std::fs::read(f).unwrap_or_default());
+    for (path, bytes) in files {
+        h.update(path.as_bytes());
+        h.update(bytes);
     }
-    let hex: String = h
-        .finalize()
+    h.finalize()
         .iter()
         .take(12)
         .map(|b| format!("{b:02x}"))
+        .collect()
+}
+
+fn main() {
+    let mut paths = Vec::new();
+    rust_files(Path::new("src"), &mut paths);
+    rust_files(Path::new("chapters"), &mut paths);
+    paths.sort();
+    let files: Vec<(String, Vec<u8>)> = paths
+        .iter()
+        .map(|f| {
+            let path = f.to_string_lossy().replace('\\', "/");
+            (path, std::fs::read(f).unwrap_or_default())
+        })
         .collect();
-    println!("cargo:rustc-env=FASCICLE_SOURCE_HASH={hex}");
+    let steps: Vec<(String, Vec<u8>)> = files
+        .iter()
+        .filter(|(path, _)| !is_presentation(path))
+        .cloned()
+        .collect();
+    println!("cargo:rustc-env=FASCICLE_SOURCE_HASH={}", hash(&files));
+    println!("cargo:rustc-env=FASCICLE_STEP_HASH={}", hash(&steps));
     let commit = std::process::Command::new("git")
         .args(["rev-parse", "--short=12", "HEAD"])
         .output()

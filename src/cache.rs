@@ -1,8 +1,10 @@
 //! A content-hash cache of expensive steps (meshing, Laplace solves, FE solves).
 //!
-//! A step's result is stored under `SHA-256(step name, source hash, inputs as JSON)`, where the
-//! source hash covers every Rust source of the crate (build.rs), so a result is reused only when
-//! both its inputs and the code that computes it are unchanged. When a step is rerun the cache says
+//! A step's result is stored under `SHA-256(step name, step hash, inputs as JSON)`, where the
+//! step hash covers every Rust source of the crate but the presentation code (build.rs lists it:
+//! the report, the plots, the chapters' figures and tables, the command line, none of which a step
+//! calls), so a result is reused only when both its inputs and the code that computes it are
+//! unchanged. When a step is rerun the cache says
 //! why: no earlier result, the code changed, or which input keys changed since the last run.
 //! Results are stored as JSON: serde_json writes f64 in shortest round-trip form and, with its
 //! `float_roundtrip` feature, reads it back exactly, so a cached value is bit-identical to the
@@ -31,10 +33,10 @@ fn key_lock(hash: &str) -> Arc<Mutex<()>> {
     map.entry(hash.to_string()).or_default().clone()
 }
 
-/// The inputs of `step` as JSON and the key hash `SHA-256(step, source hash, inputs)`.
+/// The inputs of `step` as JSON and the key hash `SHA-256(step, step hash, inputs)`.
 fn key<K: Serialize>(step: &str, inputs: &K) -> (serde_json::Value, String) {
     let key_json = serde_json::to_value(inputs).expect("step inputs are serialisable");
-    let source = env!("FASCICLE_SOURCE_HASH");
+    let source = env!("FASCICLE_STEP_HASH");
     let key_text = format!("{step}\n{source}\n{key_json}");
     let hash = sha256_hex(key_text.as_bytes());
     (key_json, hash)
@@ -111,7 +113,7 @@ impl Cache {
         T: Serialize + DeserializeOwned,
     {
         let (key_json, hash) = key(step, inputs);
-        let source = env!("FASCICLE_SOURCE_HASH");
+        let source = env!("FASCICLE_STEP_HASH");
         let remembered = || {
             self.memory
                 .lock()

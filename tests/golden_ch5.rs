@@ -16,7 +16,7 @@ use fascicle::report::golden;
 #[test]
 fn chapter5_goldens() {
     let opts = BuildOptions {
-        // The step cache is shared by the chapter 4-6 tests (keyed by the source hash and the
+        // The step cache is shared by the chapter 4-6 tests (keyed by the step hash and the
         // inputs), so the shared MG model is computed once per test run.
         out_dir: std::path::PathBuf::from(env!("CARGO_TARGET_TMPDIR")),
         chapters: vec!["ch5".into()],

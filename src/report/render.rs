@@ -427,6 +427,7 @@ fn manifest_json(chapters: &[ChapterReport], files: &BTreeMap<String, Vec<u8>>) 
         "version": env!("CARGO_PKG_VERSION"),
         "git_commit": env!("FASCICLE_GIT_COMMIT"),
         "source_hash": env!("FASCICLE_SOURCE_HASH"),
+        "step_hash": env!("FASCICLE_STEP_HASH"),
         "chapters": chapters_json,
         "outputs_sha256": outputs,
         "note": "timings are in timings.json, the one output that differs between runs",
