@@ -4,8 +4,8 @@
 //! only when the code that computes it is unchanged.
 //!
 //! The step hash leaves out the presentation code, listed in [`PRESENTATION`]: the report's
-//! grading, tables and rendering, the plots, the chapters' figures and tables, and the command
-//! line. No cached step (the chapter 3 model runs, the MG model's relaxed run, contraction and
+//! grading, tables and rendering, the plots (the simulated images' line drawings included), the
+//! chapters' figures and tables, and the command line. No cached step (the chapter 3 model runs, the MG model's relaxed run, contraction and
 //! modulus continuation) calls into them, so editing a table's layout or a figure's palette
 //! re-renders the report from the cached steps in seconds instead of recomputing the models. A
 //! module that a cached step calls must not be listed here.
@@ -32,6 +32,7 @@ fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
 const PRESENTATION: &[&str] = &[
     "src/report/",
     "src/plot.rs",
+    "src/ultrasound/drawing.rs",
     "src/commands/",
     "src/cli.rs",
     "src/main.rs",
