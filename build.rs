@@ -5,10 +5,10 @@
 //!
 //! The step hash leaves out the presentation code, listed in [`PRESENTATION`]: the report's
 //! grading, tables and rendering, the plots (the simulated images' line drawings included), the
-//! chapters' figures and tables, and the command line. No cached step (the chapter 3 model runs, the MG model's relaxed run, contraction and
-//! modulus continuation) calls into them, so editing a table's layout or a figure's palette
-//! re-renders the report from the cached steps in seconds instead of recomputing the models. A
-//! module that a cached step calls must not be listed here.
+//! chapters' figures and tables, and the command line. No cached step (the chapter 3 model runs,
+//! the MG model's relaxed run, contraction and modulus continuation) calls into them, so editing a
+//! table's layout or a figure's palette re-renders the report from the cached steps in seconds
+//! instead of recomputing the models. A module that a cached step calls must not be listed here.
 
 use sha2::{Digest, Sha256};
 use std::path::{Path, PathBuf};
