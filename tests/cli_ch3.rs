@@ -191,11 +191,27 @@ fn builds_are_byte_identical_for_any_thread_count() {
     let html =
         String::from_utf8_lossy(&fa.iter().find(|(n, _)| n == "report/index.html").unwrap().1)
             .to_string();
-    let self_contained = html.contains("<svg")
-        && !html.contains("<script")
-        && !html.contains("<link")
-        && !html.contains("src=\"http");
-    assert!(self_contained, "the report page is self-contained");
+    let page = |name: &str| {
+        String::from_utf8_lossy(&fa.iter().find(|(n, _)| n == name).unwrap().1).to_string()
+    };
+    let chapter = page("report/ch3.html");
+    for (name, text) in [("index.html", &html), ("ch3.html", &chapter)] {
+        let offline = !text.contains("<script")
+            && !text.contains("<link")
+            && !text.contains("src=\"http")
+            && !text.contains("href=\"http");
+        assert!(offline, "{name} is offline and script-free");
+    }
+    // Every image the chapter page shows is a file of the build.
+    let images: Vec<&str> = chapter
+        .split("<img src=\"../")
+        .skip(1)
+        .map(|rest| &rest[..rest.find('"').unwrap()])
+        .collect();
+    assert!(!images.is_empty());
+    for image in images {
+        assert!(fa.iter().any(|(n, _)| n == image), "{image} is not built");
+    }
     // The header's grade counts are the counts of grades.json's numbers (issue 17).
     let grades: serde_json::Value = serde_json::from_slice(
         &fa.iter()
@@ -231,10 +247,12 @@ fn builds_are_byte_identical_for_any_thread_count() {
         md.contains(line),
         "report/ch3.md prints the counts of grades.json: {line}"
     );
-    assert!(
-        html.contains(line),
-        "index.html prints the counts of grades.json: {line}"
-    );
+    for (name, text) in [("index.html", &html), ("ch3.html", &chapter)] {
+        assert!(
+            text.contains(line),
+            "{name} prints the counts of grades.json: {line}"
+        );
+    }
     let check = fascicle().args(["list"]).output().unwrap();
     assert!(String::from_utf8_lossy(&check.stdout).contains("ch3_fig3_2b_tracts"));
 }

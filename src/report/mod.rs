@@ -1,6 +1,6 @@
 //! The report engine: named quantities, the dissertation's published numbers and their grades,
 //! tables in the dissertation's rows and columns, figures, and the files a build writes
-//! (DESIGN.md, "The report").
+//! (the README, "The report").
 //!
 //! One registry of named quantities feeds the tables, the narrative, `results.json` and the golden
 //! tests, so they cannot disagree.
@@ -8,7 +8,9 @@
 pub mod figure;
 pub mod golden;
 pub mod grade;
+pub mod inconsistencies;
 pub mod output;
+pub mod pages;
 pub mod png;
 pub mod published;
 pub mod quantity;

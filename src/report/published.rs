@@ -79,14 +79,37 @@ impl PublishedNumber {
         }
         t.replace(',', "").parse().ok()
     }
+
+    /// The decimals a reproduced value is shown with beside this number: its printed precision
+    /// (a count as an integer), or three for a number printed as a fraction ("1/3" → 0.333).
+    pub fn shown_decimals(&self) -> usize {
+        if self.printed.contains('/') {
+            3
+        } else {
+            self.decimals as usize
+        }
+    }
 }
 
-/// All printed numbers of a chapter.
+/// One of the chapter's main claims, for the report's scorecard: the claim in words and the
+/// printed number that carries it (its grade is the claim's verdict).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Headline {
+    /// The claim, one line, as the dissertation makes it.
+    pub claim: String,
+    /// The id of the printed number (a `[[number]]` of the same file) that carries it.
+    pub number: String,
+}
+
+/// All printed numbers of a chapter, and its main claims.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Published {
     #[serde(default)]
     pub number: Vec<PublishedNumber>,
+    #[serde(default)]
+    pub headline: Vec<Headline>,
 }
 
 impl Published {
@@ -119,6 +142,18 @@ impl Published {
                 return Err(InputError::new(file, key("printed"), "a number"));
             }
         }
+        for (i, h) in p.headline.iter().enumerate() {
+            if p.by_id(&h.number).map(|n| n.role) != Some(Role::Result) {
+                return Err(InputError::new(
+                    file,
+                    format!("headline[{i}].number"),
+                    format!(
+                        "the id of a printed result of this file (`{}` is none)",
+                        crate::quote::clip(&h.number)
+                    ),
+                ));
+            }
+        }
         Ok(p)
     }
 
@@ -132,5 +167,24 @@ impl Published {
     /// The printed number with reference id `id`.
     pub fn by_id(&self, id: &str) -> Option<&PublishedNumber> {
         self.number.iter().find(|n| n.id == id)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const ONE: &str = "[[number]]\nid = \"a.b\"\nprinted = \"1/3\"\ndecimals = 0\nunit = \"\"\nsource = \"s\"\ndescription = \"d\"\nrole = \"result\"\nquantity = \"q\"\n";
+
+    #[test]
+    fn a_headline_names_a_printed_result_of_the_file() {
+        let file = Path::new("published.toml");
+        let good = format!("{ONE}\n[[headline]]\nclaim = \"c\"\nnumber = \"a.b\"\n");
+        let p = Published::parse(file, &good).unwrap();
+        assert_eq!(p.headline[0].number, "a.b");
+        assert_eq!(p.number[0].shown_decimals(), 3);
+        let bad = format!("{ONE}\n[[headline]]\nclaim = \"c\"\nnumber = \"a.x\"\n");
+        let e = Published::parse(file, &bad).unwrap_err().to_string();
+        assert!(e.contains("headline[0].number") && e.contains("a.x"), "{e}");
     }
 }

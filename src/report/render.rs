@@ -1,10 +1,14 @@
-//! Renders a build's chapter reports into the files a reader opens: one self-contained HTML page
-//! (figures inline, no network), one Markdown file per chapter, `results.json` (every named
-//! quantity with its published value and grade) and `manifest.json` (versions, input hashes,
-//! settings, output hashes). Nothing rendered here holds a timestamp, so two builds give the same
-//! bytes.
+//! Renders a build's chapter reports into the files a reader opens: the HTML report (a landing
+//! page with the grading rules, the scorecard and the lists of tables and figures; a page per
+//! chapter with its figures linked from `../figures/`; a page per chapter of every printed number;
+//! the text's inconsistencies; offline and script-free, `pages.rs` numbers and links them), one
+//! Markdown file per chapter, `results.json` (every named quantity with its published value and
+//! grade), `grades.json` and `manifest.json` (versions, input hashes, settings, output hashes).
+//! Nothing rendered here holds a timestamp, so two builds give the same bytes.
 
 use super::grade::{grade, GradeSummary};
+use super::inconsistencies::{self, link_items, Form};
+use super::pages::{self, Heading, ScoreLine};
 use super::published::Role;
 use super::table::{fixed, render_table, RenderedTable};
 use crate::chapter::{sha256_hex, ChapterReport};
@@ -13,7 +17,12 @@ use serde::Serialize;
 use serde_json::json;
 use std::collections::BTreeMap;
 
+const PAGE_HTML: &str = include_str!("../../templates/page.html.tera");
 const REPORT_HTML: &str = include_str!("../../templates/report.html.tera");
+const CHAPTER_HTML: &str = include_str!("../../templates/chapter.html.tera");
+const NUMBERS_HTML: &str = include_str!("../../templates/numbers.html.tera");
+const INCONSISTENCIES_HTML: &str = include_str!("../../templates/inconsistencies.html.tera");
+const INCONSISTENCIES_MD: &str = include_str!("../../chapters/DISSERTATION-INCONSISTENCIES.md");
 const CHAPTER_MD: &str = include_str!("../../templates/chapter.md.tera");
 const TABLE_HTML: &str = include_str!("../../templates/table.html.tera");
 const TABLE_MD: &str = include_str!("../../templates/table.md.tera");
@@ -37,7 +46,10 @@ struct NumberRow {
     deviation: String,
     grade: Option<u8>,
     role: String,
+    /// Why this grade, with the text's inconsistencies as Markdown links (the .md file).
     why: String,
+    /// The same as HTML (escaped, the inconsistencies linked).
+    why_html: String,
 }
 
 /// A chapter ready for the templates.
@@ -45,6 +57,15 @@ struct NumberRow {
 struct RenderedChapter {
     id: String,
     title: String,
+    /// "Chapter 3", for the navigation bar.
+    short: String,
+    /// Its page ("ch3.html") and its every-number page ("ch3-numbers.html").
+    page: String,
+    numbers_page: String,
+    /// The narrative's numbered headings, then the three sections every chapter page ends with.
+    headings: Vec<Heading>,
+    closing: [Heading; 3],
+    scorecard: Vec<ScoreLine>,
     summary: String,
     narrative_md: String,
     narrative_html: String,
@@ -60,7 +81,6 @@ struct RenderedFigure {
     id: String,
     title: String,
     caption: String,
-    svg_inline: String,
     has_png: bool,
     command: String,
     inputs: Vec<String>,
@@ -149,12 +169,12 @@ fn number_rows(ch: &ChapterReport, summary: &mut GradeSummary) -> Vec<NumberRow>
             let reproduced = n.quantity.as_deref().and_then(|q| ch.registry.value(q));
             let v = grade(n, reproduced);
             summary.add(&v);
-            let d = n.decimals as usize + 1;
+            let d = n.shown_decimals();
             NumberRow {
                 id: n.id.clone(),
                 description: n.description.clone(),
                 source: n.source.clone(),
-                unit: n.unit.clone(),
+                unit: shown_unit(&n.unit),
                 printed: match n.sd {
                     Some(sd) => format!("{} ± {sd}", n.printed),
                     None => n.printed.clone(),
@@ -163,8 +183,10 @@ fn number_rows(ch: &ChapterReport, summary: &mut GradeSummary) -> Vec<NumberRow>
                     .reproduced
                     .map(|r| fixed(r, d))
                     .unwrap_or_else(|| "—".into()),
+                // An input used as printed shows no deviation.
                 deviation: v
                     .deviation
+                    .filter(|x| n.role != Role::Input || x.abs() >= 0.5 * 10f64.powi(-(d as i32)))
                     .map(|x| format!("{}{}", if x >= 0.0 { "+" } else { "" }, fixed(x, d)))
                     .unwrap_or_default(),
                 grade: v.grade.map(|g| g.number()),
@@ -174,7 +196,8 @@ fn number_rows(ch: &ChapterReport, summary: &mut GradeSummary) -> Vec<NumberRow>
                     Role::Context => "context",
                 }
                 .to_string(),
-                why: v.why,
+                why: link_items(&v.why, Form::Markdown),
+                why_html: link_items(&escape_html(&v.why), Form::Html),
             }
         })
         .collect()
@@ -211,17 +234,61 @@ fn narrative_values(ch: &ChapterReport) -> (BTreeMap<String, Option<f64>>, Vec<S
     (v, missing)
 }
 
+/// A unit as a reader writes it ("deg" → "°", "cm^2" → "cm²").
+fn shown_unit(unit: &str) -> String {
+    match unit {
+        "deg" => "°".into(),
+        "ratio" => String::new(),
+        u => u.replace("^2", "²").replace("^3", "³"),
+    }
+}
+
+/// "51.67 mm", "11.96°" (no space before a degree sign).
+fn with_unit(value: &str, unit: &str) -> String {
+    match unit {
+        "°" => format!("{value}°"),
+        "" => value.to_string(),
+        u => format!("{value} {u}"),
+    }
+}
+
+/// The scorecard of `ch`: each `[[headline]]` claim with its number's row.
+fn scorecard(ch: &ChapterReport, numbers: &[NumberRow]) -> Vec<ScoreLine> {
+    ch.published
+        .headline
+        .iter()
+        .filter_map(|h| {
+            let row = numbers.iter().find(|r| r.id == h.number)?;
+            let verdict = match row.grade {
+                Some(3) => "3: reproduced",
+                Some(2) => "2: acceptable difference",
+                Some(1) => "1: unacceptable difference",
+                Some(_) => "0: not reproduced",
+                None => "not graded",
+            };
+            Some(ScoreLine {
+                claim: h.claim.clone(),
+                id: row.id.clone(),
+                published: with_unit(&row.printed, &row.unit),
+                reproduced: with_unit(&row.reproduced, &row.unit),
+                grade: row.grade,
+                verdict: verdict.to_string(),
+            })
+        })
+        .collect()
+}
+
 fn render_chapter(ch: &ChapterReport) -> Result<RenderedChapter, RenderError> {
     let mut ctx = tera::Context::new();
     let (v, missing) = narrative_values(ch);
     ctx.insert("v", &v);
-    let mut narrative_md = render_one(
+    let mut narrative = render_one(
         &format!("{}/chapter.md", ch.id),
         &ch.narrative_template,
         &ctx,
     )?;
     if !missing.is_empty() {
-        narrative_md.push_str(&format!(
+        narrative.push_str(&format!(
             "\n*Named by this chapter's text but not computed in this run (where the text shows one, it reads n/a):* {}.\n",
             missing
                 .iter()
@@ -230,13 +297,23 @@ fn render_chapter(ch: &ChapterReport) -> Result<RenderedChapter, RenderError> {
                 .join(", ")
         ));
     }
+    let number = pages::chapter_number(&ch.id);
+    let (narrative, headings) = pages::number_headings(&narrative, &number);
+    let sections = headings.iter().filter(|h| h.level == 2).count();
     let mut summary = GradeSummary::default();
     let numbers = number_rows(ch, &mut summary);
-    let tables: Vec<RenderedTable> = ch
+    let mut tables: Vec<RenderedTable> = ch
         .tables
         .iter()
         .map(|t| render_table(t, &ch.registry, &ch.published))
         .collect();
+    for cell in tables
+        .iter_mut()
+        .flat_map(|t| t.rows.iter_mut())
+        .flat_map(|r| r.cells.iter_mut())
+    {
+        cell.why = cell.why.as_deref().map(|w| link_items(w, Form::Plain));
+    }
     let mut tables_md = Vec::new();
     let mut tables_html = Vec::new();
     for t in &tables {
@@ -248,9 +325,18 @@ fn render_chapter(ch: &ChapterReport) -> Result<RenderedChapter, RenderError> {
     Ok(RenderedChapter {
         id: ch.id.clone(),
         title: ch.title.clone(),
+        short: format!("Chapter {number}"),
+        page: format!("{}.html", ch.id),
+        numbers_page: format!("{}-numbers.html", ch.id),
+        closing: pages::closing_sections(&number, sections),
+        headings,
+        scorecard: scorecard(ch, &numbers),
         summary: summary.line(),
-        narrative_html: markdown_to_html(&narrative_md),
-        narrative_md,
+        narrative_html: pages::with_top_links(&link_items(
+            &markdown_to_html(&narrative),
+            Form::Html,
+        )),
+        narrative_md: link_items(&narrative, Form::Markdown),
         tables,
         tables_md,
         tables_html,
@@ -261,7 +347,6 @@ fn render_chapter(ch: &ChapterReport) -> Result<RenderedChapter, RenderError> {
                 id: f.id.clone(),
                 title: f.title.clone(),
                 caption: f.caption.clone(),
-                svg_inline: strip_xml_declaration(&f.svg),
                 has_png: f.png.is_some(),
                 command: f.command.clone(),
                 inputs: f.inputs.clone(),
@@ -271,11 +356,23 @@ fn render_chapter(ch: &ChapterReport) -> Result<RenderedChapter, RenderError> {
     })
 }
 
-fn strip_xml_declaration(svg: &str) -> String {
-    match svg.find("<svg") {
-        Some(i) => svg[i..].to_string(),
-        None => svg.to_string(),
-    }
+/// Renders the report page `template` (which extends `page.html`) with `context` and the pages
+/// every navigation bar links.
+fn render_report_page(
+    name: &str,
+    template: &str,
+    context: &mut tera::Context,
+    chapters: &[RenderedChapter],
+) -> Result<String, RenderError> {
+    context.insert("pages", chapters);
+    context.insert("version", env!("CARGO_PKG_VERSION"));
+    let mut t = tera();
+    t.add_raw_templates([("page.html", PAGE_HTML), (name, template)])
+        .and_then(|_| t.render(name, context))
+        .map_err(|e| RenderError::Template {
+            name: name.to_string(),
+            message: error_chain(&e),
+        })
 }
 
 /// The rendered files of a build, by path relative to the output folder.
@@ -306,12 +403,31 @@ pub fn render(chapters: &[ChapterReport]) -> Result<BTreeMap<String, Vec<u8>>, R
             render_one("chapter.md", CHAPTER_MD, &c)?.into_bytes(),
         );
     }
+    for r in &rendered {
+        let mut c = tera::Context::new();
+        c.insert("ch", r);
+        let page = render_report_page("chapter.html", CHAPTER_HTML, &mut c, &rendered)?;
+        files.insert(format!("report/{}", r.page), page.into_bytes());
+        let page = render_report_page("numbers.html", NUMBERS_HTML, &mut c, &rendered)?;
+        files.insert(format!("report/{}", r.numbers_page), page.into_bytes());
+    }
     let mut c = tera::Context::new();
     c.insert("chapters", &rendered);
-    c.insert("version", env!("CARGO_PKG_VERSION"));
     files.insert(
         "report/index.html".into(),
-        render_one("report.html", REPORT_HTML, &c)?.into_bytes(),
+        render_report_page("report.html", REPORT_HTML, &mut c, &rendered)?.into_bytes(),
+    );
+    let mut c = tera::Context::new();
+    c.insert("body", &inconsistencies::page_body(INCONSISTENCIES_MD));
+    files.insert(
+        format!("report/{}", inconsistencies::PAGE),
+        render_report_page(
+            "inconsistencies.html",
+            INCONSISTENCIES_HTML,
+            &mut c,
+            &rendered,
+        )?
+        .into_bytes(),
     );
     files.insert(
         "report/results.json".into(),
@@ -479,8 +595,15 @@ pub fn markdown_to_html(md: &str) -> String {
         } else if let Some(level) = heading_level(t) {
             flush_paragraph(&mut paragraph, &mut html);
             let text = t[level..].trim();
-            let l = (level + 2).min(6);
-            html.push_str(&format!("<h{l}>{}</h{l}>\n", inline(text)));
+            let l = level.min(6);
+            // A numbered heading ("3.2 Results", `pages::number_headings`) gets its anchor.
+            let id = text
+                .split_once(' ')
+                .map(|(n, _)| n)
+                .filter(|n| n.contains('.') && n.chars().all(|c| c.is_ascii_digit() || c == '.'))
+                .map(|n| format!(" id=\"{}\"", pages::anchor(n)))
+                .unwrap_or_default();
+            html.push_str(&format!("<h{l}{id}>{}</h{l}>\n", inline(text)));
         } else {
             paragraph.push(t.trim().to_string());
         }
@@ -498,7 +621,8 @@ fn heading_level(line: &str) -> Option<usize> {
     (n > 0 && line[n..].starts_with(' ')).then_some(n)
 }
 
-fn inline(text: &str) -> String {
+/// The inline Markdown of one paragraph (`**bold**`, `*italic*`, `` `code` ``), escaped, as HTML.
+pub fn inline(text: &str) -> String {
     let escaped = escape_html(text);
     let mut out = String::new();
     let mut rest = escaped.as_str();

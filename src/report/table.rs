@@ -139,7 +139,8 @@ pub struct RenderedTable {
     pub inputs: Vec<String>,
 }
 
-/// Formats `v` with `decimals` decimals; integers-valued counts print without decimals.
+/// Formats `v` with `decimals` decimals (a count, at 0 decimals, as an integer), never as a
+/// negative zero, and a value too small for the precision in scientific notation.
 pub fn fixed(v: f64, decimals: usize) -> String {
     if v.is_nan() {
         return "n/a".into();
@@ -211,7 +212,7 @@ fn graded_cell(
                 .or(n.quantity.as_deref())
                 .and_then(|q| registry.value(q));
             let v = grade(n, reproduced);
-            rendered_verdict(&v, n.decimals as usize + 1, &n.printed, &n.sd)
+            rendered_verdict(&v, n.shown_decimals(), &n.printed, &n.sd)
         }
     }
 }
@@ -221,7 +222,12 @@ fn rendered_verdict(v: &Verdict, decimals: usize, printed: &str, sd: &Option<f64
         Some(sd) => format!("{printed} ± {sd}"),
         None => printed.to_string(),
     };
+    // An input used as printed shows no deviation (it would read "+0 (+0.0 %)").
+    let as_printed = v.role == Role::Input
+        && v.deviation
+            .is_some_and(|d| d.abs() < 0.5 * 10f64.powi(-(decimals as i32)));
     let deviation = match (v.deviation, v.published) {
+        _ if as_printed => None,
         (Some(d), Some(p)) if p != 0.0 => Some(format!(
             "{}{} ({}{} %)",
             if d >= 0.0 { "+" } else { "" },
