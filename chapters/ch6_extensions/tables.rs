@@ -55,7 +55,7 @@ fn bmode(r: &Results, q: &Registry) -> Table {
         "ch6.bmode",
         "B-mode-like frames (beyond the text)",
         &format!(
-            "crate::ultrasound::bmode, seed {}, {} mm pixels: figures ch6_bmode_* (PNG frame beside the SVG line drawing).",
+            "the B-mode-like renderer (src/ultrasound/bmode.rs), seed {}, {} mm pixels: figures ch6_bmode_* (PNG frame beside the SVG line drawing).",
             r.inputs.bmode.seed, r.inputs.bmode.pixel_mm
         ),
         &["frame", "width (px)", "height (px)", "mean grey level"],

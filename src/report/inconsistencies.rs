@@ -105,6 +105,81 @@ pub fn link_items(text: &str, form: Form) -> String {
     out
 }
 
+/// The length of the number list at the start of `s` ("16, 27 and 28", "24-25"): numbers joined
+/// by ", ", "-", "–", " and " or ", and ", each separator followed by a digit.
+fn number_list_len(s: &str) -> usize {
+    const SEPARATORS: [&str; 5] = [", and ", " and ", ", ", "-", "–"];
+    let digits = |t: &str| t.chars().take_while(char::is_ascii_digit).count();
+    let mut len = digits(s);
+    if len == 0 {
+        return 0;
+    }
+    loop {
+        let rest = &s[len..];
+        let Some(sep) = SEPARATORS.iter().find(|p| {
+            rest.strip_prefix(**p)
+                .is_some_and(|r| r.starts_with(|c: char| c.is_ascii_digit()))
+        }) else {
+            return len;
+        };
+        len += sep.len();
+        len += digits(&s[len..]);
+    }
+}
+
+/// `text` (a chapter's narrative) with the short references "item 9", "items 16, 27 and 28",
+/// "items 24-25" linked number by number to the items (every "item" of a narrative names one).
+/// A full reference ("item 5 of DISSERTATION-INCONSISTENCIES.md") is left for [`link_items`].
+pub fn link_short_references(text: &str, form: Form) -> String {
+    let link = |n: &str| match form {
+        Form::Html => format!("<a href=\"{PAGE}#item-{n}\">{n}</a>"),
+        Form::Markdown => format!("[{n}]({PAGE}#item-{n})"),
+        Form::Plain => n.to_string(),
+    };
+    let mut out = String::with_capacity(text.len());
+    let mut rest = text;
+    while let Some(at) = rest.find("item") {
+        let (before, after) = rest.split_at(at);
+        out.push_str(before);
+        let word = if after.starts_with("items ") {
+            "items "
+        } else {
+            "item "
+        };
+        let list_len = if after.starts_with(word)
+            && !before.ends_with(|c: char| c.is_alphanumeric())
+        {
+            number_list_len(&after[word.len()..])
+        } else {
+            0
+        };
+        let list = &after[word.len().min(after.len())..][..list_len];
+        let tail = &after[word.len() + list_len..];
+        if list_len == 0 || tail.starts_with(" of ") {
+            out.push_str("item");
+            rest = &after[4..];
+            continue;
+        }
+        out.push_str(word);
+        let mut number = String::new();
+        for c in list.chars() {
+            if c.is_ascii_digit() {
+                number.push(c);
+            } else {
+                if !number.is_empty() {
+                    out.push_str(&link(&number));
+                    number.clear();
+                }
+                out.push(c);
+            }
+        }
+        out.push_str(&link(&number));
+        rest = tail;
+    }
+    out.push_str(rest);
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -129,6 +204,15 @@ mod tests {
             "as the list of the text's inconsistencies says"
         );
         assert_eq!(link_items("no reference", Form::Html), "no reference");
+    }
+
+    #[test]
+    fn short_references_link_each_number() {
+        let t = "(item 9), items 16, 27 and 28; items 24-25; item 5 of DISSERTATION-INCONSISTENCIES.md; items. itemize 3";
+        assert_eq!(
+            link_short_references(t, Form::Markdown),
+            "(item [9](inconsistencies.html#item-9)), items [16](inconsistencies.html#item-16), [27](inconsistencies.html#item-27) and [28](inconsistencies.html#item-28); items [24](inconsistencies.html#item-24)-[25](inconsistencies.html#item-25); item 5 of DISSERTATION-INCONSISTENCIES.md; items. itemize 3"
+        );
     }
 
     #[test]

@@ -7,7 +7,7 @@
 //! Nothing rendered here holds a timestamp, so two builds give the same bytes.
 
 use super::grade::{grade, GradeSummary};
-use super::inconsistencies::{self, link_items, Form};
+use super::inconsistencies::{self, link_items, link_short_references, Form};
 use super::pages::{self, Heading, ScoreLine};
 use super::published::Role;
 use super::table::{fixed, render_table, RenderedTable};
@@ -333,10 +333,13 @@ fn render_chapter(ch: &ChapterReport) -> Result<RenderedChapter, RenderError> {
         scorecard: scorecard(ch, &numbers),
         summary: summary.line(),
         narrative_html: pages::with_top_links(&link_items(
-            &markdown_to_html(&narrative),
+            &link_short_references(&markdown_to_html(&narrative), Form::Html),
             Form::Html,
         )),
-        narrative_md: link_items(&narrative, Form::Markdown),
+        narrative_md: link_items(
+            &link_short_references(&narrative, Form::Markdown),
+            Form::Markdown,
+        ),
         tables,
         tables_md,
         tables_html,
