@@ -223,7 +223,12 @@ fn builds_are_byte_identical_for_any_thread_count() {
     let ch3 = &grades["ch3"];
     let mut counted = [0u64; 4];
     let (mut inputs, mut context) = (0u64, 0u64);
+    let mut repeats = 0u64;
     for n in ch3["numbers"].as_object().unwrap().values() {
+        if !n["repeat_of"].is_null() {
+            repeats += 1;
+            continue;
+        }
         match n["grade"].as_u64() {
             Some(g) => counted[g as usize] += 1,
             None if n["role"] == "context" => context += 1,
@@ -240,6 +245,7 @@ fn builds_are_byte_identical_for_any_thread_count() {
     }
     assert_eq!(summary["inputs"].as_u64(), Some(inputs));
     assert_eq!(summary["context"].as_u64(), Some(context));
+    assert_eq!(summary["repeats"].as_u64(), Some(repeats));
     let md = String::from_utf8_lossy(&fa.iter().find(|(n, _)| n == "report/ch3.md").unwrap().1)
         .to_string();
     let line = summary["line"].as_str().unwrap();

@@ -178,6 +178,8 @@ pub struct GradeSummary {
     pub inputs: usize,
     /// Context numbers: not a computation (cadaver facts, literature values, study settings).
     pub context: usize,
+    /// Repeats of a number printed and graded elsewhere first (`same_as`): counted there.
+    pub repeats: usize,
 }
 
 impl GradeSummary {
@@ -193,8 +195,12 @@ impl GradeSummary {
     }
 
     pub fn line(&self) -> String {
+        let repeats = match self.repeats {
+            0 => String::new(),
+            r => format!("; repeats of a number graded where it is first printed {r}"),
+        };
         format!(
-            "grade 3 (reproduced): {}, grade 2 (acceptable): {}, grade 1 (unacceptable): {}, grade 0 (not reproduced): {}; not graded: inputs used as printed {}, context (not a computation) {}",
+            "grade 3 (reproduced): {}, grade 2 (acceptable): {}, grade 1 (unacceptable): {}, grade 0 (not reproduced): {}; not graded: inputs used as printed {}, context (not a computation) {}{repeats}",
             self.reproduced,
             self.acceptable,
             self.unacceptable,
@@ -229,6 +235,7 @@ mod tests {
                 wide: None,
             }),
             why: None,
+            same_as: None,
         }
     }
 

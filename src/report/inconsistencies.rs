@@ -146,13 +146,12 @@ pub fn link_short_references(text: &str, form: Form) -> String {
         } else {
             "item "
         };
-        let list_len = if after.starts_with(word)
-            && !before.ends_with(|c: char| c.is_alphanumeric())
-        {
-            number_list_len(&after[word.len()..])
-        } else {
-            0
-        };
+        let list_len =
+            if after.starts_with(word) && !before.ends_with(|c: char| c.is_alphanumeric()) {
+                number_list_len(&after[word.len()..])
+            } else {
+                0
+            };
         let list = &after[word.len().min(after.len())..][..list_len];
         let tail = &after[word.len() + list_len..];
         if list_len == 0 || tail.starts_with(" of ") {

@@ -67,6 +67,11 @@ pub struct PublishedNumber {
     /// is taken.
     #[serde(default)]
     pub why: Option<String>,
+    /// The id of the printed number this one repeats (the same number printed again in another
+    /// table, section or chapter): graded by the same rule and tolerance (a test holds them equal),
+    /// shown with its grade, and counted once, where it is first printed.
+    #[serde(default)]
+    pub same_as: Option<String>,
 }
 
 impl PublishedNumber {
@@ -140,6 +145,17 @@ impl Published {
             }
             if n.role != Role::Context && n.value().is_none() {
                 return Err(InputError::new(file, key("printed"), "a number"));
+            }
+        }
+        for (i, n) in p.number.iter().enumerate() {
+            let Some(first) = &n.same_as else { continue };
+            let in_file = p.by_id(first);
+            if first == &n.id || in_file.is_some_and(|f| f.same_as.is_some()) {
+                return Err(InputError::new(
+                    file,
+                    format!("number[{i}] ({}).same_as", n.id),
+                    "the id of another printed number that is not itself a repeat",
+                ));
             }
         }
         for (i, h) in p.headline.iter().enumerate() {

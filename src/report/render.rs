@@ -161,6 +161,19 @@ fn values(ch: &ChapterReport) -> BTreeMap<String, f64> {
         .collect()
 }
 
+/// The every-number page that lists printed number `id`: this chapter's when it prints it, else the
+/// chapter its id names (`ch4.…` → `ch4-numbers.html`; Appendix 2 is chapter 5's).
+fn numbers_page_of(ch: &ChapterReport, id: &str) -> String {
+    let chapter = if ch.published.by_id(id).is_some() {
+        ch.id.as_str()
+    } else if id.starts_with("app2.") {
+        "ch5"
+    } else {
+        id.split('.').next().unwrap_or(&ch.id)
+    };
+    format!("{chapter}-numbers.html")
+}
+
 fn number_rows(ch: &ChapterReport, summary: &mut GradeSummary) -> Vec<NumberRow> {
     ch.published
         .number
@@ -168,7 +181,11 @@ fn number_rows(ch: &ChapterReport, summary: &mut GradeSummary) -> Vec<NumberRow>
         .map(|n| {
             let reproduced = n.quantity.as_deref().and_then(|q| ch.registry.value(q));
             let v = grade(n, reproduced);
-            summary.add(&v);
+            if n.same_as.is_some() {
+                summary.repeats += 1;
+            } else {
+                summary.add(&v);
+            }
             let d = n.shown_decimals();
             NumberRow {
                 id: n.id.clone(),
@@ -196,8 +213,21 @@ fn number_rows(ch: &ChapterReport, summary: &mut GradeSummary) -> Vec<NumberRow>
                     Role::Context => "context",
                 }
                 .to_string(),
-                why: link_items(&v.why, Form::Markdown),
-                why_html: link_items(&escape_html(&v.why), Form::Html),
+                why: match &n.same_as {
+                    Some(first) => format!(
+                        "Repeats `{first}`, graded by the same rule and counted there. {}",
+                        link_items(&v.why, Form::Markdown)
+                    ),
+                    None => link_items(&v.why, Form::Markdown),
+                },
+                why_html: match &n.same_as {
+                    Some(first) => format!(
+                        "Repeats <a href=\"{}#{first}\"><code>{first}</code></a>, graded by the same rule and counted there. {}",
+                        numbers_page_of(ch, first),
+                        link_items(&escape_html(&v.why), Form::Html)
+                    ),
+                    None => link_items(&escape_html(&v.why), Form::Html),
+                },
             }
         })
         .collect()
@@ -467,6 +497,7 @@ pub fn grades_json(chapters: &[ChapterReport]) -> String {
                         "reproduced": n.quantity.as_deref().and_then(|q| ch.registry.value(q)).map(finite_or_null),
                         "grade": r.grade,
                         "role": r.role,
+                        "repeat_of": n.same_as,
                     }),
                 )
             })
@@ -481,6 +512,7 @@ pub fn grades_json(chapters: &[ChapterReport]) -> String {
                     "grade_0": summary.not_reproduced,
                     "inputs": summary.inputs,
                     "context": summary.context,
+                    "repeats": summary.repeats,
                     "line": summary.line(),
                 },
                 "numbers": numbers,
