@@ -789,7 +789,6 @@ frame.addEventListener('load', () => {
     const d = frame.contentDocument, w = frame.contentWindow, t = w.performance.timing;
     result.dom_content_loaded_ms = t.domContentLoadedEventEnd - t.navigationStart;
     result.load_ms = t.loadEventStart - t.navigationStart;
-    result.html_bytes = new Blob([d.documentElement.outerHTML]).size;
     d.querySelectorAll('details').forEach(x => { x.open = true; });
     result.svgs = [...d.querySelectorAll('svg')].filter(s => !s.parentElement.closest('svg'))
       .map(s => {
