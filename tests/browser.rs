@@ -4,8 +4,9 @@
 //! `cargo test --release` it costs little beyond rendering, in whatever order the tests run.
 //!
 //! Without a browser, on every HTML page of the report: every internal link resolves (`#id` to an
-//! element of the page, a relative link to a file of the report, `page.html#id` to an element of
-//! that page; `#` and `#top` are the top of the page), every `<img>` names a file that exists (or
+//! element of the page, a relative link to a file of the report or, as the report built into the
+//! repository sees it, to a file of the repository, `page.html#id` to an element of that page;
+//! `#` and `#top` are the top of the page), every `<img>` names a file that exists (or
 //! a data URI) and decodes with a non-zero size, every `<figure>` has a title (a non-empty
 //! `<figcaption>`, or an inline SVG's `<title>`) and something to show (an SVG with a size and a
 //! drawing, an image, a table), and every inline SVG outside a figure has a `<title>`. A copy of
@@ -346,6 +347,30 @@ fn has_scheme(url: &str) -> bool {
     })
 }
 
+/// Whether `target`, linked from a page of a report folder (`<out>/report/page.html`), is a file
+/// of the repository when the report is built into the repository (the default `--out .`), other
+/// than a built output (`report/`, `figures/`, `target/`): the report may link the repository's
+/// files (issue 17), which a report built elsewhere, as this test builds it, does not hold.
+fn repository_file(page_path: &Path, target: &str) -> bool {
+    let in_report = page_path
+        .parent()
+        .and_then(Path::file_name)
+        .is_some_and(|n| n == "report");
+    let mut at = PathBuf::from("report");
+    for c in Path::new(target).components() {
+        match c {
+            std::path::Component::ParentDir if at.pop() => {}
+            std::path::Component::Normal(n) => at.push(n),
+            std::path::Component::CurDir => {}
+            _ => return false, // above the repository, or absolute
+        }
+    }
+    let built = ["report", "figures", "target"]
+        .iter()
+        .any(|b| at.starts_with(b));
+    in_report && !built && Path::new(env!("CARGO_MANIFEST_DIR")).join(&at).is_file()
+}
+
 /// What is wrong with the links of `page` (a page of the report at `page_path`, which may be
 /// absent for a page given as text): one line each.
 fn link_problems(page: &Page, page_path: &Path) -> Vec<String> {
@@ -379,7 +404,7 @@ fn link_problems(page: &Page, page_path: &Path) -> Vec<String> {
             continue;
         }
         let file = dir.join(percent_decode(target));
-        if !file.exists() {
+        if !file.exists() && !repository_file(page_path, &percent_decode(target)) {
             out.push(format!(
                 "{}: href=\"{href}\": {} does not exist",
                 page.describe(e),
@@ -994,6 +1019,23 @@ fn the_link_checker_catches_broken_anchors_and_missing_files() {
     let problems = link_problems(&Page::parse(bad), &page_path);
     assert_eq!(problems.len(), 4, "{problems:?}");
     assert!(problems[0].contains("\"y\""), "{problems:?}");
+}
+
+#[test]
+fn a_link_from_the_report_to_a_file_of_the_repository_resolves() {
+    let report = scratch("repository").join("report");
+    std::fs::create_dir_all(&report).unwrap();
+    let page_path = report.join("index.html");
+    let good = r#"<a href="../chapters/DISSERTATION-INCONSISTENCIES.md">a</a><a href="../Cargo.toml">b</a>"#;
+    assert_eq!(
+        link_problems(&Page::parse(good), &page_path),
+        Vec::<String>::new()
+    );
+    // Built outputs must be in the built report; a file the repository lacks is missing.
+    let bad = r#"<a href="../figures/none.csv">a</a><a href="../no-such-file.md">b</a>
+        <a href="../../outside">c</a><a href="../report/index.html">d</a>"#;
+    let problems = link_problems(&Page::parse(bad), &page_path);
+    assert_eq!(problems.len(), 4, "{problems:?}");
 }
 
 #[test]
