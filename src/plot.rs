@@ -1,7 +1,7 @@
 //! Figures drawn with plotters: a small vocabulary of marks (polylines, points, rectangles, text)
 //! on a 2D chart, rendered to SVG (always) and PNG (on request) with the DejaVu Sans font embedded
 //! in the binary, so a machine with no fonts renders the same figures. Each figure keeps the
-//! plotted series as CSV (DESIGN.md, "The report").
+//! plotted series as CSV, and each SVG carries a `<title>` and a `<desc>` (what is plotted).
 
 use crate::report::Figure;
 use plotters::prelude::*;
@@ -61,7 +61,8 @@ pub struct Colorbar {
     pub label: String,
 }
 
-/// A chart: axes, marks and legend.
+/// A chart: axes, marks and legend. The legend is drawn below the plotting area, in a margin of its
+/// own, so that it never covers data.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Chart {
     pub title: String,
@@ -71,6 +72,9 @@ pub struct Chart {
     pub y_range: (f64, f64),
     /// Keep one data unit the same length on both axes (geometry views).
     pub equal_aspect: bool,
+    /// The y axis points down (a depth): marks and `y_range` are in data units that grow
+    /// downward, and the tick labels read them so.
+    pub y_down: bool,
     pub width_px: u32,
     pub marks: Vec<Mark>,
     pub legend: Vec<(String, Rgb)>,
@@ -94,6 +98,7 @@ impl Chart {
             x_range,
             y_range,
             equal_aspect: false,
+            y_down: false,
             width_px: 800,
             marks: Vec::new(),
             legend: Vec::new(),
@@ -102,29 +107,89 @@ impl Chart {
         }
     }
 
+    /// The whole figure's size: the chart, then the legend's rows below it.
     fn size(&self) -> (u32, u32) {
-        if self.equal_aspect {
+        let chart_h = if self.equal_aspect {
             let dx = (self.x_range.1 - self.x_range.0).abs().max(1e-9);
             let dy = (self.y_range.1 - self.y_range.0).abs().max(1e-9);
             let plot_w = self.width_px as f64 - 140.0;
-            let h = (plot_w * dy / dx + 110.0).clamp(200.0, 1400.0);
-            (self.width_px, h.round() as u32)
+            (plot_w * dy / dx + 110.0).clamp(200.0, 1400.0).round() as u32
         } else {
-            (self.width_px, (self.width_px as f64 * 0.62).round() as u32)
+            (self.width_px as f64 * 0.62).round() as u32
+        };
+        (self.width_px, chart_h + legend_height(self))
+    }
+}
+
+const LEGEND_FONT: u32 = 13;
+const LEGEND_ROW_PX: u32 = 20;
+const LEGEND_MARGIN_PX: i32 = 12;
+const SWATCH_PX: i32 = 12;
+const ENTRY_GAP_PX: i32 = 22;
+
+fn legend_text_width(text: &str) -> i32 {
+    register_fonts();
+    ("sans-serif", LEGEND_FONT)
+        .into_font()
+        .box_size(text)
+        .map(|(w, _)| w as i32)
+        .unwrap_or(8 * text.chars().count() as i32)
+}
+
+/// The legend's entries (indices into `chart.legend`) by row, left to right, wrapped to the
+/// figure's width.
+fn legend_rows(chart: &Chart) -> Vec<Vec<usize>> {
+    let avail = chart.width_px as i32 - 2 * LEGEND_MARGIN_PX;
+    let mut rows: Vec<Vec<usize>> = Vec::new();
+    let mut used = avail;
+    for (k, (label, _)) in chart.legend.iter().enumerate() {
+        let w = SWATCH_PX + 6 + legend_text_width(label);
+        match rows.last_mut() {
+            Some(row) if used + ENTRY_GAP_PX + w <= avail => {
+                row.push(k);
+                used += ENTRY_GAP_PX + w;
+            }
+            _ => {
+                rows.push(vec![k]);
+                used = w;
+            }
         }
+    }
+    rows
+}
+
+fn legend_height(chart: &Chart) -> u32 {
+    match legend_rows(chart).len() as u32 {
+        0 => 0,
+        n => n * LEGEND_ROW_PX + 8,
     }
 }
 
 /// The report's colours, shared by every chapter's figures so a series looks the same in all of
-/// them.
+/// them. Categorical series take the Okabe-Ito palette (Okabe & Ito 2008, "Color Universal
+/// Design"), which stays distinguishable with the common colour-vision deficiencies; there is no
+/// red or green in it to pair. Neutral greys mark published values, references and bands.
 pub mod palette {
     use super::Rgb;
-    pub const BLUE: Rgb = (40, 90, 200);
-    pub const RED: Rgb = (200, 40, 40);
-    pub const GREEN: Rgb = (40, 150, 60);
-    pub const ORANGE: Rgb = (230, 140, 20);
-    pub const PURPLE: Rgb = (130, 60, 170);
-    pub const BLACK: Rgb = (0, 0, 0);
+    pub const ORANGE: Rgb = (0xE6, 0x9F, 0x00);
+    pub const SKY_BLUE: Rgb = (0x56, 0xB4, 0xE9);
+    pub const BLUISH_GREEN: Rgb = (0x00, 0x9E, 0x73);
+    pub const YELLOW: Rgb = (0xF0, 0xE4, 0x42);
+    pub const BLUE: Rgb = (0x00, 0x72, 0xB2);
+    pub const VERMILLION: Rgb = (0xD5, 0x5E, 0x00);
+    pub const REDDISH_PURPLE: Rgb = (0xCC, 0x79, 0xA7);
+    pub const BLACK: Rgb = (0x00, 0x00, 0x00);
+    /// The categorical palette, in Okabe and Ito's order.
+    pub const OKABE_ITO: [Rgb; 8] = [
+        ORANGE,
+        SKY_BLUE,
+        BLUISH_GREEN,
+        YELLOW,
+        BLUE,
+        VERMILLION,
+        REDDISH_PURPLE,
+        BLACK,
+    ];
     /// Dark grey: published values and outlines.
     pub const GREY: Rgb = (90, 90, 90);
     /// Mid grey: reference lines, other series.
@@ -133,6 +198,26 @@ pub mod palette {
     pub const LIGHT_GREY: Rgb = (150, 150, 150);
     /// Very light grey: bands (mean ± SD of data).
     pub const BAND: Rgb = (225, 225, 225);
+    /// Cells without a value in a map.
+    pub const NO_DATA: Rgb = (230, 230, 230);
+    /// The neutral colours (not categorical).
+    pub const NEUTRAL: [Rgb; 5] = [GREY, MID_GREY, LIGHT_GREY, BAND, NO_DATA];
+
+    /// The `k`-th colour of a list of categories (cyclic), ordered so that neighbours contrast:
+    /// blue, orange, sky blue, vermillion, bluish green, reddish purple, yellow, black.
+    pub fn categorical(k: usize) -> Rgb {
+        const ORDER: [Rgb; 8] = [
+            BLUE,
+            ORANGE,
+            SKY_BLUE,
+            VERMILLION,
+            BLUISH_GREEN,
+            REDDISH_PURPLE,
+            YELLOW,
+            BLACK,
+        ];
+        ORDER[k % ORDER.len()]
+    }
 }
 
 /// The viridis-like colour of `t` in [0, 1] (plotters' colormap, clamped).
@@ -154,6 +239,304 @@ pub struct PlotError {
     pub message: String,
 }
 
+/// A filled bar that the y range cuts: its centre, its end beyond the range, and whether that end
+/// is above the range (else below).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ClippedBar {
+    pub x: f64,
+    pub value: f64,
+    pub above: bool,
+}
+
+/// The filled rectangles of `chart` with one end inside the y range and the other beyond it
+/// (bars, not bands that span the whole range); each is drawn with a mark at the edge it crosses.
+pub fn clipped_bars(chart: &Chart) -> Vec<ClippedBar> {
+    let (lo, hi) = chart.y_range;
+    let inside = |y: f64| (lo..=hi).contains(&y);
+    chart
+        .marks
+        .iter()
+        .filter_map(|m| match m {
+            Mark::Rect {
+                from,
+                to,
+                filled: true,
+                ..
+            } => {
+                let (y0, y1) = (from.1.min(to.1), from.1.max(to.1));
+                let x = 0.5 * (from.0 + to.0);
+                if inside(y0) && y1 > hi {
+                    Some(ClippedBar {
+                        x,
+                        value: y1,
+                        above: true,
+                    })
+                } else if inside(y1) && y0 < lo {
+                    Some(ClippedBar {
+                        x,
+                        value: y0,
+                        above: false,
+                    })
+                } else {
+                    None
+                }
+            }
+            _ => None,
+        })
+        .collect()
+}
+
+/// A bar's value for its clip mark, to three significant figures or so.
+fn short_number(v: f64) -> String {
+    if v.abs() >= 100.0 {
+        format!("{v:.0}")
+    } else if v.abs() >= 10.0 {
+        format!("{v:.1}")
+    } else {
+        trim_number(v)
+    }
+}
+
+/// Where a clipped bar is: its category when the chart has categories, else its x.
+fn bar_place(chart: &Chart, x: f64) -> String {
+    let k = x.round();
+    match chart.x_categories.get(k.max(0.0) as usize) {
+        Some(c) if k >= 0.0 && !c.is_empty() => c.clone(),
+        _ => format!("x = {}", trim_number(x)),
+    }
+}
+
+/// A sentence on the clipped bars of `chart` (for its caption and description), if it has any.
+pub fn clipped_note(chart: &Chart) -> Option<String> {
+    let bars = clipped_bars(chart);
+    if bars.is_empty() {
+        return None;
+    }
+    let list: Vec<String> = bars
+        .iter()
+        .map(|b| {
+            format!(
+                "{} ({}, clipped at {})",
+                bar_place(chart, b.x),
+                short_number(b.value),
+                trim_number(if b.above {
+                    chart.y_range.1
+                } else {
+                    chart.y_range.0
+                })
+            )
+        })
+        .collect();
+    let n = bars.len();
+    Some(format!(
+        "{} beyond the y axis, marked with a triangle and {} value at the edge: {}.",
+        if n == 1 {
+            "One bar reaches".to_string()
+        } else {
+            format!("{n} bars reach")
+        },
+        if n == 1 { "its" } else { "their" },
+        list.join("; ")
+    ))
+}
+
+fn range_text(r: (f64, f64)) -> String {
+    format!("{} to {}", trim_number(r.0), trim_number(r.1))
+}
+
+/// One sentence on what `chart` plots: its axes and ranges, its categories, colour scale and
+/// series (the SVG's `<desc>`), then the clipped bars if any.
+pub fn description(chart: &Chart) -> String {
+    let axis = |label: &str, fallback: &str| {
+        if label.is_empty() {
+            fallback.to_string()
+        } else {
+            label.to_string()
+        }
+    };
+    let x = if chart.x_categories.is_empty() {
+        format!(
+            "{} (x, {})",
+            axis(&chart.x_label, "x"),
+            range_text(chart.x_range)
+        )
+    } else {
+        format!("the categories {}", chart.x_categories.join(", "))
+    };
+    let mut s = format!(
+        "{} (y, {}{}) against {x}",
+        axis(&chart.y_label, "y"),
+        range_text(chart.y_range),
+        if chart.y_down { ", downward" } else { "" },
+    );
+    if let Some(cb) = &chart.colorbar {
+        let _ = write!(
+            s,
+            "; colour: {} from {}",
+            cb.label,
+            range_text((cb.min, cb.max))
+        );
+    }
+    if !chart.legend.is_empty() {
+        let names: Vec<&str> = chart.legend.iter().map(|(l, _)| l.as_str()).collect();
+        let _ = write!(s, "; series: {}", names.join(", "));
+    }
+    s.push('.');
+    if let Some(note) = clipped_note(chart) {
+        s.push(' ');
+        s.push_str(&note);
+    }
+    s
+}
+
+/// `s` with the XML special characters escaped.
+pub fn xml_escape(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    for c in s.chars() {
+        match c {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '"' => out.push_str("&quot;"),
+            '\'' => out.push_str("&apos;"),
+            c => out.push(c),
+        }
+    }
+    out
+}
+
+/// `svg` with `<title>` and `<desc>` right after its root element's start tag.
+fn with_title(svg: &str, title: &str, desc: &str) -> String {
+    let at = svg
+        .find("<svg")
+        .and_then(|i| svg[i..].find('>').map(|j| i + j + 1))
+        .unwrap_or(0);
+    format!(
+        "{}\n<title>{}</title>\n<desc>{}</desc>{}",
+        &svg[..at],
+        xml_escape(title),
+        xml_escape(desc),
+        &svg[at..]
+    )
+}
+
+fn draw_legend<DB: DrawingBackend>(
+    chart: &Chart,
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    let font = ("sans-serif", LEGEND_FONT).into_font().color(&BLACK);
+    for (r, row) in legend_rows(chart).iter().enumerate() {
+        let y = 4 + (r as u32 * LEGEND_ROW_PX) as i32 + LEGEND_ROW_PX as i32 / 2;
+        let mut x = LEGEND_MARGIN_PX;
+        for &k in row {
+            let (label, color) = &chart.legend[k];
+            area.draw(&Rectangle::new(
+                [(x, y - 5), (x + SWATCH_PX, y + 5)],
+                rgb(*color).filled(),
+            ))
+            .map_err(|e| e.to_string())?;
+            area.draw(&Rectangle::new(
+                [(x, y - 5), (x + SWATCH_PX, y + 5)],
+                BLACK.stroke_width(1),
+            ))
+            .map_err(|e| e.to_string())?;
+            let text_x = x + SWATCH_PX + 6;
+            area.draw(&plotters::element::Text::new(
+                label.clone(),
+                (text_x, y),
+                font.pos(plotters::style::text_anchor::Pos::new(
+                    plotters::style::text_anchor::HPos::Left,
+                    plotters::style::text_anchor::VPos::Center,
+                )),
+            ))
+            .map_err(|e| e.to_string())?;
+            x = text_x + legend_text_width(label) + ENTRY_GAP_PX;
+        }
+    }
+    Ok(())
+}
+
+fn within(v: f64, (a, b): (f64, f64)) -> bool {
+    a.min(b) <= v && v <= a.max(b)
+}
+
+/// The part of the segment `a`-`b` inside the rectangle `x` × `y` (Liang-Barsky), if any; an end
+/// inside is returned as is.
+fn clip_segment(
+    a: (f64, f64),
+    b: (f64, f64),
+    x: (f64, f64),
+    y: (f64, f64),
+) -> Option<((f64, f64), (f64, f64))> {
+    if ![a.0, a.1, b.0, b.1].iter().all(|v| v.is_finite()) {
+        return None;
+    }
+    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+    let (mut t0, mut t1) = (0.0f64, 1.0f64);
+    for (p, q) in [
+        (-dx, a.0 - x.0.min(x.1)),
+        (dx, x.0.max(x.1) - a.0),
+        (-dy, a.1 - y.0.min(y.1)),
+        (dy, y.0.max(y.1) - a.1),
+    ] {
+        if p == 0.0 {
+            if q < 0.0 {
+                return None;
+            }
+        } else if p < 0.0 {
+            t0 = t0.max(q / p);
+        } else {
+            t1 = t1.min(q / p);
+        }
+    }
+    if t0 >= t1 {
+        return None;
+    }
+    let at = |t: f64| {
+        if t <= 0.0 {
+            a
+        } else if t >= 1.0 {
+            b
+        } else {
+            (a.0 + t * dx, a.1 + t * dy)
+        }
+    };
+    Some((at(t0), at(t1)))
+}
+
+/// The pieces of the polyline `points` inside the rectangle `x` × `y`. (Plotters would move the
+/// points outside onto the nearest edge, bending a line that leaves the data area.)
+pub fn clip_polyline(points: &[(f64, f64)], x: (f64, f64), y: (f64, f64)) -> Vec<Vec<(f64, f64)>> {
+    let mut pieces = Vec::new();
+    let mut piece: Vec<(f64, f64)> = Vec::new();
+    for w in points.windows(2) {
+        match clip_segment(w[0], w[1], x, y) {
+            Some((p, q)) => {
+                if piece.last() != Some(&p) {
+                    if piece.len() > 1 {
+                        pieces.push(std::mem::take(&mut piece));
+                    }
+                    piece = vec![p];
+                }
+                piece.push(q);
+            }
+            None => {
+                if piece.len() > 1 {
+                    pieces.push(std::mem::take(&mut piece));
+                }
+                piece.clear();
+            }
+        }
+    }
+    if piece.len() > 1 {
+        pieces.push(piece);
+    }
+    pieces
+}
+
 fn draw_on<DB: DrawingBackend>(
     chart: &Chart,
     root: DrawingArea<DB, plotters::coord::Shift>,
@@ -162,30 +545,36 @@ where
     DB::ErrorType: 'static,
 {
     root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let (w, h) = root.dim_in_pixel();
+    let (upper, legend_area) = root.split_vertically(h as i32 - legend_height(chart) as i32);
     let (main, bar) = if chart.colorbar.is_some() {
-        let (w, _) = root.dim_in_pixel();
-        root.split_horizontally(w as i32 - 90)
+        upper.split_horizontally(w as i32 - 90)
     } else {
-        let (w, _) = root.dim_in_pixel();
-        root.split_horizontally(w as i32)
+        upper.split_horizontally(w as i32)
+    };
+    // With the y axis down, plot -y: depth grows downward and the labels print it positive.
+    let sy = if chart.y_down { -1.0 } else { 1.0 };
+    let fy = |(x, y): (f64, f64)| (x, sy * y);
+    let (y0, y1) = if chart.y_down {
+        (-chart.y_range.1, -chart.y_range.0)
+    } else {
+        chart.y_range
     };
     let mut ctx = ChartBuilder::on(&main)
         .caption(&chart.title, ("sans-serif", 18))
         .margin(12)
         .x_label_area_size(45)
         .y_label_area_size(60)
-        .build_cartesian_2d(
-            chart.x_range.0..chart.x_range.1,
-            chart.y_range.0..chart.y_range.1,
-        )
+        .build_cartesian_2d(chart.x_range.0..chart.x_range.1, y0..y1)
         .map_err(|e| e.to_string())?;
     let categories = chart.x_categories.clone();
+    let y_fmt = |v: &f64| trim_number(sy * *v);
     let mut mesh = ctx.configure_mesh();
     mesh.x_desc(chart.x_label.as_str())
         .y_desc(chart.y_label.as_str())
         .label_style(("sans-serif", 13))
         .axis_desc_style(("sans-serif", 14))
-        .y_label_formatter(&|v| trim_number(*v));
+        .y_label_formatter(&y_fmt);
     let cat_fmt = move |v: &f64| {
         let i = v.round();
         if (v - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < categories.len() {
@@ -210,10 +599,14 @@ where
                 color,
                 width,
             } => {
-                ctx.draw_series(std::iter::once(PathElement::new(
-                    points.clone(),
-                    rgb(*color).stroke_width(*width),
-                )))
+                let style = rgb(*color).stroke_width(*width);
+                ctx.draw_series(
+                    clip_polyline(points, chart.x_range, chart.y_range)
+                        .into_iter()
+                        .map(|piece| {
+                            PathElement::new(piece.into_iter().map(fy).collect::<Vec<_>>(), style)
+                        }),
+                )
                 .map_err(|e| e.to_string())?;
             }
             Mark::Points {
@@ -222,8 +615,15 @@ where
                 size,
             } => {
                 let c = rgb(*color);
-                ctx.draw_series(points.iter().map(|&p| Circle::new(p, *size, c.filled())))
-                    .map_err(|e| e.to_string())?;
+                let inside =
+                    |p: &&(f64, f64)| within(p.0, chart.x_range) && within(p.1, chart.y_range);
+                ctx.draw_series(
+                    points
+                        .iter()
+                        .filter(inside)
+                        .map(|&p| Circle::new(fy(p), *size, c.filled())),
+                )
+                .map_err(|e| e.to_string())?;
             }
             Mark::Rect {
                 from,
@@ -236,41 +636,23 @@ where
                 } else {
                     rgb(*color).stroke_width(2)
                 };
-                ctx.draw_series(std::iter::once(Rectangle::new([*from, *to], style)))
+                ctx.draw_series(std::iter::once(Rectangle::new([fy(*from), fy(*to)], style)))
                     .map_err(|e| e.to_string())?;
             }
             Mark::Text { at, text, color } => {
                 ctx.draw_series(std::iter::once(plotters::element::Text::new(
                     text.clone(),
-                    *at,
+                    fy(*at),
                     ("sans-serif", 13).into_font().color(&rgb(*color)),
                 )))
                 .map_err(|e| e.to_string())?;
             }
         }
     }
-    if !chart.legend.is_empty() {
-        for (label, color) in &chart.legend {
-            let c = rgb(*color);
-            ctx.draw_series(std::iter::once(Rectangle::new(
-                [
-                    (chart.x_range.0, chart.y_range.0),
-                    (chart.x_range.0, chart.y_range.0),
-                ],
-                c.filled(),
-            )))
-            .map_err(|e| e.to_string())?
-            .label(label.as_str())
-            .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 12, y + 5)], c.filled()));
-        }
-        ctx.configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 13))
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()
-            .map_err(|e| e.to_string())?;
+    if !chart.y_down {
+        draw_clip_marks(chart, &mut ctx)?;
     }
+    draw_legend(chart, &legend_area)?;
     if let Some(cb) = &chart.colorbar {
         let mut bar_ctx = ChartBuilder::on(&bar)
             .margin_top(40)
@@ -303,6 +685,54 @@ where
     Ok(())
 }
 
+/// At the edge a clipped bar crosses: a black triangle pointing beyond it, and the bar's value
+/// on a white label just inside.
+fn draw_clip_marks<DB: DrawingBackend>(
+    chart: &Chart,
+    ctx: &mut ChartContext<
+        '_,
+        DB,
+        Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+    >,
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    let font = ("sans-serif", 12).into_font().color(&BLACK);
+    for b in clipped_bars(chart) {
+        let (edge, s) = if b.above {
+            (chart.y_range.1, 1)
+        } else {
+            (chart.y_range.0, -1)
+        };
+        let text = short_number(b.value);
+        let half_w = legend_text_width(&text) / 2 + 3;
+        // Pixel offsets from the edge (y grows downward on the canvas, so `s` points inward):
+        // the tip on the edge, the base and the label inside.
+        let (tip, base, label) = (0, 10 * s, (12 * s, 28 * s));
+        let element = EmptyElement::at((b.x, edge))
+            + Polygon::new(vec![(-6, base), (6, base), (0, tip)], BLACK.filled())
+            + Rectangle::new(
+                [
+                    (-half_w, label.0.min(label.1)),
+                    (half_w, label.0.max(label.1)),
+                ],
+                WHITE.filled(),
+            )
+            + plotters::element::Text::new(
+                text,
+                (0, (label.0 + label.1) / 2),
+                font.pos(plotters::style::text_anchor::Pos::new(
+                    plotters::style::text_anchor::HPos::Center,
+                    plotters::style::text_anchor::VPos::Center,
+                )),
+            );
+        ctx.draw_series(std::iter::once(element))
+            .map_err(|e| e.to_string())?;
+    }
+    Ok(())
+}
+
 /// A tick label without a needless ".0".
 pub fn trim_number(v: f64) -> String {
     let s = format!("{v:.3}");
@@ -314,7 +744,8 @@ pub fn trim_number(v: f64) -> String {
     }
 }
 
-/// Renders `chart` as SVG text.
+/// Renders `chart` as SVG text, with the chart's title as `<title>` and [`description`] as
+/// `<desc>`.
 pub fn svg(chart: &Chart, id: &str) -> Result<String, PlotError> {
     register_fonts();
     let mut out = String::new();
@@ -325,7 +756,7 @@ pub fn svg(chart: &Chart, id: &str) -> Result<String, PlotError> {
             message,
         })?;
     }
-    Ok(out)
+    Ok(with_title(&out, &chart.title, &description(chart)))
 }
 
 /// Renders `chart` as PNG bytes (RGB, deterministic).

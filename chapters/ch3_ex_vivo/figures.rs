@@ -5,7 +5,7 @@
 use super::solid::{Guides, Solid};
 use super::{solid_spec, Results, COMMAND, INPUTS, MODE_BIN_MM};
 use crate::chapter::ChapterError;
-use crate::plot::palette::{BAND, BLUE, GREEN, GREY, ORANGE, PURPLE, RED};
+use crate::plot::palette::{BAND, BLACK, BLUE, GREY, ORANGE, REDDISH_PURPLE, SKY_BLUE, VERMILLION};
 use crate::plot::{colormap, figure, Chart, Mark, Rgb};
 use crate::report::Figure;
 use std::fmt::Write;
@@ -62,7 +62,7 @@ fn frontal_model(r: &Results, solid: &Solid) -> Result<Figure, ChapterError> {
         (
             "proximal tendon (superficial face)",
             outline(solid, f, lm - s.proximal_tendon_length_mm, lm),
-            RED,
+            REDDISH_PURPLE,
         ),
         (
             "distal tendon (deep face)",
@@ -92,13 +92,13 @@ fn frontal_model(r: &Results, solid: &Solid) -> Result<Figure, ChapterError> {
         }
         chart.marks.push(Mark::Polyline {
             points: pts,
-            color: GREEN,
+            color: ORANGE,
             width: 3,
         });
     }
     chart
         .legend
-        .push(("guides (at mid-thickness)".into(), GREEN));
+        .push(("guides (at mid-thickness)".into(), ORANGE));
     Ok(figure(&chart, "ch3_fig3_1b_model_frontal", "The reconstructed frontal outline (the photograph is not available), the tendons' footprints and the two cuts at mid-thickness.", csv, false, COMMAND, &[INPUTS])?)
 }
 
@@ -134,7 +134,7 @@ fn sagittal_model(r: &Results, solid: &Solid) -> Result<Figure, ChapterError> {
     add(
         "proximal tendon",
         vec![(lm - s.proximal_tendon_length_mm, t), (lm, t)],
-        RED,
+        REDDISH_PURPLE,
         4,
         &mut chart,
     );
@@ -149,15 +149,15 @@ fn sagittal_model(r: &Results, solid: &Solid) -> Result<Figure, ChapterError> {
         add(
             "guide",
             vec![(mid - 0.5 * g.run_mm, 0.0), (mid + 0.5 * g.run_mm, t)],
-            GREEN,
+            ORANGE,
             3,
             &mut chart,
         );
     }
     chart.legend = vec![
-        ("proximal tendon".into(), RED),
+        ("proximal tendon".into(), REDDISH_PURPLE),
         ("distal tendon".into(), BLUE),
-        ("guides".into(), GREEN),
+        ("guides".into(), ORANGE),
     ];
     Ok(figure(&chart, "ch3_fig3_1b_model_sagittal", "Sagittal section through the model (thickness exaggerated): the proximal tendon on the superficial face, the distal tendon on the deep face, and the two parallel cuts that divide it into three parts.", csv, false, COMMAND, &[INPUTS])?)
 }
@@ -178,12 +178,12 @@ fn fibre_vectors(r: &Results) -> Result<Figure, ChapterError> {
         let len = 3.5;
         chart.marks.push(Mark::Polyline {
             points: vec![(z, y), (z + len * dz, y + len * dy)],
-            color: PURPLE,
+            color: BLUE,
             width: 1,
         });
         chart.marks.push(Mark::Points {
             points: vec![(z + len * dz, y + len * dy)],
-            color: PURPLE,
+            color: BLUE,
             size: 2,
         });
     }
@@ -229,12 +229,12 @@ fn tracts(r: &Results, solid: &Solid) -> Result<Figure, ChapterError> {
         chart.marks.push(Mark::Rect {
             from: (-w, b.z_min_mm),
             to: (w, b.z_max_mm),
-            color: PURPLE,
+            color: VERMILLION,
             filled: false,
         });
     }
-    chart.legend.push(("sampling regions".into(), PURPLE));
-    Ok(figure(&chart, "ch3_fig3_2b_tracts", "Every second complete tract, projected on the frontal plane and coloured by its length (0-90 mm, as the text's colour bar), with the three sampling regions (purple boxes, reconstructed).", csv, true, COMMAND, &[INPUTS])?)
+    chart.legend.push(("sampling regions".into(), VERMILLION));
+    Ok(figure(&chart, "ch3_fig3_2b_tracts", "Every second complete tract, projected on the frontal plane and coloured by its length (0-90 mm, as the text's colour bar), with the three sampling regions (vermillion boxes, reconstructed).", csv, true, COMMAND, &[INPUTS])?)
 }
 
 fn histogram(r: &Results) -> Result<Figure, ChapterError> {
@@ -316,7 +316,7 @@ fn comparison(r: &Results) -> Result<Figure, ChapterError> {
         String::from("quantity,cadaver,published_model,reproduced_model,guides_at_printed_angle\n");
     for (k, (name, cad, publ, repro, calib)) in rows.iter().enumerate() {
         let _ = writeln!(csv, "{name},{cad:.4},{publ:.4},{repro:.4},{calib:.4}");
-        for (j, (val, color)) in [(publ, GREY), (repro, ORANGE), (calib, GREEN)]
+        for (j, (val, color)) in [(publ, GREY), (repro, BLUE), (calib, ORANGE)]
             .iter()
             .enumerate()
         {
@@ -331,19 +331,32 @@ fn comparison(r: &Results) -> Result<Figure, ChapterError> {
     }
     chart.marks.push(Mark::Polyline {
         points: vec![(-0.5, 100.0), (3.5, 100.0)],
-        color: RED,
+        color: BLACK,
         width: 2,
     });
     chart.legend = vec![
         ("published model".into(), GREY),
-        ("reproduced model".into(), ORANGE),
+        ("reproduced model".into(), BLUE),
         (
             "guides at the printed 11.96° (second reading)".into(),
-            GREEN,
+            ORANGE,
         ),
-        ("cadaver = 100 %".into(), RED),
+        ("cadaver = 100 %".into(), BLACK),
     ];
-    Ok(figure(&chart, "ch3_fig3_3_comparison", "Volume, fibre length, pennation (the guides' angle) and PCSA of the published model, the reproduced one and the reproduced one with the guides at the printed 11.96°, as percentages of the cadaver's (Table 1, §3.4.2; the cadaver volume and PCSA from Equations 3 and 2).", csv, false, COMMAND, &[INPUTS])?)
+    let mut caption = String::from("Volume, fibre length, pennation (the guides' angle) and PCSA of the published model, the reproduced one and the reproduced one with the guides at the printed 11.96°, as percentages of the cadaver's (Table 1, §3.4.2; the cadaver volume and PCSA from Equations 3 and 2).");
+    if let Some(note) = crate::plot::clipped_note(&chart) {
+        caption.push(' ');
+        caption.push_str(&note);
+    }
+    Ok(figure(
+        &chart,
+        "ch3_fig3_3_comparison",
+        &caption,
+        csv,
+        false,
+        COMMAND,
+        &[INPUTS],
+    )?)
 }
 
 fn tradeoff(r: &Results, pennation: bool) -> Result<Figure, ChapterError> {
@@ -399,12 +412,12 @@ fn tradeoff(r: &Results, pennation: bool) -> Result<Figure, ChapterError> {
     });
     chart.marks.push(Mark::Polyline {
         points: pts.clone(),
-        color: BLUE,
+        color: SKY_BLUE,
         width: 2,
     });
     chart.marks.push(Mark::Points {
         points: pts.clone(),
-        color: BLUE,
+        color: SKY_BLUE,
         size: 3,
     });
     chart.marks.push(Mark::Points {
@@ -414,7 +427,7 @@ fn tradeoff(r: &Results, pennation: bool) -> Result<Figure, ChapterError> {
     });
     chart.marks.push(Mark::Points {
         points: vec![(r.arch.guide_angle_deg, pick(&r.arch))],
-        color: ORANGE,
+        color: BLUE,
         size: 6,
     });
     chart.marks.push(Mark::Points {
@@ -422,15 +435,15 @@ fn tradeoff(r: &Results, pennation: bool) -> Result<Figure, ChapterError> {
             r.published_angle.guide_angle_deg,
             pick(&r.published_angle_arch),
         )],
-        color: GREEN,
+        color: ORANGE,
         size: 6,
     });
     chart.legend = vec![
         ("cadaver mean ± SD".into(), BAND),
-        ("sweep (coarser mesh)".into(), BLUE),
+        ("sweep (coarser mesh)".into(), SKY_BLUE),
         ("published model".into(), GREY),
-        ("reproduced, as described".into(), ORANGE),
-        ("guides at the printed angle".into(), GREEN),
+        ("reproduced, as described".into(), BLUE),
+        ("guides at the printed angle".into(), ORANGE),
     ];
     let mut csv = String::from("series,guide_angle_deg,value\n");
     for (g, v) in &pts {

@@ -4,7 +4,7 @@
 use super::{Results, COMMAND, INPUTS};
 use crate::chapter::ChapterError;
 use crate::mg_model::relaxed::RunResult;
-use crate::plot::palette::{BLACK, BLUE, GREEN, LIGHT_GREY, RED};
+use crate::plot::palette::{BLACK, BLUE, LIGHT_GREY, NO_DATA, ORANGE, REDDISH_PURPLE, VERMILLION};
 use crate::plot::{colormap, figure, Chart, Colorbar, Mark, Rgb};
 use crate::report::Figure;
 use std::fmt::Write;
@@ -78,10 +78,10 @@ fn dti(r: &Results) -> Result<Figure, ChapterError> {
         ("model as described, ≤ 75 mm".into(), BLUE, pick(&phys)),
         (
             "zones (beyond the text), ≤ 75 mm".into(),
-            GREEN,
+            ORANGE,
             pick(&zones),
         ),
-        ("zones, all".into(), RED, pick(&zones_all)),
+        ("zones, all".into(), REDDISH_PURPLE, pick(&zones_all)),
     ];
     let (chart, csv) = crate::plot::grouped_bars(
         "Figure 4.7 (reproduced): relaxed 3D architecture against DTI",
@@ -128,7 +128,7 @@ fn validation_bars(r: &Results, pennation: bool) -> Result<Figure, ChapterError>
         vec![Some((rel[0], Some(rel[1]))), Some((chg[0], Some(chg[1])))],
     )];
     if let Some(s) = at_optimal {
-        series.push(("model at [15, 5]".into(), BLUE, model(s)));
+        series.push(("model at [15, 5]".into(), REDDISH_PURPLE, model(s)));
     }
     if let Some(b) = super::scan::best(&r.scan) {
         series.push((
@@ -136,7 +136,7 @@ fn validation_bars(r: &Results, pennation: bool) -> Result<Figure, ChapterError>
                 "model at the best location [{}, {}]",
                 b.offset_mm[0], b.offset_mm[1]
             ),
-            RED,
+            BLUE,
             model(b),
         ));
     }
@@ -201,7 +201,15 @@ fn image(r: &Results, placement: usize, contracted: bool) -> Result<Figure, Chap
     Ok(figure(
         &chart,
         &id,
-        &format!("The 2D curved fascicles (blue) and their linearized lines (orange; red: ≥ 75 % present and physiological) between the fitted aponeurosis lines, in the 60 mm FOV; {} fascicles in the FOV.", state.fascicles.iter().filter(|f| f.fraction_in_fov > 0.0).count()),
+        &format!(
+            "{} Marked: the ≥ 75 % present and physiological fascicles; {} fascicles in the FOV.",
+            crate::ultrasound::drawing::key(),
+            state
+                .fascicles
+                .iter()
+                .filter(|f| f.fraction_in_fov > 0.0)
+                .count()
+        ),
         csv,
         true,
         COMMAND,
@@ -245,7 +253,7 @@ fn linearization_steps(r: &Results) -> Result<Figure, ChapterError> {
     Ok(figure(
         &chart,
         "ch4_fig4_5_linearization",
-        &format!("Steps of §4.3.5 on one fascicle ({share:.0} % of its 3D length in the FOV): the in-FOV part projected on the image plane (blue), the aponeurosis lines fitted through the interface vertices in the FOV (black), and the straight line through the in-FOV endpoints extended or truncated to both lines (red); its length and its angle to the deep line are the linearized FL and PA."),
+        &format!("Steps of §4.3.5 on one fascicle ({share:.0} % of its 3D length in the FOV): the in-FOV part projected on the image plane (sky blue), the aponeurosis lines fitted through the interface vertices in the FOV (black), and the straight line through the in-FOV endpoints extended or truncated to both lines (reddish purple); its length and its angle to the deep line are the linearized FL and PA. {}", crate::ultrasound::drawing::axes()),
         csv,
         true,
         COMMAND,
@@ -300,7 +308,7 @@ fn scan_map(r: &Results) -> Result<Figure, ChapterError> {
             color: if s.imaged && s.available > 0 {
                 colormap(s.within as f64 / 4.0)
             } else {
-                (230, 230, 230)
+                NO_DATA
             },
             filled: true,
         });
@@ -317,10 +325,10 @@ fn scan_map(r: &Results) -> Result<Figure, ChapterError> {
             color,
         });
     };
-    mark(r.inputs.ultrasound.centroid, "[0,0]", BLUE);
-    mark(r.inputs.ultrasound.optimal, "[15,5]", RED);
+    mark(r.inputs.ultrasound.centroid, "[0,0]", VERMILLION);
+    mark(r.inputs.ultrasound.optimal, "[15,5]", REDDISH_PURPLE);
     if let Some(b) = super::scan::best(&r.scan) {
-        mark(b.offset_mm, "best", (0, 0, 0));
+        mark(b.offset_mm, "best", BLACK);
     }
     Ok(figure(
         &chart,
@@ -442,12 +450,12 @@ fn distribution(r: &Results, pennation: bool) -> Result<Figure, ChapterError> {
         (
             "relaxed (as described)".to_string(),
             relaxed(&r.model.relaxed),
-            RED,
+            BLUE,
         ),
         (
             "relaxed (zones; beyond the text)".to_string(),
             relaxed(&r.zones),
-            BLUE,
+            ORANGE,
         ),
     ];
     if let Some(c) = &r.model.contracted {

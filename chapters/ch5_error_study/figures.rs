@@ -8,12 +8,12 @@
 use super::quantities::{eq7, paired_changes, visible};
 use super::{LocationResult, Results, COMMAND, INPUTS, MODEL_INPUTS};
 use crate::chapter::ChapterError;
-use crate::plot::palette::{BLACK, BLUE, GREEN, MID_GREY, RED};
+use crate::plot::palette::{BLACK, BLUE, MID_GREY, ORANGE, SKY_BLUE, VERMILLION};
 use crate::plot::{figure, Chart, Mark};
 use crate::report::{Figure, Registry};
 use crate::stats::ols;
-use crate::ultrasound::bmode;
 use crate::ultrasound::StateMeasurement;
+use crate::ultrasound::{bmode, drawing};
 use std::fmt::Write;
 
 fn make(chart: &Chart, id: &str, caption: &str, csv: String) -> Result<Figure, ChapterError> {
@@ -114,17 +114,17 @@ fn fig5_1(r: &Results, pennation: bool) -> Result<Figure, ChapterError> {
     if !pennation {
         chart.marks.push(Mark::Points {
             points: s2,
-            color: RED,
+            color: SKY_BLUE,
             size: 3,
         });
-        chart.legend.push(("2D curved".into(), RED));
+        chart.legend.push(("2D curved".into(), SKY_BLUE));
     }
     chart.marks.push(Mark::Points {
         points: sl,
-        color: GREEN,
+        color: ORANGE,
         size: 3,
     });
-    chart.legend.push(("linearized".into(), GREEN));
+    chart.legend.push(("linearized".into(), ORANGE));
     make(
         &chart,
         id,
@@ -200,10 +200,10 @@ fn fig5_4b(r: &Results, q: &Registry, st: &str) -> Result<Figure, ChapterError> 
     let refl = r.reference();
     chart.marks.push(Mark::Points {
         points: vec![(refl.location.offset_mm[0], refl.location.offset_mm[1])],
-        color: RED,
+        color: VERMILLION,
         size: 6,
     });
-    chart.legend.push(("reference".into(), RED));
+    chart.legend.push(("reference".into(), VERMILLION));
     for l in r.others() {
         let [x, z] = l.location.offset_mm;
         let v = |k: &str| q.value(&format!("ch5.fig54.{}.{st}.{k}", l.key));
@@ -307,121 +307,67 @@ fn paired(r: &Results, aponeurosis: bool) -> Result<Figure, ChapterError> {
             let x = k as f64;
             chart.marks.push(Mark::Polyline {
                 points: vec![(x - 0.2, s.median), (x + 0.2, s.median)],
-                color: RED,
+                color: VERMILLION,
                 width: 3,
             });
         }
     }
-    chart.legend.push(("median".into(), RED));
+    chart.legend.push(("median".into(), VERMILLION));
     chart.y_range = (lo - 2.0, hi + 2.0);
     make(
         &chart,
         id,
-        "Each line joins one location's two changes; red bars are the medians.",
+        "Each line joins one location's two changes; vermillion bars are the medians.",
         csv,
     )
 }
 
-/// Appendix 1: the simulated image at one location and state as a line drawing.
+/// Appendix 1: the simulated image at one location and state as a line drawing, the ≥ 75 %
+/// present fascicles marked (as Figures 4.8-4.9), with the B-mode-like frame of the same window as
+/// its PNG.
 fn appendix1(l: &LocationResult, contracted: bool) -> Result<Figure, ChapterError> {
     let st = if contracted { "contracted" } else { "relaxed" };
-    let m: &StateMeasurement = if contracted {
-        &l.reused.pair.contracted
+    let (m, records): (&StateMeasurement, _) = if contracted {
+        (
+            &l.reused.pair.contracted,
+            &l.reused.table.contracted_records,
+        )
     } else {
-        &l.reused.pair.relaxed
+        (&l.reused.pair.relaxed, &l.reused.table.relaxed_records)
     };
-    let half = l.reused.pair.frame.half_length_mm;
-    let mut csv = String::from("kind,fascicle,a_mm,depth_mm\n");
-    let mut chart = Chart::new(
+    let marked: Vec<usize> = records.iter().filter(|f| f.present).map(|f| f.id).collect();
+    let (chart, csv) = drawing::draw_image(
         &format!(
-            "Appendix 1 (reproduced): {} {} , {st}",
+            "Appendix 1 (reproduced): {} {}, {st}",
             l.location.label,
             l.location.bracket()
         ),
-        "along the probe a (mm, + proximal)",
-        "− depth from the model's mid-depth (mm; up = superficial)",
-        (-half - 5.0, half + 5.0),
-        (-40.0, 5.0),
+        &l.reused.pair,
+        m,
+        &marked,
     );
-    chart.equal_aspect = true;
-    let (mut shallowest, mut deepest) = (f64::INFINITY, f64::NEG_INFINITY);
-    for f in &m.fascicles {
-        for piece in &f.curved.pieces {
-            let pts: Vec<(f64, f64)> = piece.iter().map(|p| (p.x, -p.y)).collect();
-            for p in piece {
-                let _ = writeln!(csv, "curved,{},{:.4},{:.4}", f.id, p.x, p.y);
-                deepest = deepest.max(p.y);
-                shallowest = shallowest.min(p.y);
-            }
-            chart.marks.push(Mark::Polyline {
-                points: pts,
-                color: RED,
-                width: 1,
-            });
-        }
-        if let Ok(lin) = &f.linearized {
-            let (s, d) = (lin.superficial_point, lin.deep_point);
-            let _ = writeln!(csv, "linearized,{},{:.4},{:.4}", f.id, s.x, s.y);
-            let _ = writeln!(csv, "linearized,{},{:.4},{:.4}", f.id, d.x, d.y);
-            chart.marks.push(Mark::Polyline {
-                points: vec![(s.x, -s.y), (d.x, -d.y)],
-                color: GREEN,
-                width: 1,
-            });
-        }
-    }
-    for (name, line) in [
-        ("superficial", &m.lines.superficial),
-        ("deep", &m.lines.deep),
-    ] {
-        let (a0, a1) = (-half, half);
-        let (d0, d1) = (line.depth_at(a0), line.depth_at(a1));
-        deepest = deepest.max(d0).max(d1);
-        shallowest = shallowest.min(d0).min(d1);
-        let _ = writeln!(csv, "{name}_line,,{a0:.4},{d0:.4}");
-        let _ = writeln!(csv, "{name}_line,,{a1:.4},{d1:.4}");
-        chart.marks.push(Mark::Polyline {
-            points: vec![(a0, -d0), (a1, -d1)],
-            color: BLACK,
-            width: 2,
-        });
-    }
-    // Depth is measured from the probe's reference depth (the model's mid-depth), so it is negative
-    // on the superficial side; the drawing spans what the image holds, with a margin.
-    let (top, bottom) = (shallowest - 3.0, deepest + 3.0);
-    chart.y_range = (-bottom - 2.0, -top + 2.0);
-    chart.marks.push(Mark::Rect {
-        from: (-half, -bottom),
-        to: (half, -top),
-        color: MID_GREY,
-        filled: false,
-    });
-    chart
-        .legend
-        .push(("fascicle in FOV (2D curved)".into(), RED));
-    chart.legend.push(("linearized".into(), GREEN));
-    chart.legend.push(("aponeurosis lines".into(), BLACK));
     let mut fig = make(
         &chart,
         &format!("ch5_app1_{}_{st}", l.key),
-        &format!("Simulated image at {} ({st}): fascicles' in-FOV parts, their linearized segments, the aponeurosis lines, the FOV box; the PNG beside it is a B-mode-like rendering of the same image (crate::ultrasound::bmode, an illustration).", l.location.bracket()),
+        &format!("Simulated image at {} ({st}). {} Marked: the ≥ 75 % present fascicles. The PNG beside it is a B-mode-like rendering of the same window (an illustration).", l.location.bracket(), drawing::key()),
         csv,
     )?;
-    fig.png = Some(bmode_png(l, m, deepest)?);
+    fig.png = Some(bmode_png(l, m)?);
     Ok(fig)
 }
 
-/// The B-mode-like raster of one image (`crate::ultrasound::bmode`): 3 mm of subcutaneous tissue above the
-/// superficial line, down to 5 mm below the deepest point drawn.
-fn bmode_png(
-    l: &LocationResult,
-    m: &StateMeasurement,
-    deepest: f64,
-) -> Result<Vec<u8>, ChapterError> {
+/// The B-mode-like raster of one image (`crate::ultrasound::bmode`) over the line drawing's window.
+fn bmode_png(l: &LocationResult, m: &StateMeasurement) -> Result<Vec<u8>, ChapterError> {
     let curved: Vec<_> = m.fascicles.iter().map(|f| f.curved.clone()).collect();
-    let probe = &l.reused.probe;
-    let mut scene = bmode::Scene::from_probe_image(probe, &m.lines, &curved, 3.0, 10.0);
-    scene.window.depth_mm = (deepest + 5.0 - scene.window.top_mm).max(10.0);
+    let window = drawing::window(&l.reused.pair);
+    let mut scene = bmode::Scene::from_probe_image(
+        &l.reused.probe,
+        &m.lines,
+        &curved,
+        drawing::FACE_ABOVE_SUPERFICIAL_MM,
+        window.depth_mm,
+    );
+    scene.window = window;
     let image = bmode::render(&scene, &bmode::BmodeOptions::default())
         .map_err(|e| ChapterError::compute("ch5/appendix1_bmode", e))?;
     Ok(image.to_png())

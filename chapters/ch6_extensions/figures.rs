@@ -7,10 +7,10 @@ use super::studies::{self, Sweep};
 use super::Accessor;
 use super::{Results, COMMAND, INPUTS, MODEL_INPUTS};
 use crate::chapter::ChapterError;
-use crate::plot::palette::{BLACK, BLUE, MID_GREY, RED};
+use crate::plot::palette::{self, BLACK, BLUE, GREY, NO_DATA, VERMILLION};
 use crate::plot::{colormap, figure, Chart, Colorbar, Mark};
 use crate::report::{Figure, Registry, Tolerance};
-use crate::ultrasound::bmode::{render, BmodeOptions, Scene};
+use crate::ultrasound::bmode::{render, BmodeOptions, ImageWindow, Scene};
 use crate::ultrasound::{PairMeasurement, Probe};
 use std::fmt::Write;
 
@@ -184,7 +184,7 @@ fn map(s: &Sweep, key: &str, label: &str, get: Accessor) -> Result<Figure, Chapt
                 to: (a + 0.5 * step, k as f64 + 0.5),
                 color: v
                     .map(|v| colormap((v - vmin) / (vmax - vmin)))
-                    .unwrap_or((230, 230, 230)),
+                    .unwrap_or(NO_DATA),
                 filled: true,
             });
         }
@@ -225,7 +225,7 @@ fn alignment(r: &Results) -> Result<Figure, ChapterError> {
                 show(fl),
                 show(pa)
             );
-            for (v, color, dx) in [(fl, RED, -0.2), (pa, BLUE, 0.0)] {
+            for (v, color, dx) in [(fl, VERMILLION, -0.2), (pa, BLUE, 0.0)] {
                 if let Some(v) = v {
                     ymax = ymax.max(v);
                     chart.marks.push(Mark::Rect {
@@ -243,7 +243,7 @@ fn alignment(r: &Results) -> Result<Figure, ChapterError> {
     chart.x_range = (-0.5, i as f64 - 0.5);
     chart.y_range = (0.0, 1.1 * ymax);
     chart.legend = vec![
-        ("|FL error| (mm)".into(), RED),
+        ("|FL error| (mm)".into(), VERMILLION),
         ("|PA error| (°)".into(), BLUE),
     ];
     fig(
@@ -275,11 +275,7 @@ fn size_fraction(r: &Results) -> Result<Figure, ChapterError> {
                 counts[((rec.fraction_in_fov * 10.0).floor() as usize).min(9)] += 1;
             }
         }
-        let color = if c.probe == "single" {
-            colormap(0.15 + 0.3 * (j / 2) as f64)
-        } else {
-            colormap(0.6 + 0.3 * (j / 2) as f64)
-        };
+        let color = palette::categorical(j);
         for (b, k) in counts.iter().enumerate() {
             let e = 10.0 * b as f64;
             let _ = writeln!(csv, "{},{},{e},{},{k}", c.site, c.probe, e + 10.0);
@@ -306,9 +302,9 @@ fn size_fraction(r: &Results) -> Result<Figure, ChapterError> {
 }
 
 fn curvature_histogram(r: &Results) -> Result<Figure, ChapterError> {
-    let mut states = vec![("relaxed", r.curvature_relaxed.values(), RED)];
+    let mut states = vec![("relaxed", r.curvature_relaxed.values(), BLUE)];
     if let Some(c) = &r.curvature_contracted {
-        states.push(("contracted", c.values(), BLUE));
+        states.push(("contracted", c.values(), BLACK));
     }
     let top = states
         .iter()
@@ -370,7 +366,7 @@ fn curvature_errors(r: &Results) -> Result<Figure, ChapterError> {
     }
     chart.marks.push(Mark::Points {
         points: pts.iter().map(|p| (p.0, p.1)).collect(),
-        color: RED,
+        color: VERMILLION,
         size: 2,
     });
     chart.marks.push(Mark::Points {
@@ -379,7 +375,7 @@ fn curvature_errors(r: &Results) -> Result<Figure, ChapterError> {
         size: 2,
     });
     chart.legend = vec![
-        ("|FL error| (mm)".into(), RED),
+        ("|FL error| (mm)".into(), VERMILLION),
         ("|PA error| (°)".into(), BLUE),
     ];
     fig(
@@ -390,61 +386,24 @@ fn curvature_errors(r: &Results) -> Result<Figure, ChapterError> {
     )
 }
 
-/// The line drawing of one relaxed image in the plane `(a, −d)`, over the window of its frame.
+/// The line drawing of one relaxed image over `window` (the frame's), the gap between coupled
+/// arrays filled.
 fn drawing(
     pair: &PairMeasurement,
-    probe: &Probe,
+    window: &ImageWindow,
     title: &str,
-    top_mm: f64,
-    depth_mm: f64,
     gap_mm: f64,
 ) -> (Chart, String) {
-    let half = 0.5 * probe.length_mm;
-    let mut chart = Chart::new(
-        title,
-        "along the probe, a (mm)",
-        "−depth (mm)",
-        (-half, half),
-        (-(top_mm + depth_mm), -top_mm),
-    );
-    chart.equal_aspect = true;
-    let mut csv = String::from("kind,id,a_mm,d_mm\n");
-    let lines = &pair.relaxed.lines;
-    for (name, line) in [("superficial", &lines.superficial), ("deep", &lines.deep)] {
-        let pts = crate::ultrasound::bmode::line_polyline(line, probe.length_mm);
-        for p in &pts {
-            let _ = writeln!(csv, "{name},,{:.4},{:.4}", p.x, p.y);
-        }
-        chart.marks.push(Mark::Polyline {
-            points: pts.iter().map(|p| (p.x, -p.y)).collect(),
-            color: RED,
-            width: 2,
-        });
-    }
-    for f in &pair.relaxed.fascicles {
-        for piece in &f.curved.pieces {
-            for p in piece {
-                let _ = writeln!(csv, "fascicle,{},{:.4},{:.4}", f.id, p.x, p.y);
-            }
-            chart.marks.push(Mark::Polyline {
-                points: piece.iter().map(|p| (p.x, -p.y)).collect(),
-                color: MID_GREY,
-                width: 1,
-            });
-        }
-    }
+    let (mut chart, csv) = crate::ultrasound::drawing::draw_in(title, window, &pair.relaxed, &[]);
     if gap_mm > 0.0 {
         chart.marks.push(Mark::Rect {
-            from: (-0.5 * gap_mm, -(top_mm + depth_mm)),
-            to: (0.5 * gap_mm, -top_mm),
-            color: (30, 30, 30),
+            from: (-0.5 * gap_mm, 0.0),
+            to: (0.5 * gap_mm, window.depth_mm),
+            color: GREY,
             filled: true,
         });
+        chart.legend.push(("gap between the arrays".into(), GREY));
     }
-    chart.legend = vec![
-        ("aponeurosis lines".into(), RED),
-        ("2D curved fascicles".into(), MID_GREY),
-    ];
     (chart, csv)
 }
 
@@ -514,19 +473,17 @@ fn bmode_case(
     );
     let (chart, csv) = drawing(
         pair,
-        probe,
+        &scene.window,
         &format!(
             "Simulated image {name}: offset [{}, {}] mm, yaw {}°, roll {}°, {} mm FOV",
             probe.offset_mm[0], probe.offset_mm[1], probe.yaw_deg, probe.roll_deg, probe.length_mm
         ),
-        scene.window.top_mm,
-        b.depth_mm,
         gap_mm,
     );
     let mut f = fig(
         &chart,
         &format!("ch6_bmode_{name}"),
-        "Line drawing (SVG) of the relaxed image: fitted aponeurosis lines and the 2D curved fascicles; beside it (PNG) the B-mode-like frame of the same scene (crate::ultrasound::bmode: hyperechoic aponeuroses and perimysium, speckle, depth attenuation; seeded).",
+        &format!("Line drawing (SVG) of the relaxed image over the frame's window. {} Beside it (PNG) the B-mode-like frame of the same window: hyperechoic aponeuroses and perimysium, speckle, depth attenuation (seeded).", crate::ultrasound::drawing::key()),
         csv,
     )?;
     f.png = Some(image.to_png());

@@ -1,92 +1,148 @@
-//! A line drawing of one simulated ultrasound image (Figures 4.8, 4.9, Appendix 1 of the
-//! dissertation): in the image plane `(a, −d)` (along the probe, up = towards the skin) the FOV
-//! box (the probe length by the depth the aponeurosis lines span), the two aponeurosis lines
+//! A line drawing of one simulated ultrasound image (Figures 4.5, 4.8, 4.9, Appendix 1 of the
+//! dissertation, and chapter 6's frames), in one convention for all of them: the image plane
+//! `(a, depth)`, `a` along the probe and the depth in mm below the probe face (the skin), positive
+//! downward, over the imaged window (the probe length by [`DEPTH_MM`]), the face
+//! [`FACE_ABOVE_SUPERFICIAL_MM`] above the relaxed superficial aponeurosis line, as the B-mode-like
+//! frames ([`super::bmode`]) place it. Drawn: the window box, the two aponeurosis lines
 //! `d = m a + q` across the FOV, every fascicle's in-FOV part as a 2D curve (§4.3.5 step 2), and
 //! its linearized line between the aponeurosis lines (step 4), highlighted for the fascicles a
 //! caller marks (for example the ≥ 75 % present ones). Also the drawing's data as CSV rows.
 
+use super::bmode::{line_polyline, ImageWindow};
 use super::measure::{PairMeasurement, StateMeasurement};
-use crate::plot::{Chart, Mark, Rgb};
+use crate::plot::palette::{BLACK, MID_GREY, ORANGE, REDDISH_PURPLE, SKY_BLUE};
+use crate::plot::{Chart, Mark};
 use std::fmt::Write;
 
-const LINE: Rgb = (20, 20, 20);
-const CURVED: Rgb = (90, 110, 200);
-const LINEARIZED: Rgb = (230, 150, 30);
-const MARKED: Rgb = (200, 30, 30);
-const BOX: Rgb = (120, 120, 120);
+/// The probe face lies this far above the shallowest point of the relaxed superficial aponeurosis
+/// line across the probe (chapter 6's B-mode frames, `[bmode] subcutaneous_mm`, use the same).
+pub const FACE_ABOVE_SUPERFICIAL_MM: f64 = 4.0;
+/// The imaged depth below the face that every drawing shows (chapter 6's `[bmode] depth_mm`).
+pub const DEPTH_MM: f64 = 40.0;
+/// The depth axis' label, the same on every image.
+pub const DEPTH_LABEL: &str = "depth (mm)";
+/// The along-probe axis' label.
+pub const ALONG_LABEL: &str = "along the probe, a (mm)";
 
-/// Draws `state` as imaged by the probe of `pair`; fascicles whose id is in `marked` are drawn
-/// in red (linearized) and the others in orange. Returns the chart and its CSV series
-/// (`kind,fascicle,a_mm,depth_mm`).
+/// The drawings' shared axes, as a sentence for captions.
+pub fn axes() -> String {
+    format!(
+        "Axes as in every simulated image: a along the probe, and the depth below the probe face (the skin, {FACE_ABOVE_SUPERFICIAL_MM} mm above the relaxed superficial aponeurosis), positive downward, over a window {DEPTH_MM} mm deep."
+    )
+}
+
+/// The drawings' key and axes, as a sentence for captions.
+pub fn key() -> String {
+    format!(
+        "The fitted aponeurosis lines (black), the fascicles' in-FOV parts as 2D curves (sky blue) and their linearized lines (orange; thicker, reddish purple: marked) in the imaged window (grey). {}",
+        axes()
+    )
+}
+
+/// The imaged window of `pair`'s probe: the face [`FACE_ABOVE_SUPERFICIAL_MM`] above the relaxed
+/// superficial line (the probe stays on the skin when the muscle contracts), [`DEPTH_MM`] deep.
+pub fn window(pair: &PairMeasurement) -> ImageWindow {
+    let length_mm = 2.0 * pair.frame.half_length_mm;
+    let shallowest = line_polyline(&pair.relaxed.lines.superficial, length_mm)
+        .iter()
+        .map(|p| p.y)
+        .fold(f64::INFINITY, f64::min);
+    ImageWindow {
+        length_mm,
+        top_mm: shallowest - FACE_ABOVE_SUPERFICIAL_MM,
+        depth_mm: DEPTH_MM,
+    }
+}
+
+/// Draws `state` as imaged by the probe of `pair`, in [`window`]`(pair)`; see [`draw_in`].
 pub fn draw_image(
     title: &str,
     pair: &PairMeasurement,
     state: &StateMeasurement,
     marked: &[usize],
 ) -> (Chart, String) {
-    let half = pair.frame.half_length_mm;
-    let lines = [state.lines.superficial, state.lines.deep];
-    let depths: Vec<f64> = lines
-        .iter()
-        .flat_map(|l| [l.depth_at(-half), l.depth_at(half)])
-        .collect();
-    let top = depths.iter().copied().fold(f64::INFINITY, f64::min) - 3.0;
-    let bottom = depths.iter().copied().fold(f64::NEG_INFINITY, f64::max) + 3.0;
+    draw_in(title, &window(pair), state, marked)
+}
+
+/// Draws `state` in `window`: the linearized lines of the fascicles whose id is in `marked` are
+/// drawn thicker, in reddish purple, the others in orange. Returns the chart and its CSV series
+/// (`kind,fascicle,a_mm,depth_mm`, the depth below the face).
+pub fn draw_in(
+    title: &str,
+    window: &ImageWindow,
+    state: &StateMeasurement,
+    marked: &[usize],
+) -> (Chart, String) {
+    let half = 0.5 * window.length_mm;
+    let depth = |d: f64| d - window.top_mm;
     let mut chart = Chart::new(
         title,
-        "along the probe, a (mm)",
-        "towards the skin, −depth (mm)",
+        ALONG_LABEL,
+        DEPTH_LABEL,
         (-half - 5.0, half + 5.0),
-        (-bottom - 2.0, -top + 2.0),
+        (0.0, window.depth_mm),
     );
     chart.equal_aspect = true;
+    chart.y_down = true;
     let mut csv = String::from("kind,fascicle,a_mm,depth_mm\n");
     chart.marks.push(Mark::Rect {
-        from: (-half, -bottom),
-        to: (half, -top),
-        color: BOX,
+        from: (-half, 0.0),
+        to: (half, window.depth_mm),
+        color: MID_GREY,
         filled: false,
     });
-    for line in lines {
-        let pts = vec![(-half, -line.depth_at(-half)), (half, -line.depth_at(half))];
+    for line in [state.lines.superficial, state.lines.deep] {
+        let pts = vec![
+            (-half, depth(line.depth_at(-half))),
+            (half, depth(line.depth_at(half))),
+        ];
         for p in &pts {
-            let _ = writeln!(csv, "aponeurosis,,{:.4},{:.4}", p.0, -p.1);
+            let _ = writeln!(csv, "aponeurosis,,{:.4},{:.4}", p.0, p.1);
         }
         chart.marks.push(Mark::Polyline {
             points: pts,
-            color: LINE,
+            color: BLACK,
             width: 3,
         });
     }
     for f in &state.fascicles {
         for piece in &f.curved.pieces {
-            for p in piece {
-                let _ = writeln!(csv, "curved,{},{:.4},{:.4}", f.id, p.x, p.y);
+            let pts: Vec<(f64, f64)> = piece.iter().map(|p| (p.x, depth(p.y))).collect();
+            for p in &pts {
+                let _ = writeln!(csv, "curved,{},{:.4},{:.4}", f.id, p.0, p.1);
             }
             chart.marks.push(Mark::Polyline {
-                points: piece.iter().map(|p| (p.x, -p.y)).collect(),
-                color: CURVED,
+                points: pts,
+                color: SKY_BLUE,
                 width: 1,
             });
         }
         if let Ok(lin) = &f.linearized {
-            let ends = [lin.deep_point, lin.superficial_point];
+            let ends: Vec<(f64, f64)> = [lin.deep_point, lin.superficial_point]
+                .iter()
+                .map(|p| (p.x, depth(p.y)))
+                .collect();
             for p in &ends {
-                let _ = writeln!(csv, "linearized,{},{:.4},{:.4}", f.id, p.x, p.y);
+                let _ = writeln!(csv, "linearized,{},{:.4},{:.4}", f.id, p.0, p.1);
             }
             let is_marked = marked.contains(&f.id);
             chart.marks.push(Mark::Polyline {
-                points: ends.iter().map(|p| (p.x, -p.y)).collect(),
-                color: if is_marked { MARKED } else { LINEARIZED },
+                points: ends,
+                color: if is_marked { REDDISH_PURPLE } else { ORANGE },
                 width: if is_marked { 2 } else { 1 },
             });
         }
     }
     chart.legend = vec![
-        ("aponeurosis lines".into(), LINE),
-        ("2D curved fascicles".into(), CURVED),
-        ("linearized".into(), LINEARIZED),
-        ("linearized, marked".into(), MARKED),
+        ("aponeurosis lines".into(), BLACK),
+        ("2D curved fascicles".into(), SKY_BLUE),
+        ("linearized".into(), ORANGE),
     ];
+    if !marked.is_empty() {
+        chart
+            .legend
+            .push(("linearized, marked".into(), REDDISH_PURPLE));
+    }
+    chart.legend.push(("imaged window".into(), MID_GREY));
     (chart, csv)
 }
