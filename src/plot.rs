@@ -356,7 +356,7 @@ pub fn description(chart: &Chart) -> String {
     };
     let x = if chart.x_categories.is_empty() {
         format!(
-            "{} (x, {})",
+            "{} on the x axis ({})",
             axis(&chart.x_label, "x"),
             range_text(chart.x_range)
         )
@@ -364,10 +364,14 @@ pub fn description(chart: &Chart) -> String {
         format!("the categories {}", chart.x_categories.join(", "))
     };
     let mut s = format!(
-        "{} (y, {}{}) against {x}",
+        "{} on the y axis ({}{}) against {x}",
         axis(&chart.y_label, "y"),
         range_text(chart.y_range),
-        if chart.y_down { ", downward" } else { "" },
+        if chart.y_down {
+            ", increasing downward"
+        } else {
+            ""
+        },
     );
     if let Some(cb) = &chart.colorbar {
         let _ = write!(

@@ -105,6 +105,8 @@ pub fn draw_in(
             width: 3,
         });
     }
+    // Whether an unmarked and a marked linearized line are drawn (their legend entries).
+    let mut drawn = [false; 2];
     for f in &state.fascicles {
         for piece in &f.curved.pieces {
             let pts: Vec<(f64, f64)> = piece.iter().map(|p| (p.x, depth(p.y))).collect();
@@ -126,6 +128,7 @@ pub fn draw_in(
                 let _ = writeln!(csv, "linearized,{},{:.4},{:.4}", f.id, p.0, p.1);
             }
             let is_marked = marked.contains(&f.id);
+            drawn[usize::from(is_marked)] = true;
             chart.marks.push(Mark::Polyline {
                 points: ends,
                 color: if is_marked { REDDISH_PURPLE } else { ORANGE },
@@ -136,12 +139,13 @@ pub fn draw_in(
     chart.legend = vec![
         ("aponeurosis lines".into(), BLACK),
         ("2D curved fascicles".into(), SKY_BLUE),
-        ("linearized".into(), ORANGE),
     ];
-    if !marked.is_empty() {
-        chart
-            .legend
-            .push(("linearized, marked".into(), REDDISH_PURPLE));
+    let linearized = [
+        ("linearized", ORANGE),
+        ("linearized (marked)", REDDISH_PURPLE),
+    ];
+    for ((name, color), _) in linearized.into_iter().zip(drawn).filter(|(_, d)| *d) {
+        chart.legend.push((name.into(), color));
     }
     chart.legend.push(("imaged window".into(), MID_GREY));
     (chart, csv)
