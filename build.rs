@@ -97,6 +97,20 @@ fn main() {
     println!("cargo:rustc-env=FASCICLE_GIT_COMMIT={commit}");
     println!("cargo:rerun-if-changed=src");
     println!("cargo:rerun-if-changed=chapters");
-    println!("cargo:rerun-if-changed=.git/HEAD");
-    println!("cargo:rerun-if-changed=.git/refs/heads");
+    // The commit changes with HEAD and the branch refs; in a git worktree `.git` is a file, so
+    // ask git where its folder is, and watch only paths that exist (cargo reruns the script on
+    // every build for a watched path that is missing).
+    let git_dir = std::process::Command::new("git")
+        .args(["rev-parse", "--git-dir"])
+        .output()
+        .ok()
+        .filter(|o| o.status.success())
+        .map(|o| PathBuf::from(String::from_utf8_lossy(&o.stdout).trim()));
+    if let Some(dir) = git_dir {
+        for watched in [dir.join("HEAD"), dir.join("refs/heads")] {
+            if watched.exists() {
+                println!("cargo:rerun-if-changed={}", watched.display());
+            }
+        }
+    }
 }

@@ -895,7 +895,7 @@ fn rendering_problems(probe: &Value) -> Vec<String> {
 }
 
 #[test]
-fn the_landing_page_renders_in_headless_chromium() {
+fn the_landing_and_chapter_pages_render_in_headless_chromium() {
     if !Path::new(CHROMIUM).is_file() {
         eprintln!(
             "SKIPPED: chromium not found at {CHROMIUM} (.ci/run installs it with `apt-get \
@@ -908,38 +908,65 @@ fn the_landing_page_renders_in_headless_chromium() {
     let url = file_url(&index);
     let dir = browser_dir();
 
-    // The DOM Chromium parsed: the same link and figure checks.
-    let (dom, dump_s) = chromium(&["--dump-dom".to_string(), url.clone()]);
-    let parsed = Page::parse(&dom);
-    let source = Page::parse(&std::fs::read_to_string(&index).expect("index.html"));
-    assert_eq!(
-        outer_svgs(&parsed).len(),
-        outer_svgs(&source).len(),
-        "Chromium's DOM has the page's SVGs"
-    );
-    assert_no_problems(
-        "index.html as Chromium parsed it",
-        &page_problems(&parsed, &index),
-    );
-
-    // What Chromium rendered, read by the probe page.
-    let probe_path = dir.join("probe.html");
-    std::fs::write(&probe_path, PROBE.replace("PAGE_URL", &url)).expect("the probe page");
-    let (probe_dom, _) = chromium(&[
-        "--allow-file-access-from-files".to_string(),
-        "--dump-dom".to_string(),
-        file_url(&probe_path),
-    ]);
-    let probe = probe_result(&probe_dom);
-    assert_eq!(
-        probe["svgs"].as_array().map(Vec::len),
-        Some(outer_svgs(&parsed).len()),
-        "the probe saw every SVG"
-    );
-    assert_no_problems(
-        "index.html as Chromium rendered it",
-        &rendering_problems(&probe),
-    );
+    // The landing page and every chapter page (where the figures are), as Chromium parses and
+    // renders them.
+    let mut pages = vec![index.clone()];
+    let mut chapters: Vec<PathBuf> = std::fs::read_dir(site.join("report"))
+        .expect("report/")
+        .map(|e| e.expect("entry").path())
+        .filter(|p| {
+            let name = p.file_name().unwrap().to_string_lossy().to_string();
+            name.starts_with("ch") && name.ends_with(".html") && !name.contains("-numbers")
+        })
+        .collect();
+    chapters.sort();
+    pages.extend(chapters);
+    let mut dump_s = 0.0;
+    let mut images = 0;
+    let mut probe = serde_json::Value::Null;
+    for page in &pages {
+        let name = page.file_name().unwrap().to_string_lossy().to_string();
+        let page_url = file_url(page);
+        // The DOM Chromium parsed: the same link and figure checks.
+        let (dom, s) = chromium(&["--dump-dom".to_string(), page_url.clone()]);
+        if page == &index {
+            dump_s = s;
+        }
+        let parsed = Page::parse(&dom);
+        let source = Page::parse(&std::fs::read_to_string(page).expect("the page"));
+        assert_eq!(
+            outer_svgs(&parsed).len(),
+            outer_svgs(&source).len(),
+            "Chromium's DOM of {name} has the page's SVGs"
+        );
+        assert_no_problems(
+            &format!("{name} as Chromium parsed it"),
+            &page_problems(&parsed, page),
+        );
+        // What Chromium rendered, read by the probe page.
+        let probe_path = dir.join("probe.html");
+        std::fs::write(&probe_path, PROBE.replace("PAGE_URL", &page_url)).expect("the probe page");
+        let (probe_dom, _) = chromium(&[
+            "--allow-file-access-from-files".to_string(),
+            "--dump-dom".to_string(),
+            file_url(&probe_path),
+        ]);
+        let rendered = probe_result(&probe_dom);
+        assert_eq!(
+            rendered["svgs"].as_array().map(Vec::len),
+            Some(outer_svgs(&parsed).len()),
+            "the probe saw every SVG of {name}"
+        );
+        images += rendered["imgs"].as_array().map_or(0, Vec::len);
+        assert_no_problems(
+            &format!("{name} as Chromium rendered it"),
+            &rendering_problems(&rendered),
+        );
+        if page == &index {
+            probe = rendered;
+        }
+    }
+    assert!(images > 0, "the chapter pages show their figures as images");
 
     // A screenshot of the top of the page.
     let shot = dir.join("top.png");

@@ -409,7 +409,15 @@ fn tracts(
     Ok(figure(
         &chart,
         &id,
-        &format!("Complete tracts ({what}), every {stride}th, coloured by 3D length."),
+        &format!(
+            "Complete tracts ({what}){}, coloured by 3D length.",
+            match stride {
+                1 => String::new(),
+                2 => ", every second one".to_string(),
+                3 => ", every third one".to_string(),
+                k => format!(", one in {k}"),
+            }
+        ),
         csv,
         false,
         COMMAND,
