@@ -70,6 +70,14 @@ fn a_repeated_number_takes_the_first_ones_rule_and_value() {
         // grades are compared below.
         assert_eq!(f.unit, n.unit, "{}: unit", n.id);
         assert_eq!(f.acceptable, n.acceptable, "{}: tolerance", n.id);
+        // A graded SD of a repeat repeats the first one's graded SD (`PublishedNumber::sd_number`).
+        if n.sd_quantity.is_some() {
+            assert!(
+                f.sd_quantity.is_some() && f.sd == n.sd,
+                "{}: its SD is graded as a repeat of {first}'s, which has none or another",
+                n.id
+            );
+        }
         let value = |m: &fascicle::report::PublishedNumber| {
             m.quantity.as_deref().and_then(|q| goldens.get(q)).copied()
         };

@@ -236,6 +236,7 @@ mod tests {
             }),
             why: None,
             same_as: None,
+            sd_quantity: None,
         }
     }
 

@@ -61,6 +61,10 @@ pub struct PublishedNumber {
     /// The emitted quantity it is compared with (results and inputs).
     #[serde(default)]
     pub quantity: Option<String>,
+    /// The emitted quantity the printed SD is compared with: the SD is then graded as a number of
+    /// its own ([`PublishedNumber::sd_number`]), an SD against an SD.
+    #[serde(default)]
+    pub sd_quantity: Option<String>,
     #[serde(default)]
     pub acceptable: Option<Acceptable>,
     /// Why it is context, or why a result is not reproduced, or which reading of a contradiction
@@ -83,6 +87,38 @@ impl PublishedNumber {
             return Some(a / b);
         }
         t.replace(',', "").parse().ok()
+    }
+
+    /// The printed SD as a number of its own (id `<id>.sd`), when it has an `sd_quantity`: graded
+    /// by the same rules, an SD against an SD, within half the printed SD (the spread of a few
+    /// fascicles in a reconstructed geometry), capped at the printed magnitude as every band is.
+    /// A printed SD of zero (one fascicle, or identical ones) is said so, and matches only a
+    /// reproduced zero. A repeat's SD repeats the first one's SD.
+    pub fn sd_number(&self) -> Option<PublishedNumber> {
+        let (sd, quantity) = (self.sd?, self.sd_quantity.clone()?);
+        Some(PublishedNumber {
+            id: format!("{}.sd", self.id),
+            printed: format!("{sd:.*}", self.decimals as usize),
+            decimals: self.decimals,
+            sd: None,
+            n: None,
+            unit: self.unit.clone(),
+            source: self.source.clone(),
+            description: format!("SD of the {}", self.description),
+            role: Role::Result,
+            quantity: Some(quantity),
+            sd_quantity: None,
+            acceptable: Some(Acceptable {
+                rel: 0.5,
+                abs: 0.0,
+                reason: "an SD over the fascicles of a reconstructed geometry: within half the printed SD".into(),
+                wide: None,
+            }),
+            why: (sd == 0.0).then(|| {
+                "a printed SD of 0 is the spread of one fascicle (or of identical ones): only a reproduced 0 matches it".into()
+            }),
+            same_as: self.same_as.as_ref().map(|first| format!("{first}.sd")),
+        })
     }
 
     /// The decimals a reproduced value is shown with beside this number: its printed precision
@@ -146,6 +182,13 @@ impl Published {
             if n.role != Role::Context && n.value().is_none() {
                 return Err(InputError::new(file, key("printed"), "a number"));
             }
+            if n.sd_quantity.is_some() && (n.sd.is_none() || n.role != Role::Result) {
+                return Err(InputError::new(
+                    file,
+                    key("sd_quantity"),
+                    "only on a printed result with an `sd`",
+                ));
+            }
         }
         for (i, n) in p.number.iter().enumerate() {
             let Some(first) = &n.same_as else { continue };
@@ -183,6 +226,14 @@ impl Published {
     /// The printed number with reference id `id`.
     pub fn by_id(&self, id: &str) -> Option<&PublishedNumber> {
         self.number.iter().find(|n| n.id == id)
+    }
+
+    /// Every number graded: each printed number, followed by its SD where that is graded too.
+    pub fn graded(&self) -> Vec<PublishedNumber> {
+        self.number
+            .iter()
+            .flat_map(|n| std::iter::once(n.clone()).chain(n.sd_number()))
+            .collect()
     }
 }
 

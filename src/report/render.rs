@@ -176,7 +176,7 @@ fn numbers_page_of(ch: &ChapterReport, id: &str) -> String {
 
 fn number_rows(ch: &ChapterReport, summary: &mut GradeSummary) -> Vec<NumberRow> {
     ch.published
-        .number
+        .graded()
         .iter()
         .map(|n| {
             let reproduced = n.quantity.as_deref().and_then(|q| ch.registry.value(q));
@@ -485,7 +485,7 @@ pub fn grades_json(chapters: &[ChapterReport]) -> String {
         let rows = number_rows(ch, &mut summary);
         let numbers: serde_json::Map<String, serde_json::Value> = ch
             .published
-            .number
+            .graded()
             .iter()
             .zip(&rows)
             .map(|(n, r)| {
