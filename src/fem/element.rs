@@ -182,6 +182,21 @@ pub fn min_jacobian(kind: ElementKind, x: &[Vector3<f64>]) -> f64 {
         .fold(f64::INFINITY, f64::min)
 }
 
+/// The smallest `J = det F` over the element's integration points at the current positions
+/// `xcur` (≤ 0, or not a number, where the element is inverted; the reference `xref` is valid).
+pub fn min_det_f(kind: ElementKind, xref: &[Vector3<f64>], xcur: &[Vector3<f64>]) -> f64 {
+    rule(kind)
+        .iter()
+        .map(|(grads, _)| jacobian(xcur, grads).determinant() / jacobian(xref, grads).determinant())
+        .fold(f64::INFINITY, |m, j| {
+            if m.is_nan() || j.is_nan() {
+                f64::NAN
+            } else {
+                m.min(j)
+            }
+        })
+}
+
 /// Whether the element is inverted at the current positions `xcur` (`det ∂x/∂ξ ≤ 0`, or not a
 /// number, at an integration point), without the rest of [`evaluate`]: a cheap test of a
 /// line-search trial. The reference element is checked by `evaluate`.

@@ -67,13 +67,17 @@
 //! rule `dt += (dtmax − dt)·min(0.2, √(opt/n) − 1)`), and is cut by `cutback` when an attempt
 //! diverges, exceeds `max_iter`, meets a singular stiffness or inverts an element (`J ≤ 0`).
 //! After `max_retries` cut-backs of one step, or below `dtmin`, the solve stops with
-//! [`FemError::NoConvergence`] holding the step, time and residual history.
+//! [`FemError::NoConvergence`] holding the step, time and residual history. A first step whose
+//! every allowed attempt inverts elements at its first full update stops at once, with their
+//! count and place, as FEBio's run does (`first_step`).
 use super::element::{evaluate, is_inverted, ElementResult};
 use super::model::{ElementKind, Model};
 use super::sparse::{Factorisation, SparseSystem};
 use super::{FemError, Material};
 use nalgebra::{Matrix3, Vector3};
 use rayon::prelude::*;
+
+mod first_step;
 
 /// Most Newton iterations one run of [`solve`] may take over all its steps and retries, so that
 /// no input spins forever: ten per step of the largest `time_steps` a file may ask for
@@ -166,6 +170,18 @@ pub(super) struct Assembled {
     stress: Vec<Matrix3<f64>>,
     deformation: Vec<Matrix3<f64>>,
     j: Vec<f64>,
+}
+
+/// The predictor's system ([`Problem::predictor`]).
+struct Predictor {
+    /// External forces at the new time (all dofs).
+    f_ext: Vec<f64>,
+    /// Prescribed displacements at the new time (all dofs; zero on the others).
+    up_new: Vec<f64>,
+    /// Assembly at the converged state, with the predictor `K_fp Δu_p`.
+    a0: Assembled,
+    /// Right-hand side over the free dofs.
+    r0: Vec<f64>,
 }
 
 pub(super) enum Failure {
@@ -563,19 +579,9 @@ impl<'m> Problem<'m> {
         c
     }
 
-    /// Newton iterations to reach time `t` from the converged state `u`.
-    /// `extrapolation`: the last converged step's increment scaled to this step, used as the
-    /// predictor when the linearised one meets an indefinite stiffness.
-    pub(super) fn newton(
-        &mut self,
-        u: &mut [f64],
-        t: f64,
-        extrapolation: Option<&[f64]>,
-        history: &mut Vec<IterationRecord>,
-    ) -> Result<Assembled, Failure> {
-        let c = self.control_at(t);
-        let path = &self.model.control;
-        let (path_rtol, path_max_iter) = (path.rtol, path.max_iter);
+    /// The linearised predictor's system at the converged state `u` for the new time `t`:
+    /// `K_ff Δu = f_ext − f_int − K_fp Δu_p`, `Δu_p` the prescribed dofs' change to `t`.
+    fn predictor(&self, u: &[f64], t: f64) -> Result<Predictor, Failure> {
         let f_ext = self.external(t);
         let up_new = self.prescribed_values(t);
         let du_p: Vec<f64> = self
@@ -598,6 +604,33 @@ impl<'m> Problem<'m> {
             .zip(&a0.predictor)
             .map(|(r, p)| r - p)
             .collect();
+        Ok(Predictor {
+            f_ext,
+            up_new,
+            a0,
+            r0,
+        })
+    }
+
+    /// Newton iterations to reach time `t` from the converged state `u`.
+    /// `extrapolation`: the last converged step's increment scaled to this step, used as the
+    /// predictor when the linearised one meets an indefinite stiffness.
+    pub(super) fn newton(
+        &mut self,
+        u: &mut [f64],
+        t: f64,
+        extrapolation: Option<&[f64]>,
+        history: &mut Vec<IterationRecord>,
+    ) -> Result<Assembled, Failure> {
+        let c = self.control_at(t);
+        let path = &self.model.control;
+        let (path_rtol, path_max_iter) = (path.rtol, path.max_iter);
+        let Predictor {
+            f_ext,
+            up_new,
+            a0,
+            r0,
+        } = self.predictor(u, t)?;
         for (g, d) in self.dofs.iter().enumerate() {
             if matches!(d, Dof::Prescribed(_)) {
                 u[g] = up_new[g];
@@ -1145,6 +1178,27 @@ pub fn solve(model: &Model, on_step: &mut impl FnMut(&StepResult)) -> Result<Sol
         let extrapolation: Option<Vec<f64>> = last_increment
             .as_ref()
             .map(|(d, h_prev)| d.iter().map(|x| x * h / h_prev).collect());
+        if step == 0 && retries == 0 && c.viscosity <= 0.0 {
+            // Every attempt the time stepper may make at the first step, largest first.
+            let mut dts = vec![h];
+            while c.time_stepper && dts.len() <= c.max_retries {
+                let next = dts[dts.len() - 1] * c.cutback;
+                if next < c.dtmin * (1.0 - 1e-9) {
+                    break;
+                }
+                dts.push(next);
+            }
+            if let Some(f) = p.first_step_inverts(&u, &dts) {
+                let last = f.attempts[f.attempts.len() - 1].0;
+                return Err(FemError::NoConvergence {
+                    step: 1,
+                    time: t + last,
+                    dt: last,
+                    reason: p.first_step_reason(&f, c.time_stepper),
+                    history: vec![f.record],
+                });
+            }
+        }
         let attempt = p.newton(&mut u, t + h, extrapolation.as_deref(), &mut history);
         run_iterations += history.len();
         if run_iterations > MAX_RUN_ITERATIONS {
