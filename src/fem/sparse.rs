@@ -1,10 +1,13 @@
 //! Sparse stiffness assembly on a fixed pattern and its factorisation (§4.3.3).
 //!
 //! The pattern of the free-dof stiffness `K_ff` is built once from the element connectivity
-//! (faer `SymbolicSparseColMat::try_new_from_indices`, which also returns the argsort that sums
-//! duplicate entries); each Newton iteration only refills the values in element order
-//! (`SparseColMat::new_from_argsort`; its summation order is kept because the solves near an
-//! instability are sensitive to the last bits of the stiffness). The symbolic Cholesky
+//! (faer `SymbolicSparseColMat::try_new_from_indices`); each Newton iteration only refills the
+//! values, given in element order, in place: every stored entry is the sum of its element
+//! contributions in the order faer's `SparseColMat::new_from_argsort` sums them (the order of
+//! faer's argsort, rebuilt here by the same steps, [`summation_order`], and checked against faer
+//! by a unit test), because the solves near an instability are sensitive to the last bits of the
+//! stiffness. Summing in place keeps two `u32` index arrays instead of faer's argsort and a fresh
+//! matrix (pattern and values) per refill. The symbolic Cholesky
 //! factorisation (AMD ordering, supernodal) and the numeric workspace (factor values, scratch
 //! memory) are allocated once and reused; when `K_ff` is not positive definite (near an
 //! instability) the same symbolic structure serves a symmetric indefinite `LBLᵀ` factorisation
@@ -22,7 +25,7 @@ use faer::sparse::linalg::cholesky::{
     factorize_symbolic_cholesky, IntranodeLbltRef, SymbolicCholesky, SymbolicCholeskyRaw,
 };
 use faer::sparse::linalg::solvers::{Lu, SymbolicLu};
-use faer::sparse::{Argsort, Pair, SparseColMat, SymbolicSparseColMat};
+use faer::sparse::{Pair, SparseColMat, SymbolicSparseColMat};
 use faer::{Conj, Mat, Par, Side};
 
 /// Which factorisation solved the last system.
@@ -49,8 +52,10 @@ struct Workspace {
 /// factorisations with their numeric workspace.
 pub struct SparseSystem {
     n: usize,
-    symbolic: SymbolicSparseColMat<usize>,
-    argsort: Argsort<usize>,
+    /// Pattern entries (indices into the values) in summation order, stored entry by stored
+    /// entry: those of stored entry `s` are `order[starts[s]..starts[s + 1]]`.
+    order: Vec<u32>,
+    starts: Vec<u32>,
     /// Entries of the pattern list (values are supplied in their order).
     entries: usize,
     /// The assembled matrix (both triangles), rebuilt by [`SparseSystem::fill`].
@@ -81,6 +86,51 @@ fn matvec(k: &SparseColMat<usize, f64>, x: &[f64]) -> Vec<f64> {
     y
 }
 
+/// The order in which faer's `SparseColMat::new_from_argsort` sums the values of the pattern
+/// `entries` (faer 0.24 `try_new_from_indices`: a counting sort by column in entry order, then
+/// each column's entries sorted by `(row, column)` with the standard library's unstable sort on
+/// `usize` indices, duplicates summed in the resulting order), as the entry indices stored entry
+/// by stored entry and where each stored entry's run starts (one more start than stored entries).
+fn summation_order(n: usize, entries: &[(usize, usize)]) -> Result<(Vec<u32>, Vec<u32>), String> {
+    if entries.len() >= u32::MAX as usize {
+        return Err(format!(
+            "{} stiffness entries: more than 2³² − 1",
+            entries.len()
+        ));
+    }
+    let mut offsets = vec![0usize; n + 1];
+    for &(r, c) in entries {
+        if r >= n || c >= n {
+            return Err(format!("entry ({r}, {c}) outside a {n} × {n} matrix"));
+        }
+        offsets[c + 1] += 1;
+    }
+    let mut total = 0;
+    for o in offsets.iter_mut() {
+        let count = *o;
+        *o = total;
+        total += count;
+    }
+    let mut sorted = vec![0usize; entries.len()];
+    for (i, &(_, c)) in entries.iter().enumerate() {
+        sorted[offsets[c + 1]] = i;
+        offsets[c + 1] += 1;
+    }
+    for w in offsets.windows(2) {
+        sorted[w[0]..w[1]].sort_unstable_by_key(|&i| entries[i]);
+    }
+    let mut starts = Vec::new();
+    let mut prev = None;
+    for (k, &i) in sorted.iter().enumerate() {
+        if prev != Some(entries[i]) {
+            starts.push(k as u32);
+        }
+        prev = Some(entries[i]);
+    }
+    starts.push(sorted.len() as u32);
+    Ok((sorted.into_iter().map(|i| i as u32).collect(), starts))
+}
+
 impl SparseSystem {
     /// Pattern from the (row, column) list, in the order values will be supplied.
     pub fn new(n: usize, entries: &[(usize, usize)]) -> Result<Self, String> {
@@ -91,12 +141,21 @@ impl SparseSystem {
         let (symbolic, argsort) = SymbolicSparseColMat::try_new_from_indices(n, n, &pairs)
             .map_err(|e| format!("{e:?}"))?;
         let zeros = vec![0.0; entries.len()];
-        let matrix = SparseColMat::new_from_argsort(symbolic.clone(), &argsort, &zeros)
+        let matrix = SparseColMat::new_from_argsort(symbolic, &argsort, &zeros)
             .map_err(|e| format!("{e:?}"))?;
+        drop(argsort);
+        let (order, starts) = summation_order(n, entries)?;
+        if starts.len() != matrix.val().len() + 1 {
+            return Err(format!(
+                "{} stored entries summed, {} in the pattern",
+                starts.len() - 1,
+                matrix.val().len()
+            ));
+        }
         Ok(SparseSystem {
             n,
-            symbolic,
-            argsort,
+            order,
+            starts,
             entries: entries.len(),
             matrix,
             cholesky: None,
@@ -125,8 +184,15 @@ impl SparseSystem {
                 self.entries
             ));
         }
-        self.matrix = SparseColMat::new_from_argsort(self.symbolic.clone(), &self.argsort, values)
-            .map_err(|e| format!("{e:?}"))?;
+        let (order, starts) = (&self.order, &self.starts);
+        for (s, v) in self.matrix.val_mut().iter_mut().enumerate() {
+            let (a, b) = (starts[s] as usize, starts[s + 1] as usize);
+            let mut sum = values[order[a] as usize];
+            for &k in &order[a + 1..b] {
+                sum += values[k as usize];
+            }
+            *v = sum;
+        }
         self.lblt_held = false;
         Ok(())
     }
@@ -450,6 +516,48 @@ mod tests {
             }
         }
         (SparseSystem::new(n, &entries).unwrap(), values, dense)
+    }
+
+    /// The in-place refill sums every stored entry in faer's order, to the bit: a pattern of
+    /// many duplicates in scrambled order, values of mixed signs over 16 decades (where the order
+    /// of summation shows in the last bits, as a plain entry-order sum shows).
+    #[test]
+    fn the_refill_sums_in_faers_order_to_the_bit() {
+        let n = 40;
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        let mut entries = Vec::new();
+        let mut values = Vec::new();
+        for _ in 0..20_000 {
+            let (r, c) = ((next() % n as u64) as usize, (next() % 7) as usize);
+            entries.push((r, (r + c) % n));
+            let magnitude = 10f64.powi((next() % 17) as i32 - 8);
+            let sign = if next() % 2 == 0 { 1.0 } else { -1.0 };
+            values.push(sign * magnitude * (1.0 + (next() % 1000) as f64 / 1000.0));
+        }
+        let mut sys = SparseSystem::new(n, &entries).unwrap();
+        sys.fill(&values).unwrap();
+        let pairs: Vec<Pair<usize, usize>> = entries
+            .iter()
+            .map(|&(row, col)| Pair { row, col })
+            .collect();
+        let (symbolic, argsort) = SymbolicSparseColMat::try_new_from_indices(n, n, &pairs).unwrap();
+        let faer = SparseColMat::new_from_argsort(symbolic, &argsort, &values).unwrap();
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<u64>>();
+        assert_eq!(bits(sys.matrix.val()), bits(faer.val()));
+        // The test sees the order: summing in entry order differs somewhere.
+        let mut plain = vec![0.0; faer.val().len()];
+        let (cp, ri) = (faer.symbolic().col_ptr(), faer.symbolic().row_idx());
+        for (&(r, c), v) in entries.iter().zip(&values) {
+            let k = (cp[c]..cp[c + 1]).find(|&k| ri[k] == r).unwrap();
+            plain[k] += v;
+        }
+        assert_ne!(bits(&plain), bits(faer.val()));
     }
 
     #[test]
