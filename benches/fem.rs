@@ -1,5 +1,6 @@
 //! Benchmarks of the finite-element core (§4.3.3): stiffness assembly and sparse factorisation +
-//! solve on unit-block HEX8 meshes of the muscle material (three-field), ~10k and ~50k dofs.
+//! solve on unit-block HEX8 meshes of the muscle material (three-field), ~10k and ~50k dofs; the
+//! first steps of issue 19's pennate slab (3,367 nodes, HEX8 and TET4), the whole Newton path.
 use fascicle::fem::block::block_mesh;
 use fascicle::fem::material::{DevMaterial, Material};
 use fascicle::fem::{
@@ -86,4 +87,24 @@ fn factorise_spd(bencher: divan::Bencher, n: usize) {
 #[divan::bench(args = [14, 25], sample_count = 3, sample_size = 1)]
 fn factorise_indefinite(bencher: divan::Bencher, n: usize) {
     factorise(bencher, n, true);
+}
+
+/// The first two steps (t = 0.04) of issue 19's pennate slab, 40 × 20 × 120 mm, 6 × 12 × 36
+/// cells (3,367 nodes), activated, HEX8 three-field and TET4: the whole Newton path.
+#[divan::bench(args = ["hex8", "tet4"], sample_count = 1, sample_size = 1)]
+fn pennate_slab_two_steps(bencher: divan::Bencher, kind: &str) {
+    use fascicle::fem::slab::{pennate_slab, SlabParams};
+    let kind = if kind == "hex8" {
+        ElementKind::Hex8
+    } else {
+        ElementKind::Tet4
+    };
+    let mut model = pennate_slab(&SlabParams {
+        kind,
+        cells: [6, 12, 36],
+        dtmax: 0.02,
+        ..SlabParams::default()
+    });
+    model.control.time_steps = 2;
+    bencher.bench_local(|| fascicle::fem::solve(&model, &mut |_| {}).unwrap().steps);
 }
