@@ -10,7 +10,7 @@ use super::grade::{grade, GradeSummary};
 use super::inconsistencies::{self, link_items, link_short_references, Form};
 use super::pages::{self, Heading, ScoreLine};
 use super::published::Role;
-use super::table::{fixed, render_table, RenderedTable};
+use super::table::{fixed, render_table, shown_deviation, RenderedTable};
 use crate::chapter::{sha256_hex, ChapterReport};
 use crate::inputs::InputError;
 use serde::Serialize;
@@ -117,8 +117,17 @@ pub fn render_page(
 }
 
 fn render_one(name: &str, template: &str, context: &tera::Context) -> Result<String, RenderError> {
+    render_with(&[(name, template)], name, context)
+}
+
+/// Renders `name`, one of `templates` (which may extend or include the others).
+fn render_with(
+    templates: &[(&str, &str)],
+    name: &str,
+    context: &tera::Context,
+) -> Result<String, RenderError> {
     let mut t = tera();
-    t.add_raw_template(name, template)
+    t.add_raw_templates(templates.iter().copied())
         .and_then(|_| t.render(name, context))
         .map_err(|e| RenderError::Template {
             name: name.to_string(),
@@ -200,10 +209,7 @@ fn number_rows(ch: &ChapterReport, summary: &mut GradeSummary) -> Vec<NumberRow>
                     .reproduced
                     .map(|r| fixed(r, d))
                     .unwrap_or_else(|| "—".into()),
-                // An input used as printed shows no deviation.
-                deviation: v
-                    .deviation
-                    .filter(|x| n.role != Role::Input || x.abs() >= 0.5 * 10f64.powi(-(d as i32)))
+                deviation: shown_deviation(&v, d)
                     .map(|x| format!("{}{}", if x >= 0.0 { "+" } else { "" }, fixed(x, d)))
                     .unwrap_or_default(),
                 grade: v.grade.map(|g| g.number()),
@@ -213,21 +219,15 @@ fn number_rows(ch: &ChapterReport, summary: &mut GradeSummary) -> Vec<NumberRow>
                     Role::Context => "context",
                 }
                 .to_string(),
-                why: match &n.same_as {
-                    Some(first) => format!(
-                        "Repeats `{first}`, graded by the same rule and counted there. {}",
-                        link_items(&v.why, Form::Markdown)
-                    ),
-                    None => link_items(&v.why, Form::Markdown),
-                },
-                why_html: match &n.same_as {
-                    Some(first) => format!(
-                        "Repeats <a href=\"{}#{first}\"><code>{first}</code></a>, graded by the same rule and counted there. {}",
-                        numbers_page_of(ch, first),
-                        link_items(&escape_html(&v.why), Form::Html)
-                    ),
-                    None => link_items(&escape_html(&v.why), Form::Html),
-                },
+                why: n.same_as.as_ref().map_or(String::new(), |first| {
+                    format!("Repeats `{first}`, graded by the same rule and counted there. ")
+                }) + &link_items(&v.why, Form::Markdown),
+                why_html: n.same_as.as_ref().map_or(String::new(), |first| {
+                    format!(
+                        "Repeats <a href=\"{}#{first}\"><code>{first}</code></a>, graded by the same rule and counted there. ",
+                        numbers_page_of(ch, first)
+                    )
+                }) + &link_items(&escape_html(&v.why), Form::Html),
             }
         })
         .collect()
@@ -399,13 +399,7 @@ fn render_report_page(
 ) -> Result<String, RenderError> {
     context.insert("pages", chapters);
     context.insert("version", env!("CARGO_PKG_VERSION"));
-    let mut t = tera();
-    t.add_raw_templates([("page.html", PAGE_HTML), (name, template)])
-        .and_then(|_| t.render(name, context))
-        .map_err(|e| RenderError::Template {
-            name: name.to_string(),
-            message: error_chain(&e),
-        })
+    render_with(&[("page.html", PAGE_HTML), (name, template)], name, context)
 }
 
 /// The rendered files of a build, by path relative to the output folder.
@@ -692,20 +686,9 @@ pub fn inline(text: &str) -> String {
     out
 }
 
-/// Escapes the five HTML-special characters.
+/// Escapes the five HTML-special characters (as the figures' SVG text is escaped).
 pub fn escape_html(text: &str) -> String {
-    let mut out = String::with_capacity(text.len());
-    for c in text.chars() {
-        match c {
-            '&' => out.push_str("&amp;"),
-            '<' => out.push_str("&lt;"),
-            '>' => out.push_str("&gt;"),
-            '"' => out.push_str("&quot;"),
-            '\'' => out.push_str("&#39;"),
-            c => out.push(c),
-        }
-    }
-    out
+    crate::plot::xml_escape(text)
 }
 
 #[cfg(test)]

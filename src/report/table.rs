@@ -159,6 +159,13 @@ pub fn fixed(v: f64, decimals: usize) -> String {
     }
 }
 
+/// The deviation of `v` to show at `decimals`: none for an input used as printed (it would read
+/// "+0 (+0.0 %)").
+pub fn shown_deviation(v: &Verdict, decimals: usize) -> Option<f64> {
+    v.deviation
+        .filter(|d| v.role != Role::Input || d.abs() >= 0.5 * 10f64.powi(-(decimals as i32)))
+}
+
 /// Resolves one cell against the registry and the printed numbers.
 pub fn render_cell(cell: &Cell, registry: &Registry, published: &Published) -> RenderedCell {
     match cell {
@@ -222,12 +229,7 @@ fn rendered_verdict(v: &Verdict, decimals: usize, printed: &str, sd: &Option<f64
         Some(sd) => format!("{printed} ± {sd}"),
         None => printed.to_string(),
     };
-    // An input used as printed shows no deviation (it would read "+0 (+0.0 %)").
-    let as_printed = v.role == Role::Input
-        && v.deviation
-            .is_some_and(|d| d.abs() < 0.5 * 10f64.powi(-(decimals as i32)));
-    let deviation = match (v.deviation, v.published) {
-        _ if as_printed => None,
+    let deviation = match (shown_deviation(v, decimals), v.published) {
         (Some(d), Some(p)) if p != 0.0 => Some(format!(
             "{}{} ({}{} %)",
             if d >= 0.0 { "+" } else { "" },
