@@ -254,4 +254,20 @@ mod tests {
         let e = Published::parse(file, &bad).unwrap_err().to_string();
         assert!(e.contains("headline[0].number") && e.contains("a.x"), "{e}");
     }
+
+    #[test]
+    fn an_sd_quantity_needs_a_printed_sd() {
+        let file = Path::new("published.toml");
+        let bad = format!("{ONE}sd_quantity = \"q_sd\"\n");
+        let e = Published::parse(file, &bad).unwrap_err().to_string();
+        assert!(
+            e.contains("published.toml") && e.contains("sd_quantity"),
+            "{e}"
+        );
+        let good = format!("{ONE}sd = 0.5\nsd_quantity = \"q_sd\"\n");
+        let graded = Published::parse(file, &good).unwrap().graded();
+        assert_eq!(graded.len(), 2);
+        assert_eq!(graded[1].id, "a.b.sd");
+        assert_eq!(graded[1].quantity.as_deref(), Some("q_sd"));
+    }
 }
