@@ -47,12 +47,17 @@ pub enum Command {
     Bless(Selection),
     /// List every chapter, table and figure with the command that regenerates it.
     List,
-    /// Solve an FEBio 4.0 input file; prints `norm: <value>` on its last line.
+    /// Solve an FEBio 4.0 input file as FEBio does (its quasi-Newton and time stepper); prints
+    /// `norm: <value>` on its last line.
     Fem {
         file: PathBuf,
         /// Folder for the logfiles the .feb requests.
         #[arg(long, default_value = ".")]
         out: PathBuf,
+        /// Solve with fascicle's robust full Newton and its step control (the chapters' path)
+        /// instead of FEBio's algorithm.
+        #[arg(long)]
+        robust: bool,
     },
     /// Solve the fibre field of your own muscle mesh (Gmsh .msh 4.1 ASCII, FEBio .feb, VTK .vtu
     /// or legacy .vtk unstructured grid; TET4, HEX8): writes fibres.vtu (ParaView, `fascicle tracts`), fibres.feb (FEBio, `fascicle fem`)
@@ -298,7 +303,7 @@ pub fn main_with(cli: Cli) -> i32 {
             }
             0
         }
-        Command::Fem { file, out } => crate::commands::fem::run(&file, &out),
+        Command::Fem { file, out, robust } => crate::commands::fem::run(&file, &out, robust),
         Command::Fibres {
             mesh,
             origin,

@@ -117,12 +117,13 @@ fn a_first_step_that_inverts_at_every_cut_back_stops_at_once_naming_the_elements
             ..
         }) => {
             assert_eq!((step, steps), (1, 1), "only the initial state is reported");
-            assert!((dt - 0.1 * 0.5f64.powi(5)).abs() < 1e-15, "{dt}");
+            // FEBio's retries: each one dt₀ / (max_retries + 1) shorter (0.1, 0.0833, …, 0.0167).
+            assert!((dt - 0.1 / 6.0).abs() < 1e-15, "{dt}");
             // One Newton iteration (the predictor) per attempt: six in all, not six attempts of
             // max_iter iterations each.
             assert_eq!(history.len(), 1, "{history:?}");
             for part in [
-                "every attempt the time stepper allows (6, dt = 0.1 down to 3.1250e-3",
+                "every attempt the time stepper allows (6, dt = 0.1 down to 1.6667e-2",
                 "inverted elements per attempt: 1, 1, 1, 1, 1, 1;",
                 "1 inverted elements in the last attempt: elements 2;",
                 "the worst, element 2 (J = -",
@@ -150,6 +151,24 @@ fn a_first_step_that_inverts_at_every_cut_back_stops_at_once_naming_the_elements
             && stderr.contains("no convergence at step 1"),
         "{stderr}"
     );
+}
+
+/// The chapters' robust path halves its retries (`cutback`) and stops at `dtmin`: the same
+/// file, given that algorithm, is probed down to 0.1 · 0.5⁵.
+#[test]
+fn the_robust_path_probes_its_own_halving_cut_backs() {
+    let mut model = parse_feb(&bar(true), "bar.feb").unwrap().model;
+    model.control.algorithm = fascicle::fem::Algorithm::Robust;
+    match solve(&model, &mut |_| {}) {
+        Err(FemError::NoConvergence { dt, reason, .. }) => {
+            assert!((dt - 0.1 * 0.5f64.powi(5)).abs() < 1e-15, "{dt}");
+            assert!(
+                reason.contains("(6, dt = 0.1 down to 3.1250e-3, max_retries and dtmin)"),
+                "{reason}"
+            );
+        }
+        other => panic!("{other:?}"),
+    }
 }
 
 /// Without a `<time_stepper>` the first step has one attempt, and that is what is probed.

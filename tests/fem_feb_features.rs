@@ -117,8 +117,13 @@ enum Sets {
 }
 
 /// The last converged step of the model in `text`.
+/// The last step of `text` solved by the robust path: these checks hold elements and materials
+/// to closed forms and to equivalent inputs at 1e-9, which needs the equilibrium to round-off
+/// (its polishing iteration); FEBio's own criteria, which a `.feb` gets by default, stop about
+/// 1e-7 short of it (the FEBio agreement of that path is `tests/fem_febio.rs`).
 fn last_step(text: &str) -> Result<StepResult, FemError> {
-    let model = parse_feb(text, "cube.feb")?.model;
+    let mut model = parse_feb(text, "cube.feb")?.model;
+    model.control.algorithm = fascicle::fem::Algorithm::Robust;
     let mut last = None;
     solve(&model, &mut |s: &StepResult| last = Some(s.clone()))?;
     Ok(last.expect("at least the initial state"))
@@ -576,6 +581,7 @@ fn a_failed_solve_names_the_worst_node_and_element() {
         -0.5,
     );
     let mut model = parse_feb(&text, "cube.feb").unwrap().model;
+    model.control.algorithm = fascicle::fem::Algorithm::Robust;
     model.control.max_iter = 1;
     model.control.polish_iter = 0;
     match solve(&model, &mut |_| {}) {

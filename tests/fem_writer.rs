@@ -2,8 +2,9 @@
 use fascicle::fem::block::block_mesh;
 use fascicle::fem::material::{CoupledMaterial, DevMaterial, FiberExpPow, Material};
 use fascicle::fem::{
-    parse_feb, read_feb, solve, write_feb, write_vtu, ElementBlock, ElementKind, FixedBc,
-    LoadCurve, Model, MuscleParams, NodalLoad, Param, PrescribedBc, StepResult,
+    parse_feb, read_feb, solve, write_feb, write_vtu, Algorithm, ElementBlock, ElementKind,
+    FixedBc, LoadCurve, Model, MuscleParams, NodalLoad, Param, PrescribedBc, QuasiNewton,
+    StepResult,
 };
 use nalgebra::Vector3;
 use std::path::Path;
@@ -164,8 +165,19 @@ fn code_built_model_round_trips_with_per_element_fibres() {
             assert!((f - g).norm() < 1e-15, "fibre {f:?} came back as {g:?}");
         }
     }
-    // (μ, λ) differ in the last bit after passing through (E, ν): allow round-off.
-    assert_same_answer(&run(&model), &run(&back), 1e-9);
+    // A code-built model is solved by the robust path, which FEBio does not have: the file asks
+    // for FEBio's defaults (BFGS, max_ups 10), and so does the model read back.
+    assert_eq!(model.control.algorithm, Algorithm::Robust);
+    assert_eq!(
+        back.control.algorithm,
+        Algorithm::Febio(QuasiNewton::default())
+    );
+    assert!(text.contains("<qn_method type=\"BFGS\">"));
+    // Given the same algorithm, the same answer ((μ, λ) differ in the last bit after passing
+    // through (E, ν): allow round-off).
+    let mut as_febio = model.clone();
+    as_febio.control.algorithm = back.control.algorithm;
+    assert_same_answer(&run(&as_febio), &run(&back), 1e-9);
     // Writing the read-back model again gives a model with the same solution.
     let again = parse_feb(&write_feb(&back, &[]), "again.feb")
         .unwrap()

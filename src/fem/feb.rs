@@ -29,8 +29,8 @@ use super::material::{
     PrescribedActive,
 };
 use super::model::{
-    Control, ElementBlock, ElementKind, Extend, FixedBc, Interpolation, LoadCurve, Model,
-    NodalLoad, Param, PrescribedBc,
+    Algorithm, Control, ElementBlock, ElementKind, Extend, FixedBc, Interpolation, LoadCurve,
+    Model, NodalLoad, Param, PrescribedBc, QuasiNewton, Strategy,
 };
 use super::muscle::MuscleParams;
 use super::xml::{decode_bytes, parse, XmlNode};
@@ -172,6 +172,20 @@ impl Ctx<'_> {
         }
     }
 
+    /// A boolean parameter as FEBio writes it: 0, 1, true or false.
+    fn flag(&self, node: &XmlNode) -> Result<bool, FemError> {
+        self.allow_attrs(node, &[])?;
+        self.no_children(node)?;
+        match node.text.trim() {
+            "1" | "true" => Ok(true),
+            "0" | "false" => Ok(false),
+            o => self.err(
+                node,
+                format!("malformed flag '{}', expected 0 or 1", clip(o)),
+            ),
+        }
+    }
+
     fn value(&self, node: &XmlNode) -> Result<f64, FemError> {
         self.allow_attrs(node, &[])?;
         self.no_children(node)?;
@@ -275,8 +289,10 @@ pub fn parse_feb(text: &str, file: &str) -> Result<FebFile, FemError> {
         );
     }
     let mut model = Model::default();
-    // No <Control> at all: FEBio's defaults, without a time stepper.
+    // No <Control> at all: FEBio's defaults, without a time stepper. A `.feb` is solved as FEBio
+    // solves it (its quasi-Newton and time stepper), unless the caller asks for the robust path.
     model.control.time_stepper = false;
+    model.control.algorithm = Algorithm::Febio(QuasiNewton::default());
     let mut sets = MeshSets::default();
     let mut domains_read = false;
     // Parts whose material fibre an `<ElementData type="fiber">` replaces, and its line.
@@ -760,16 +776,10 @@ const IGNORED_SOLVER: &[&str] = &[
     "equation_scheme",
     "equation_order",
     "optimize_bw",
-    "lsmin",
-    "lsiter",
-    "max_refs",
     "check_zero_diagonal",
     "zero_diagonal_tol",
     "force_partition",
-    "reform_each_time_step",
     "reform_augment",
-    "diverge_reform",
-    "max_residual",
     "rhoi",
     "alpha",
     "beta",
@@ -777,7 +787,6 @@ const IGNORED_SOLVER: &[&str] = &[
     "logSolve",
     "arc_length",
     "arc_length_scale",
-    "qn_method",
     "ls_check_jacobians",
 ];
 
@@ -790,6 +799,10 @@ fn read_control(
     cx.allow_attrs(sec, &[])?;
     // FEBio steps by exactly step_size when the file has no <time_stepper>.
     c.time_stepper = sec.children.iter().any(|ch| ch.tag == "time_stepper");
+    let mut qn = match c.algorithm {
+        Algorithm::Febio(q) => q,
+        Algorithm::Robust => QuasiNewton::default(),
+    };
     for ch in &sec.children {
         match ch.tag.as_str() {
             "time_steps" => c.time_steps = cx.int(ch, &ch.text)?,
@@ -819,9 +832,8 @@ fn read_control(
                             c.dtmax_curve = curve_of(s)?;
                         }
                         "cutback" => c.cutback = cx.value(s)?,
-                        "aggressiveness" | "dtforce" => {
-                            cx.value(s)?;
-                        }
+                        "aggressiveness" => qn.aggressiveness = cx.int(s, &s.text)?,
+                        "dtforce" => qn.dtforce = cx.flag(s)?,
                         _ => return cx.err(s, "unsupported time_stepper setting"),
                     }
                 }
@@ -835,12 +847,57 @@ fn read_control(
                         "rtol" => c.rtol = cx.value(s)?,
                         "lstol" => c.lstol = cx.value(s)?,
                         "min_residual" => c.min_residual = cx.value(s)?,
+                        "lsmin" => qn.lsmin = cx.value(s)?,
+                        "lsiter" => qn.lsiter = cx.int(s, &s.text)?,
+                        "max_refs" => qn.max_refs = cx.int(s, &s.text)?,
+                        "reform_each_time_step" => qn.reform_each_time_step = cx.flag(s)?,
+                        "diverge_reform" => qn.diverge_reform = cx.flag(s)?,
+                        "max_residual" => qn.max_residual = cx.value(s)?,
+                        "qn_method" => read_qn_method(cx, s, &mut qn)?,
                         t if IGNORED_SOLVER.contains(&t) => {}
                         _ => return cx.err(s, "unsupported solver setting"),
                     }
                 }
             }
             _ => return cx.err(ch, "unsupported Control setting"),
+        }
+    }
+    if let Algorithm::Febio(q) = &mut c.algorithm {
+        *q = qn;
+    }
+    Ok(())
+}
+
+/// `<qn_method type="...">`: FEBio's BFGS (`max_ups`, `max_buffer_size`, `cycle_buffer`, `cmax`),
+/// full Newton or modified Newton; Broyden and JFNK are refused (not implemented).
+fn read_qn_method(cx: &Ctx, node: &XmlNode, qn: &mut QuasiNewton) -> Result<(), FemError> {
+    cx.allow_attrs(node, &["type"])?;
+    let ty = node.attr("type").unwrap_or("BFGS");
+    qn.strategy = match ty {
+        "BFGS" => Strategy::Bfgs,
+        "full Newton" => Strategy::FullNewton,
+        "modified Newton" => Strategy::ModifiedNewton,
+        o => {
+            return cx.err(
+                node,
+                format!(
+                    "qn_method type '{}' is not implemented, expected BFGS, full Newton or \
+                     modified Newton (or run it with --robust, fascicle's full Newton)",
+                    clip(o)
+                ),
+            )
+        }
+    };
+    if qn.strategy != Strategy::Bfgs {
+        qn.max_ups = 0;
+    }
+    for q in &node.children {
+        match (qn.strategy, q.tag.as_str()) {
+            (Strategy::Bfgs, "max_ups") => qn.max_ups = cx.int(q, &q.text)?,
+            (Strategy::Bfgs, "max_buffer_size") => qn.max_buffer_size = cx.int(q, &q.text)?,
+            (Strategy::Bfgs, "cycle_buffer") => qn.cycle_buffer = cx.flag(q)?,
+            (Strategy::Bfgs, "cmax") => qn.cmax = cx.value(q)?,
+            _ => return cx.err(q, format!("unsupported {ty} setting")),
         }
     }
     Ok(())

@@ -130,10 +130,23 @@ pub struct FebRun {
     pub files: Vec<PathBuf>,
 }
 
-/// Reads `path`, solves it, and writes its logfiles into `out_dir`. A bad input writes nothing;
+/// Reads `path`, solves it as FEBio does (its quasi-Newton and time stepper, `fem::Algorithm`),
+/// and writes its logfiles into `out_dir`. A bad input writes nothing;
 /// a solve that fails leaves every converged step in the logfiles and returns the error.
 pub fn run_feb_file(path: &Path, out_dir: &Path) -> Result<FebRun, FemError> {
-    let feb = read_feb(path)?;
+    run_feb_file_as(path, out_dir, None)
+}
+
+/// [`run_feb_file`] with the algorithm `algorithm` in place of the file's (FEBio's) where given.
+pub fn run_feb_file_as(
+    path: &Path,
+    out_dir: &Path,
+    algorithm: Option<crate::fem::Algorithm>,
+) -> Result<FebRun, FemError> {
+    let mut feb = read_feb(path)?;
+    if let Some(a) = algorithm {
+        feb.model.control.algorithm = a;
+    }
     std::fs::create_dir_all(out_dir).map_err(|e| FemError::Io {
         path: out_dir.display().to_string(),
         message: e.to_string(),

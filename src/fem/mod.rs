@@ -49,14 +49,14 @@ pub(crate) mod xml;
 
 pub use continuation::{continue_materials, ContinuationControl, Continued};
 pub use feb::{decode_feb, parse_feb, read_feb, FebFile, LogRequest, LogTarget};
-pub use logfile::{run_feb_file, FebRun, StepSummary};
+pub use logfile::{run_feb_file, run_feb_file_as, FebRun, StepSummary};
 pub use material::{
     ActiveShape, CoupledMaterial, DevMaterial, FiberExpLinear, FiberExpPow, Material,
     PrescribedActive,
 };
 pub use model::{
-    Control, ElementBlock, ElementKind, Extend, FixedBc, Interpolation, LoadCurve, Model,
-    NodalLoad, Param, PrescribedBc,
+    Algorithm, Control, ElementBlock, ElementKind, Extend, FixedBc, Interpolation, LoadCurve,
+    Model, NodalLoad, Param, PrescribedBc, QuasiNewton, Strategy,
 };
 pub use muscle::MuscleParams;
 pub use solver::{linearize, solve, IterationRecord, Linearization, Solution, StepResult};

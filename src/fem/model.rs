@@ -313,6 +313,88 @@ pub struct Control {
     /// attempt that has not met the path's criteria (`rtol`) after `max_iter` iterations stops
     /// there (the extra iterations tighten a converging state, they do not rescue a failing one).
     pub must_point_max_iter: usize,
+    /// Which nonlinear solver and time stepper run the model: fascicle's robust full Newton
+    /// (the chapters' default) or FEBio's quasi-Newton with its automatic time stepper (what a
+    /// `.feb` file gets).
+    pub algorithm: Algorithm,
+}
+
+/// The nonlinear solver and time-stepping rules of a solve.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Algorithm {
+    /// Full Newton with a line search, the modified and damped directions where the stiffness
+    /// is indefinite, cut-backs by `cutback`, must-point residual criteria (`solver`).
+    Robust,
+    /// FEBio's `FESolidSolver2` with its quasi-Newton strategy and `FETimeStepController`
+    /// (`solver::quasi_newton`, `solver::stepper`), followed as FEBio 4 does.
+    Febio(QuasiNewton),
+}
+
+/// FEBio's quasi-Newton settings (`<solver>` and `<qn_method type="BFGS">`), FEBio 4's
+/// defaults in [`QuasiNewton::default`]; `max_ups = 0` is FEBio's full Newton.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct QuasiNewton {
+    /// FEBio's `qn_method type`.
+    pub strategy: Strategy,
+    /// Most BFGS updates between stiffness reformations (`max_ups`); 0: a reformation every
+    /// iteration (full Newton).
+    pub max_ups: usize,
+    /// Update vectors kept (`max_buffer_size`; 0: `max_ups`).
+    pub max_buffer_size: usize,
+    /// Whether the buffer cycles once full (`cycle_buffer`).
+    pub cycle_buffer: bool,
+    /// Largest condition number of an update before a reformation (`cmax`).
+    pub cmax: f64,
+    /// Most stiffness reformations in one attempt of a step (`max_refs`).
+    pub max_refs: usize,
+    /// Reform when the energy norm grows (`diverge_reform`).
+    pub diverge_reform: bool,
+    /// Reform at the start of every step (`reform_each_time_step`).
+    pub reform_each_time_step: bool,
+    /// Smallest line-search factor (`lsmin`).
+    pub lsmin: f64,
+    /// Most line-search iterations (`lsiter`).
+    pub lsiter: usize,
+    /// Squared residual at which a step is abandoned (`max_residual`; 0: off).
+    pub max_residual: f64,
+    /// The time stepper's `aggressiveness`: 0 cuts a failed step back linearly by
+    /// `dt / (max_retries + 1)`, otherwise by the factor `cutback`.
+    pub aggressiveness: usize,
+    /// The time stepper's `dtforce`: every step `dtmax`.
+    pub dtforce: bool,
+}
+
+/// FEBio's quasi-Newton strategies (`FENewtonStrategy`): how the inverse stiffness is updated
+/// between reformations.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Strategy {
+    /// `BFGSSolver`: rank-two updates, a reformation after `max_ups − 1` of them.
+    Bfgs,
+    /// `FEFullNewtonStrategy`: a reformation every iteration.
+    FullNewton,
+    /// `FEModifiedNewtonStrategy`: the stiffness of the step's start, never updated (reformed
+    /// only where the line search or the energy asks for it).
+    ModifiedNewton,
+}
+
+impl Default for QuasiNewton {
+    fn default() -> Self {
+        QuasiNewton {
+            strategy: Strategy::Bfgs,
+            max_ups: 10,
+            max_buffer_size: 0,
+            cycle_buffer: true,
+            cmax: 1e5,
+            max_refs: 15,
+            diverge_reform: true,
+            reform_each_time_step: true,
+            lsmin: 0.01,
+            lsiter: 5,
+            max_residual: 0.0,
+            aggressiveness: 0,
+            dtforce: false,
+        }
+    }
 }
 
 impl Default for Control {
@@ -337,6 +419,7 @@ impl Default for Control {
             viscosity: 0.0,
             must_point_rtol: 0.0,
             must_point_max_iter: 0,
+            algorithm: Algorithm::Robust,
         }
     }
 }

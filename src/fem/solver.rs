@@ -73,11 +73,13 @@
 use super::element::{evaluate, is_inverted, ElementResult};
 use super::model::{ElementKind, Model};
 use super::sparse::{Factorisation, SparseSystem};
-use super::{FemError, Material};
+use super::{Algorithm, FemError, Material};
 use nalgebra::{Matrix3, Vector3};
 use rayon::prelude::*;
 
 mod first_step;
+mod quasi_newton;
+mod stepper;
 
 /// Most Newton iterations one run of [`solve`] may take over all its steps and retries, so that
 /// no input spins forever: ten per step of the largest `time_steps` a file may ask for
@@ -1143,6 +1145,31 @@ pub fn solve(model: &Model, on_step: &mut impl FnMut(&StepResult)) -> Result<Sol
         iterations: 0,
         history: Vec::new(),
     });
+    let (steps, cutbacks) = match c.algorithm {
+        Algorithm::Robust => robust_steps(&mut p, &mut u, on_step)?,
+        Algorithm::Febio(q) => stepper::febio_steps(&mut p, &mut u, &q, on_step)?,
+    };
+    let norm = p.free_norm2(&u).sqrt();
+    Ok(Solution {
+        steps,
+        displacements: (0..nn)
+            .map(|n| Vector3::new(u[3 * n], u[3 * n + 1], u[3 * n + 2]))
+            .collect(),
+        norm,
+        cutbacks,
+    })
+}
+
+/// Steps `model` from the undeformed state `u` to its end time with the robust Newton and its
+/// step control (module comment), calling `on_step` with every converged step; the steps and
+/// cut-backs taken.
+fn robust_steps(
+    p: &mut Problem,
+    u: &mut Vec<f64>,
+    on_step: &mut impl FnMut(&StepResult),
+) -> Result<(usize, usize), FemError> {
+    let model = p.model;
+    let c = &model.control;
     let t_end = model.end_time();
     let eps = 1e-10 * t_end.max(1.0);
     let must_points: Vec<f64> = c
@@ -1188,18 +1215,18 @@ pub fn solve(model: &Model, on_step: &mut impl FnMut(&StepResult)) -> Result<Sol
                 }
                 dts.push(next);
             }
-            if let Some(f) = p.first_step_inverts(&u, &dts) {
+            if let Some(f) = p.first_step_inverts(u, &dts) {
                 let last = f.attempts[f.attempts.len() - 1].0;
                 return Err(FemError::NoConvergence {
                     step: 1,
                     time: t + last,
                     dt: last,
-                    reason: p.first_step_reason(&f, c.time_stepper),
+                    reason: p.first_step_reason(&f, c.time_stepper, "max_retries and dtmin"),
                     history: vec![f.record],
                 });
             }
         }
-        let attempt = p.newton(&mut u, t + h, extrapolation.as_deref(), &mut history);
+        let attempt = p.newton(u, t + h, extrapolation.as_deref(), &mut history);
         run_iterations += history.len();
         if run_iterations > MAX_RUN_ITERATIONS {
             return Err(FemError::NoConvergence {
@@ -1225,7 +1252,7 @@ pub fn solve(model: &Model, on_step: &mut impl FnMut(&StepResult)) -> Result<Sol
                 t += h;
                 step += 1;
                 retries = 0;
-                let res = p.step_result(step, t, &u, &a, history);
+                let res = p.step_result(step, t, u, &a, history);
                 let niter = res.iterations.max(1);
                 on_step(&res);
                 if !c.time_stepper {
@@ -1243,7 +1270,7 @@ pub fn solve(model: &Model, on_step: &mut impl FnMut(&StepResult)) -> Result<Sol
                 }
             }
             Err(fail) => {
-                u = saved;
+                *u = saved;
                 let mut reason = fail.reason();
                 if !c.time_stepper {
                     reason.push_str(
@@ -1269,13 +1296,5 @@ pub fn solve(model: &Model, on_step: &mut impl FnMut(&StepResult)) -> Result<Sol
             }
         }
     }
-    let norm = p.free_norm2(&u).sqrt();
-    Ok(Solution {
-        steps: step,
-        displacements: (0..nn)
-            .map(|n| Vector3::new(u[3 * n], u[3 * n + 1], u[3 * n + 2]))
-            .collect(),
-        norm,
-        cutbacks,
-    })
+    Ok((step, cutbacks))
 }

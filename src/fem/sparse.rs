@@ -22,7 +22,7 @@ use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::solvers::SolveCore;
 use faer::perm::PermRef;
 use faer::sparse::linalg::cholesky::{
-    factorize_symbolic_cholesky, IntranodeLbltRef, SymbolicCholesky, SymbolicCholeskyRaw,
+    factorize_symbolic_cholesky, IntranodeLbltRef, LltRef, SymbolicCholesky, SymbolicCholeskyRaw,
 };
 use faer::sparse::linalg::solvers::{Lu, SymbolicLu};
 use faer::sparse::{Pair, SparseColMat, SymbolicSparseColMat};
@@ -65,6 +65,16 @@ pub struct SparseSystem {
     lu: Option<SymbolicLu<usize>>,
     /// The workspace holds the unmodified `LBLᵀ` factors of `matrix`.
     lblt_held: bool,
+    /// The factors of the last successful solve, for [`SparseSystem::back_solve`].
+    held: Held,
+}
+
+/// Which factors of the matrix last filled the system holds.
+enum Held {
+    None,
+    Llt,
+    Lblt,
+    Lu(Box<Lu<usize, f64>>),
 }
 
 impl std::fmt::Debug for SparseSystem {
@@ -162,6 +172,7 @@ impl SparseSystem {
             work: None,
             lu: None,
             lblt_held: false,
+            held: Held::None,
         })
     }
 
@@ -194,6 +205,7 @@ impl SparseSystem {
             *v = sum;
         }
         self.lblt_held = false;
+        self.held = Held::None;
         Ok(())
     }
 
@@ -254,9 +266,44 @@ impl SparseSystem {
         lu.solve_in_place_with_conj(Conj::No, x.as_mut());
         let out: Vec<f64> = (0..self.n).map(|i| x[(i, 0)]).collect();
         if out.iter().any(|v| !v.is_finite()) {
+            self.held = Held::None;
             return Err("singular stiffness: LU solution not finite".into());
         }
+        self.held = Held::Lu(Box::new(lu));
         Ok((out, Factorisation::Lu))
+    }
+
+    /// `K x = b` with the factors the last solve left (no new factorisation), as FEBio's
+    /// quasi-Newton back-substitutes with the last reformed stiffness; `None` when no factors
+    /// are held (none succeeded since the last fill, or [`Self::resolve_modified`] changed them)
+    /// or the answer is not finite.
+    pub fn back_solve(&mut self, rhs: &[f64]) -> Option<Vec<f64>> {
+        let mut x = Mat::from_fn(self.n, 1, |i, _| rhs[i]);
+        let par = Par::Seq;
+        match &self.held {
+            Held::None => return None,
+            Held::Lu(lu) => lu.solve_in_place_with_conj(Conj::No, x.as_mut()),
+            Held::Llt | Held::Lblt => {
+                let (Some(sym), Some(work)) = (&self.cholesky, &mut self.work) else {
+                    return None;
+                };
+                let stack = MemStack::new(&mut work.scratch);
+                if matches!(self.held, Held::Llt) {
+                    LltRef::new(sym, &work.l_values).solve_in_place_with_conj(
+                        Conj::No,
+                        x.as_mut(),
+                        par,
+                        stack,
+                    );
+                } else {
+                    let perm = PermRef::new_checked(&work.perm_fwd, &work.perm_inv, self.n);
+                    IntranodeLbltRef::new(sym, &work.l_values, &work.subdiag, perm)
+                        .solve_in_place_with_conj(Conj::No, x.as_mut(), par, stack);
+                }
+            }
+        }
+        let out: Vec<f64> = (0..self.n).map(|i| x[(i, 0)]).collect();
+        out.iter().all(|v| v.is_finite()).then_some(out)
     }
 
     /// The symbolic Cholesky structure (AMD ordering) and the numeric workspace, on first use.
@@ -297,6 +344,7 @@ impl SparseSystem {
         };
         let par = Par::Seq;
         self.lblt_held = false;
+        self.held = Held::None;
         let Ok(llt) = sym.factorize_numeric_llt(
             &mut work.l_values,
             self.matrix.as_ref(),
@@ -310,6 +358,7 @@ impl SparseSystem {
         };
         let mut x = Mat::from_fn(self.n, 1, |i, _| rhs[i]);
         llt.solve_in_place_with_conj(Conj::No, x.as_mut(), par, MemStack::new(&mut work.scratch));
+        self.held = Held::Llt;
         Ok(Some((0..self.n).map(|i| x[(i, 0)]).collect()))
     }
 
@@ -332,6 +381,7 @@ impl SparseSystem {
             Default::default(),
         );
         self.lblt_held = true;
+        self.held = Held::Lblt;
         Ok(())
     }
 
@@ -360,6 +410,7 @@ impl SparseSystem {
             .sqrt();
         let scale: f64 = rhs.iter().map(|b| b * b).sum::<f64>().sqrt();
         if !(out.iter().all(|v| v.is_finite()) && err <= 1e-8 * scale.max(f64::MIN_POSITIVE)) {
+            self.held = Held::None;
             return Ok(None);
         }
         let negative = self
@@ -426,6 +477,7 @@ impl SparseSystem {
             return None;
         }
         self.lblt_held = false;
+        self.held = Held::None;
         let blocks = self.b_blocks();
         let (sym, work) = match (&self.cholesky, &mut self.work) {
             (Some(s), Some(w)) => (s, w),

@@ -20,7 +20,9 @@ use super::feb::{LogRequest, LogTarget};
 use super::material::{
     ActiveShape, CoupledMaterial, DevMaterial, FiberExpLinear, Material, PrescribedActive,
 };
-use super::model::{ElementKind, Extend, Interpolation, Model, Param};
+use super::model::{
+    Algorithm, ElementKind, Extend, Interpolation, Model, Param, QuasiNewton, Strategy,
+};
 use super::solver::StepResult;
 use std::collections::BTreeMap;
 use std::fmt::Write;
@@ -323,14 +325,61 @@ fn time_stepper_xml(c: &crate::fem::Control) -> String {
     if !c.time_stepper {
         return String::new();
     }
+    let q = febio_settings(c);
     format!(
-        "\t\t<time_stepper type=\"default\">\n\t\t\t<max_retries>{}</max_retries>\n\t\t\t<opt_iter>{}</opt_iter>\n\t\t\t<dtmin>{}</dtmin>\n\t\t\t{}\n\t\t\t<cutback>{}</cutback>\n\t\t</time_stepper>\n",
+        "\t\t<time_stepper type=\"default\">\n\t\t\t<max_retries>{}</max_retries>\n\t\t\t<opt_iter>{}</opt_iter>\n\t\t\t<dtmin>{}</dtmin>\n\t\t\t{}\n\t\t\t<aggressiveness>{}</aggressiveness>\n\t\t\t<cutback>{}</cutback>\n\t\t\t<dtforce>{}</dtforce>\n\t\t</time_stepper>\n",
         c.max_retries,
         c.opt_iter,
         num(c.dtmin),
         param_tag("dtmax", &Param { value: c.dtmax, curve: c.dtmax_curve }),
+        q.aggressiveness,
         num(c.cutback),
+        u8::from(q.dtforce),
     )
+}
+
+/// The FEBio algorithm a written file asks for: the model's own, or FEBio's defaults for a model
+/// solved by the robust path (FEBio has no such path; `fascicle fem --robust` gives it back).
+fn febio_settings(c: &crate::fem::Control) -> QuasiNewton {
+    match c.algorithm {
+        Algorithm::Febio(q) => q,
+        Algorithm::Robust => QuasiNewton::default(),
+    }
+}
+
+/// FEBio's nonlinear-solver settings inside `<solver>`: line search, reformations, `qn_method`.
+fn quasi_newton_xml(c: &crate::fem::Control) -> String {
+    let q = febio_settings(c);
+    let mut s = format!(
+        "\t\t\t<lsmin>{}</lsmin>\n\t\t\t<lsiter>{}</lsiter>\n\t\t\t<max_refs>{}</max_refs>\n\t\t\t<diverge_reform>{}</diverge_reform>\n\t\t\t<reform_each_time_step>{}</reform_each_time_step>\n",
+        num(q.lsmin),
+        q.lsiter,
+        q.max_refs,
+        u8::from(q.diverge_reform),
+        u8::from(q.reform_each_time_step),
+    );
+    if q.max_residual > 0.0 {
+        let _ = writeln!(
+            s,
+            "\t\t\t<max_residual>{}</max_residual>",
+            num(q.max_residual)
+        );
+    }
+    match q.strategy {
+        Strategy::Bfgs => {
+            let _ = write!(
+                s,
+                "\t\t\t<qn_method type=\"BFGS\">\n\t\t\t\t<max_ups>{}</max_ups>\n\t\t\t\t<max_buffer_size>{}</max_buffer_size>\n\t\t\t\t<cycle_buffer>{}</cycle_buffer>\n\t\t\t\t<cmax>{}</cmax>\n\t\t\t</qn_method>\n",
+                q.max_ups,
+                q.max_buffer_size,
+                u8::from(q.cycle_buffer),
+                num(q.cmax),
+            );
+        }
+        Strategy::FullNewton => s.push_str("\t\t\t<qn_method type=\"full Newton\"/>\n"),
+        Strategy::ModifiedNewton => s.push_str("\t\t\t<qn_method type=\"modified Newton\"/>\n"),
+    }
+    s
 }
 
 /// The model (and optional logfile requests) as FEBio 4.0 input.
@@ -339,7 +388,7 @@ pub fn write_feb(model: &Model, logs: &[LogRequest]) -> String {
     let mut s = String::from("<?xml version=\"1.0\" encoding=\"ISO-8859-1\"?>\n<!-- written by fascicle -->\n<febio_spec version=\"4.0\">\n\t<Module type=\"solid\"/>\n");
     let _ = write!(
         s,
-        "\t<Control>\n\t\t<analysis>STATIC</analysis>\n\t\t<time_steps>{}</time_steps>\n\t\t<step_size>{}</step_size>\n{}\t\t<solver type=\"solid\">\n\t\t\t<dtol>{}</dtol>\n\t\t\t<etol>{}</etol>\n\t\t\t<rtol>{}</rtol>\n\t\t\t<lstol>{}</lstol>\n\t\t\t<min_residual>{}</min_residual>\n\t\t</solver>\n\t</Control>\n",
+        "\t<Control>\n\t\t<analysis>STATIC</analysis>\n\t\t<time_steps>{}</time_steps>\n\t\t<step_size>{}</step_size>\n{}\t\t<solver type=\"solid\">\n\t\t\t<dtol>{}</dtol>\n\t\t\t<etol>{}</etol>\n\t\t\t<rtol>{}</rtol>\n\t\t\t<lstol>{}</lstol>\n\t\t\t<min_residual>{}</min_residual>\n{}\t\t</solver>\n\t</Control>\n",
         c.time_steps,
         num(c.step_size),
         time_stepper_xml(c),
@@ -347,7 +396,8 @@ pub fn write_feb(model: &Model, logs: &[LogRequest]) -> String {
         num(c.etol),
         num(c.rtol),
         num(c.lstol),
-        num(c.min_residual)
+        num(c.min_residual),
+        quasi_newton_xml(c)
     );
     s.push_str("\t<Material>\n");
     for (k, m) in model.materials.iter().enumerate() {

@@ -125,13 +125,20 @@ impl Problem<'_> {
 
     /// The failure in words: the attempts, the inverted elements of the last (count, the first
     /// ids, the worst with its `J` and place).
-    pub(super) fn first_step_reason(&self, f: &FirstStepInversion, time_stepper: bool) -> String {
+    /// `limits` names what ends the attempts (the robust stepper's `max_retries and dtmin`,
+    /// FEBio's `max_retries`).
+    pub(super) fn first_step_reason(
+        &self,
+        f: &FirstStepInversion,
+        time_stepper: bool,
+        limits: &str,
+    ) -> String {
         let counts: Vec<String> = f.attempts.iter().map(|(_, n)| n.to_string()).collect();
         let (first_dt, last_dt) = (f.attempts[0].0, f.attempts[f.attempts.len() - 1].0);
         let attempts = if time_stepper {
             format!(
                 "every attempt the time stepper allows ({}, dt = {first_dt} down to {last_dt:.4e}, \
-                 max_retries and dtmin)",
+                 {limits})",
                 f.attempts.len()
             )
         } else {
