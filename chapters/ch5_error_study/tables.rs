@@ -6,32 +6,8 @@
 
 use super::quantities::STATES;
 use super::{Results, COMMAND, INPUTS, MODEL_INPUTS};
+use crate::report::table::Cells;
 use crate::report::{Cell, Published, Registry, Table};
-use std::collections::BTreeSet;
-
-/// What a cell is resolved against.
-struct Ctx<'a> {
-    ids: BTreeSet<&'a str>,
-    registry: &'a Registry,
-}
-
-impl Ctx<'_> {
-    /// Graded when `id` is printed; else the value of `quantity` when emitted; else "N/A".
-    fn cell(&self, id: &str, quantity: &str, decimals: usize) -> Cell {
-        if self.ids.contains(id) {
-            Cell::graded(id)
-        } else if self.registry.get(quantity).is_some() {
-            Cell::value(quantity, decimals)
-        } else {
-            Cell::text("N/A")
-        }
-    }
-
-    /// The value of `quantity`, or "N/A".
-    fn value(&self, quantity: &str, decimals: usize) -> Cell {
-        self.cell("", quantity, decimals)
-    }
-}
 
 fn finish(mut t: Table) -> Table {
     t.command = COMMAND.into();
@@ -39,7 +15,7 @@ fn finish(mut t: Table) -> Table {
     t
 }
 
-fn table4(r: &Results, c: &Ctx) -> Table {
+fn table4(r: &Results, c: &Cells) -> Table {
     let failed: Vec<String> = r
         .failed
         .iter()
@@ -92,7 +68,7 @@ fn table4(r: &Results, c: &Ctx) -> Table {
     finish(t)
 }
 
-fn s5_4_1(r: &Results, c: &Ctx) -> Table {
+fn s5_4_1(r: &Results, c: &Cells) -> Table {
     let k = &r.reference().key;
     let mut t = Table::new(
         "ch5.s5_4_1",
@@ -243,7 +219,7 @@ fn pcterr(key: &str, s: usize, field: &str) -> String {
 
 const IF: [&str; 2] = ["initial", "final"];
 
-fn table5(r: &Results, c: &Ctx) -> Table {
+fn table5(r: &Results, c: &Cells) -> Table {
     let keys: Vec<(String, String)> = [r.by_label(&r.inputs.centroid.label), Some(r.reference())]
         .into_iter()
         .flatten()
@@ -300,7 +276,7 @@ fn table5(r: &Results, c: &Ctx) -> Table {
     finish(t)
 }
 
-fn fig5_3(c: &Ctx) -> Table {
+fn fig5_3(c: &Cells) -> Table {
     let mut t = Table::new(
         "ch5.fig5_3",
         "Figure 5.3 and Equation 7: FL error against the percentage of the fascicle in the FOV",
@@ -350,7 +326,7 @@ fn fig5_3(c: &Ctx) -> Table {
     finish(t)
 }
 
-fn map_text(c: &Ctx, key: &str, st: &str) -> Cell {
+fn map_text(c: &Cells, key: &str, st: &str) -> Cell {
     let mut parts = Vec::new();
     for (name, what) in [("fl", "FL"), ("pa", "PA")] {
         let d = c.registry.value(&format!(
@@ -373,7 +349,7 @@ fn map_text(c: &Ctx, key: &str, st: &str) -> Cell {
     }
 }
 
-fn fig5_4a(r: &Results, c: &Ctx) -> Table {
+fn fig5_4a(r: &Results, c: &Cells) -> Table {
     let mut t = Table::new(
         "ch5.fig5_4a",
         "Figure 5.4 A and B: linearized architecture at each location minus the reference [15,5]",
@@ -414,7 +390,7 @@ fn fig5_4a(r: &Results, c: &Ctx) -> Table {
     finish(t)
 }
 
-fn fig5_5(r: &Results, c: &Ctx) -> Table {
+fn fig5_5(r: &Results, c: &Cells) -> Table {
     let mut t = Table::new(
         "ch5.fig5_5",
         "Figure 5.5: change in mean linearized FL and PA with contraction, by location",
@@ -445,7 +421,7 @@ fn fig5_5(r: &Results, c: &Ctx) -> Table {
 }
 
 /// Figure 5.6 (`aponeurosis = false`) or 5.7.
-fn comparison(r: &Results, c: &Ctx, aponeurosis: bool) -> Table {
+fn comparison(r: &Results, c: &Cells, aponeurosis: bool) -> Table {
     let (id, title, group, a, b, ids) = if aponeurosis {
         (
             "ch5.aponeurosis",
@@ -609,7 +585,7 @@ const APP2_ERRORS: [(&str, &str, bool); 6] = [
     ("PA (all fascicles)", "pa_all_pct", false),
 ];
 
-fn appendix2(r: &Results, c: &Ctx) -> Vec<Table> {
+fn appendix2(r: &Results, c: &Cells) -> Vec<Table> {
     let mut out = Vec::new();
     let all = r.all_locations();
     let chunks: Vec<&[super::Location]> = all.chunks(5).collect();
@@ -688,10 +664,7 @@ fn appendix2(r: &Results, c: &Ctx) -> Vec<Table> {
 
 /// Every table of the chapter.
 pub fn all(r: &Results, registry: &Registry, published: &Published) -> Vec<Table> {
-    let c = Ctx {
-        ids: published.number.iter().map(|n| n.id.as_str()).collect(),
-        registry,
-    };
+    let c = Cells::new(published, registry);
     let mut t = vec![
         table4(r, &c),
         s5_4_1(r, &c),

@@ -121,6 +121,22 @@ impl PublishedNumber {
         })
     }
 
+    /// The printed SD as text: at the larger of the mean's decimals and its own, so that a value
+    /// stored without its trailing zeros reads as printed (0.4 beside 14.36 → "0.40").
+    pub fn printed_sd(&self) -> Option<String> {
+        let sd = self.sd?;
+        let own = sd.to_string().split_once('.').map_or(0, |(_, f)| f.len());
+        Some(format!("{sd:.*}", own.max(self.decimals as usize)))
+    }
+
+    /// The number as printed with its SD, if any ("55.30 ± 6.43").
+    pub fn printed_with_sd(&self) -> String {
+        match self.printed_sd() {
+            Some(sd) => format!("{} ± {sd}", self.printed),
+            None => self.printed.clone(),
+        }
+    }
+
     /// The decimals a reproduced value is shown with beside this number: its printed precision
     /// (a count as an integer), or three for a number printed as a fraction ("1/3" → 0.333).
     pub fn shown_decimals(&self) -> usize {
@@ -250,6 +266,17 @@ mod tests {
         let p = Published::parse(file, &good).unwrap();
         assert_eq!(p.headline[0].number, "a.b");
         assert_eq!(p.number[0].shown_decimals(), 3);
+        let mut n = p.number[0].clone();
+        n.printed = "14.36".into();
+        n.decimals = 2;
+        for (sd, shown) in [
+            (0.4, "14.36 ± 0.40"),
+            (0.0, "14.36 ± 0.00"),
+            (3.972017, "14.36 ± 3.972017"),
+        ] {
+            n.sd = Some(sd);
+            assert_eq!(n.printed_with_sd(), shown);
+        }
         let bad = format!("{ONE}\n[[headline]]\nclaim = \"c\"\nnumber = \"a.x\"\n");
         let e = Published::parse(file, &bad).unwrap_err().to_string();
         assert!(e.contains("headline[0].number") && e.contains("a.x"), "{e}");

@@ -201,10 +201,7 @@ fn number_rows(ch: &ChapterReport, summary: &mut GradeSummary) -> Vec<NumberRow>
                 description: n.description.clone(),
                 source: n.source.clone(),
                 unit: shown_unit(&n.unit),
-                printed: match n.sd {
-                    Some(sd) => format!("{} ± {sd}", n.printed),
-                    None => n.printed.clone(),
-                },
+                printed: n.printed_with_sd(),
                 reproduced: v
                     .reproduced
                     .map(|r| fixed(r, d))
@@ -343,6 +340,9 @@ fn render_chapter(ch: &ChapterReport) -> Result<RenderedChapter, RenderError> {
         .flat_map(|r| r.cells.iter_mut())
     {
         cell.why = cell.why.as_deref().map(|w| link_items(w, Form::Plain));
+        if let Some(sd) = cell.sd.as_mut() {
+            sd.why = sd.why.as_deref().map(|w| link_items(w, Form::Plain));
+        }
     }
     let mut tables_md = Vec::new();
     let mut tables_html = Vec::new();

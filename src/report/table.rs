@@ -1,12 +1,15 @@
 //! One table model for HTML and Markdown: the dissertation's rows and columns, each cell either
 //! text or a graded comparison (reproduced against published) resolved at render time from the
 //! registry and the chapter's printed numbers, so that a table cannot disagree with
-//! `results.json`.
+//! `results.json`. A printed mean whose SD is graded too (`sd_quantity`) shows both: the
+//! reproduced mean ± SD against the printed one, the mean's grade and the SD's grade (the row
+//! `<id>.sd` of the every-number page, by the same rule).
 
 use super::grade::{grade, Grade, Verdict};
 use super::published::{Published, Role};
 use super::quantity::Registry;
 use serde::Serialize;
+use std::collections::BTreeSet;
 
 /// A cell as a chapter describes it.
 #[derive(Debug, Clone, PartialEq)]
@@ -107,6 +110,39 @@ impl Table {
     }
 }
 
+/// The dissertation's rule for a cell of a table it prints: graded where it prints the number,
+/// the reproduced value where it prints none, and "N/A" (as the text says) where neither exists.
+pub struct Cells<'a> {
+    /// The ids of the chapter's printed numbers.
+    pub ids: BTreeSet<&'a str>,
+    pub registry: &'a Registry,
+}
+
+impl<'a> Cells<'a> {
+    pub fn new(published: &'a Published, registry: &'a Registry) -> Cells<'a> {
+        Cells {
+            ids: published.number.iter().map(|n| n.id.as_str()).collect(),
+            registry,
+        }
+    }
+
+    /// Graded when `id` is printed; else the value of `quantity` when emitted; else "N/A".
+    pub fn cell(&self, id: &str, quantity: &str, decimals: usize) -> Cell {
+        if self.ids.contains(id) {
+            Cell::graded(id)
+        } else if self.registry.get(quantity).is_some() {
+            Cell::value(quantity, decimals)
+        } else {
+            Cell::text("N/A")
+        }
+    }
+
+    /// The value of `quantity`, or "N/A".
+    pub fn value(&self, quantity: &str, decimals: usize) -> Cell {
+        self.cell("", quantity, decimals)
+    }
+}
+
 /// A cell ready for a template.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct RenderedCell {
@@ -120,6 +156,8 @@ pub struct RenderedCell {
     pub grade: Option<u8>,
     pub grade_label: Option<String>,
     pub why: Option<String>,
+    /// The printed SD's own verdict, where it is graded (`sd_quantity`).
+    pub sd: Option<Box<RenderedCell>>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -176,6 +214,7 @@ pub fn render_cell(cell: &Cell, registry: &Registry, published: &Published) -> R
             grade: None,
             grade_label: None,
             why: None,
+            sd: None,
         },
         Cell::Value {
             quantity,
@@ -192,6 +231,7 @@ pub fn render_cell(cell: &Cell, registry: &Registry, published: &Published) -> R
             grade: None,
             grade_label: None,
             why: None,
+            sd: None,
         },
         Cell::Graded { id } => graded_cell(id, None, registry, published),
         Cell::Against { quantity, id } => graded_cell(id, Some(quantity), registry, published),
@@ -213,44 +253,54 @@ fn graded_cell(
             grade: Some(0),
             grade_label: Some(Grade::NotReproduced.label().into()),
             why: Some("the table names a number published.toml lacks".into()),
+            sd: None,
         },
         Some(n) => {
             let reproduced = quantity
                 .or(n.quantity.as_deref())
                 .and_then(|q| registry.value(q));
-            let v = grade(n, reproduced);
-            rendered_verdict(&v, n.shown_decimals(), &n.printed, &n.sd)
+            // The SD is the keyed quantity's: another quantity graded against the mean has none.
+            let sd = n.sd_number().filter(|_| quantity.is_none()).map(|s| {
+                let r = s.quantity.as_deref().and_then(|q| registry.value(q));
+                let shown = n.printed_sd().unwrap_or_default();
+                Box::new(rendered_verdict(&grade(&s, r), s.shown_decimals(), &shown))
+            });
+            RenderedCell {
+                sd,
+                ..rendered_verdict(
+                    &grade(n, reproduced),
+                    n.shown_decimals(),
+                    &n.printed_with_sd(),
+                )
+            }
         }
     }
 }
 
-fn rendered_verdict(v: &Verdict, decimals: usize, printed: &str, sd: &Option<f64>) -> RenderedCell {
-    let published = match sd {
-        Some(sd) => format!("{printed} ± {sd}"),
-        None => printed.to_string(),
-    };
-    let deviation = match (shown_deviation(v, decimals), v.published) {
+/// `+1.2 (+2.3 %)`: the deviation shown at `decimals`, relative to a non-zero printed value.
+fn deviation_text(v: &Verdict, decimals: usize) -> Option<String> {
+    let sign = |x: f64| if x >= 0.0 { "+" } else { "" };
+    match (shown_deviation(v, decimals), v.published) {
         (Some(d), Some(p)) if p != 0.0 => Some(format!(
             "{}{} ({}{} %)",
-            if d >= 0.0 { "+" } else { "" },
+            sign(d),
             fixed(d, decimals),
-            if d >= 0.0 { "+" } else { "" },
+            sign(d),
             fixed(100.0 * d / p.abs(), 1)
         )),
-        (Some(d), _) => Some(format!(
-            "{}{}",
-            if d >= 0.0 { "+" } else { "" },
-            fixed(d, decimals)
-        )),
+        (Some(d), _) => Some(format!("{}{}", sign(d), fixed(d, decimals))),
         _ => None,
-    };
+    }
+}
+
+fn rendered_verdict(v: &Verdict, decimals: usize, published: &str) -> RenderedCell {
     RenderedCell {
         text: v
             .reproduced
             .map(|r| fixed(r, decimals))
             .unwrap_or_else(|| "—".into()),
-        published: Some(published),
-        deviation,
+        published: Some(published.to_string()),
+        deviation: deviation_text(v, decimals),
         grade: v.grade.map(|g| g.number()),
         grade_label: Some(match (v.grade, v.role) {
             (Some(g), _) => g.label().to_string(),
@@ -258,6 +308,7 @@ fn rendered_verdict(v: &Verdict, decimals: usize, printed: &str, sd: &Option<f64
             (None, _) => "input".into(),
         }),
         why: Some(v.why.clone()),
+        sd: None,
     }
 }
 
@@ -299,6 +350,36 @@ mod tests {
         assert_eq!(fixed(-0.06, 1), "-0.1");
         assert_eq!(fixed(-3e-15, 2), "0.00");
         assert_eq!(fixed(0.0, 2), "0.00");
+    }
+
+    #[test]
+    fn a_mean_with_a_graded_sd_shows_both_verdicts() {
+        let toml = "[[number]]\nid = \"t.fl\"\nprinted = \"55.30\"\ndecimals = 2\nsd = 6.4\nunit = \"mm\"\nsource = \"s\"\ndescription = \"d\"\nrole = \"result\"\nquantity = \"fl\"\nsd_quantity = \"fl_sd\"\n[number.acceptable]\nrel = 0.1\nreason = \"r\"\n";
+        let published = Published::parse(std::path::Path::new("p.toml"), toml).unwrap();
+        let mut registry = Registry::new();
+        registry.add("fl", "mm", 55.301, "", Tolerance::EXACT);
+        registry.add("fl_sd", "mm", 4.0, "", Tolerance::EXACT);
+        registry.add("other", "mm", 50.0, "", Tolerance::EXACT);
+        let c = render_cell(&Cell::graded("t.fl"), &registry, &published);
+        let sd = c.sd.as_deref().expect("the SD's verdict");
+        assert_eq!((c.text.as_str(), sd.text.as_str()), ("55.30", "4.00"));
+        assert_eq!(c.published.as_deref(), Some("55.30 ± 6.40"));
+        assert_eq!(sd.published.as_deref(), Some("6.40"));
+        // The grades are those of the every-number page: the mean's and the row `t.fl.sd`.
+        let graded = published.graded();
+        assert_eq!(
+            c.grade,
+            grade(&graded[0], Some(55.301)).grade.map(Grade::number)
+        );
+        assert_eq!(
+            sd.grade,
+            grade(&graded[1], Some(4.0)).grade.map(Grade::number)
+        );
+        assert_eq!((c.grade, sd.grade), (Some(3), Some(2)));
+        // Another quantity against the mean has no SD of its own to show.
+        let other = render_cell(&Cell::against("other", "t.fl"), &registry, &published);
+        assert!(other.sd.is_none());
+        assert_eq!(other.published.as_deref(), Some("55.30 ± 6.40"));
     }
 
     #[test]
