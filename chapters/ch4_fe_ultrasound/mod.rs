@@ -13,6 +13,8 @@
 //! 5. the validation against Table 4.1 and a scan of probe locations (`validation`, `scan`), and
 //!    the aponeurosis stiffness sweep (§4.3.7, `stiffness`).
 //!
+//! The tables, in the dissertation's rows and columns, are built in `tables`.
+//!
 //! The model (geometry, mesh, fibres, tracts, FE, probe) is the shared MG model of chapters 4-6
 //! (`chapters/mg_model/inputs.toml`); this folder's `inputs.toml` holds the chapter's studies.
 
@@ -20,6 +22,7 @@ mod figures;
 pub mod inputs;
 pub mod scan;
 pub mod stiffness;
+mod tables;
 mod validation;
 
 use crate::chapter::{ChapterEntry, ChapterError, ChapterFiles, ChapterReport, Context};
@@ -29,7 +32,7 @@ use crate::mg_model::imaging::Placement;
 use crate::mg_model::measure::{self as geometry};
 use crate::mg_model::relaxed::{self as model, Architecture, Boundary, RunResult};
 use crate::mg_model::{cached_run, MgModel, ModelInputs};
-use crate::report::{Cell, Registry, Table, Tolerance};
+use crate::report::{Registry, Tolerance};
 use inputs::Inputs;
 
 pub const ENTRY: ChapterEntry = ChapterEntry {
@@ -48,8 +51,16 @@ const MODEL_INPUTS: &str = "chapters/mg_model/inputs.toml";
 fn contents() -> Vec<(&'static str, &'static str)> {
     vec![
         (
+            "table ch4.table4_1",
+            "Table 4.1 (relaxed, contracted, change) against the model at the centroid, [15, 5] and the best scanned location",
+        ),
+        (
             "table ch4.table4_2a",
             "Table 4.2 A: published against reproduced dimensions, and the 13 mm variant",
+        ),
+        (
+            "table ch4.table4_2b",
+            "Table 4.2 B: the FE material properties, inputs used as printed",
         ),
         (
             "table ch4.mesh",
@@ -73,11 +84,11 @@ fn contents() -> Vec<(&'static str, &'static str)> {
         ),
         (
             "table ch4.table4_3",
-            "Table 4.3: simulated ultrasound at the centroid and [15, 5]",
+            "Table 4.3: simulated ultrasound at the centroid and [15, 5], every printed row",
         ),
         (
-            "table ch4.table4_1",
-            "Table 4.1 against the model at the centroid, [15, 5] and the best scanned location",
+            "table ch4.fe",
+            "the FE contraction: mesh, steps reached, calibration",
         ),
         (
             "table ch4.stiffness",
@@ -1259,327 +1270,6 @@ fn add_us(q: &mut Registry, prefix: &str, placements: &[Placement]) {
     }
 }
 
-/// What the tables need to know: the published ids (a cell is graded only where one is printed).
-struct TableContext {
-    published_ids: std::collections::BTreeSet<String>,
-    /// The shared model's fibre-field formulation.
-    formulation: Formulation,
-    /// Whether the contracted states come from the labelled calibration.
-    calibrated: bool,
-}
-
-fn tables(r: &TableContext) -> Vec<Table> {
-    let mut geo = Table::new(
-        "ch4.table4_2a",
-        "Table 4.2 A: model dimensions, published against reproduced",
-        "Graded cells: the reconstructed solid against the printed value. Last column: the ~13 mm variant of §4.3.2 (item 9).",
-        &["quantity", "reproduced (27.1 mm)", "13 mm variant"],
-    );
-    for (part, label) in [
-        ("muscle", "muscle"),
-        ("superficial", "superficial_apo"),
-        ("deep", "deep_apo"),
-    ] {
-        for (row, key, csv) in [
-            ("length (mm)", "length_mm", "length_mm"),
-            ("max. width (mm)", "max_width_mm", "max_width_mm"),
-            ("thickness (mm)", "thickness_mm", "thickness_mm"),
-            ("volume (cm³)", "volume_cm3", "volume_cm3"),
-        ] {
-            geo.row(
-                &format!("{part}: {row}"),
-                vec![
-                    Cell::graded(format!("ch4.table4_2a.{label}.{csv}")),
-                    Cell::value(format!("ch4.thin.geometry.{part}_{key}"), 2),
-                ],
-            );
-        }
-    }
-    geo.row(
-        "deep aponeurosis inclination at the centroid (°)",
-        vec![
-            Cell::graded("ch4.s4_5.p10.deep_apo_angle_centroid_deg"),
-            Cell::value("ch4.thin.geometry.deep_apo_angle_deg", 2),
-        ],
-    );
-    geo.row(
-        "superficial aponeurosis inclination at the centroid (°)",
-        vec![
-            Cell::graded("ch4.s4_5.p10.superficial_apo_angle_centroid_deg"),
-            Cell::value("ch4.thin.geometry.superficial_apo_angle_deg", 2),
-        ],
-    );
-    geo.command = COMMAND.into();
-    geo.inputs = vec![INPUTS.into(), MODEL_INPUTS.into()];
-
-    let mut mesh = Table::new("ch4.mesh", "The meshes", "Structured mapped hexahedra split into six tetrahedra; muscle and aponeuroses share the interface nodes.", &["mesh", "nodes", "tetrahedra"]);
-    mesh.row(
-        "main (graded against the text's)",
-        vec![
-            Cell::graded("ch4.s4_3_2.mesh.n_nodes"),
-            Cell::graded("ch4.s4_3_2.mesh.n_elements"),
-        ],
-    )
-    .row(
-        "fine",
-        vec![
-            Cell::value("ch4.mesh.fine.nodes", 0),
-            Cell::value("ch4.mesh.fine.tets", 0),
-        ],
-    );
-    mesh.command = COMMAND.into();
-    mesh.inputs = vec![INPUTS.into(), MODEL_INPUTS.into()];
-
-    let mut tr = Table::new(
-        "ch4.tracts",
-        "Tracts and relaxed 3D architecture (§4.4.1-4.4.2)",
-        "As described: φ held on the whole superficial (origin) and deep (insertion) interfaces. Zones (beyond the text): φ held on the proximal part of the superficial and the distal part of the deep interface only. Pennation: i at the insertion to the deep aponeurosis, ii at the origin to the superficial one, iii their mean.",
-        &["quantity", "as described (graded)", "zones (beyond the text)", "as described, fine mesh", "as described, 13 mm", "zones, 13 mm"],
-    );
-    let cols = ["ch4.zones", "ch4.fine", "ch4.thin", "ch4.thin_zones"];
-    let row = |t: &mut Table, label: &str, graded: Cell, key: &str, dec: usize| {
-        let mut cells = vec![graded];
-        // A variant without tracts ≤ 75 mm has no physiological subset to average.
-        cells.extend(cols.iter().map(|c| {
-            let q = format!("{c}.{key}");
-            if key.starts_with("physiological.") {
-                Cell::value_or(q, dec, "— (no tract ≤ 75 mm)")
-            } else {
-                Cell::value(q, dec)
-            }
-        }));
-        t.row(label, cells);
-    };
-    row(
-        &mut tr,
-        "seeds",
-        Cell::value("ch4.tracts.seeds", 0),
-        "seeds",
-        0,
-    );
-    row(
-        &mut tr,
-        "complete tracts",
-        Cell::graded("ch4.s4_4_1.n_complete_tracts"),
-        "count",
-        0,
-    );
-    row(
-        &mut tr,
-        "tracts ≤ 75 mm",
-        Cell::graded("ch4.s4_4_1.n_physiological"),
-        "physiological_count",
-        0,
-    );
-    row(
-        &mut tr,
-        "kept (%)",
-        Cell::graded("ch4.s4_4_1.pct_physiological"),
-        "physiological_pct",
-        1,
-    );
-    row(
-        &mut tr,
-        "excluded (%)",
-        Cell::graded("ch4.s4_4_1.pct_excluded"),
-        "excluded_pct",
-        1,
-    );
-    row(
-        &mut tr,
-        "FL, all (mm)",
-        Cell::graded("ch4.s4_4_1.fl.relaxed_mm"),
-        "all.fl_mean_mm",
-        2,
-    );
-    row(
-        &mut tr,
-        "FL SD, all (mm)",
-        Cell::value("ch4.tracts.all.fl_sd_mm", 2),
-        "all.fl_sd_mm",
-        2,
-    );
-    row(
-        &mut tr,
-        "PA iii, all (°)",
-        Cell::graded("ch4.s4_4_1.pa.relaxed_deg"),
-        "all.pa_mean_deg",
-        2,
-    );
-    row(
-        &mut tr,
-        "PA i (deep), all (°)",
-        Cell::value("ch4.tracts.all.pa_deep_mean_deg", 2),
-        "all.pa_deep_mean_deg",
-        2,
-    );
-    row(
-        &mut tr,
-        "PA ii (superficial), all (°)",
-        Cell::value("ch4.tracts.all.pa_superficial_mean_deg", 2),
-        "all.pa_superficial_mean_deg",
-        2,
-    );
-    row(
-        &mut tr,
-        "FL, ≤ 75 mm (mm)",
-        Cell::graded("ch4.s4_4_2.fl.relaxed_physiological_mm"),
-        "physiological.fl_mean_mm",
-        2,
-    );
-    row(
-        &mut tr,
-        "PA iii, ≤ 75 mm (°)",
-        Cell::graded("ch4.s4_4_2.pa.relaxed_physiological_deg"),
-        "physiological.pa_mean_deg",
-        2,
-    );
-    tr.command = COMMAND.into();
-    tr.inputs = vec![INPUTS.into(), MODEL_INPUTS.into()];
-    let mut forms = Table::new(
-        "ch4.formulations",
-        "The fibre-field formulations side by side (§4.3.2)",
-        "The as-described model (whole interfaces as origin and insertion, main mesh) with each formulation of src/flow; the chosen one is marked. The ≤ 75 mm subset is the one §4.4.1's 57.0 ± 13.5 mm and 15.9 ± 5.3° describe; graded cells compare each formulation with the printed value by the headline rule, and only the chosen formulation's grades count in the chapter's grades.",
-        &[
-            "formulation",
-            "complete tracts",
-            "tracts > 75 mm (%)",
-            "FL, all (mm)",
-            "FL SD, all (mm)",
-            "FL, ≤ 75 mm (mm)",
-            "FL SD, ≤ 75 mm (mm)",
-            "PA iii, ≤ 75 mm (°)",
-            "PA SD, ≤ 75 mm (°)",
-            "chord PA, ≤ 75 mm (°)",
-        ],
-    );
-    for f in Formulation::ALL {
-        let p = format!("ch4.formulation.{}", f.key());
-        let label = if f == r.formulation {
-            format!("{} (chosen)", f.key())
-        } else {
-            f.key().to_string()
-        };
-        let none = "— (no tract ≤ 75 mm)";
-        forms.row(
-            &label,
-            vec![
-                Cell::against(format!("{p}.count"), "ch4.s4_4_1.n_complete_tracts"),
-                Cell::against(format!("{p}.long_pct"), "ch4.s4_4_1.pct_excluded"),
-                Cell::value(format!("{p}.all.fl_mean_mm"), 2),
-                Cell::value(format!("{p}.all.fl_sd_mm"), 2),
-                Cell::against(
-                    format!("{p}.physiological.fl_mean_mm"),
-                    "ch4.s4_4_1.fl.relaxed_mm",
-                ),
-                Cell::value_or(format!("{p}.physiological.fl_sd_mm"), 2, none),
-                Cell::against(
-                    format!("{p}.physiological.pa_mean_deg"),
-                    "ch4.s4_4_1.pa.relaxed_deg",
-                ),
-                Cell::value_or(format!("{p}.physiological.pa_sd_deg"), 2, none),
-                Cell::value_or(format!("{p}.physiological.pa_chord_mean_deg"), 2, none),
-            ],
-        );
-    }
-    forms.command = COMMAND.into();
-    forms.inputs = vec![INPUTS.into(), MODEL_INPUTS.into()];
-    let mut t43 = Table::new(
-        "ch4.table4_3",
-        "Table 4.3: simulated ultrasound at the centroid [0,0] and the optimal location [15,5]",
-        "Graded cells against Table 4.3 (as-described model). Contracted cells come from the FE contraction of table ch4.fe (the labelled calibration [fe.calibration] when Table 4.2 B's run stops early) and stay missing when no run reaches the evaluation state.",
-        &["row", "[0,0] relaxed", "[0,0] contracted", "[15,5] relaxed", "[15,5] contracted"],
-    );
-    for (label, key, q, dec) in [
-        ("# fascicles ≥ 75 % in FOV", "3d.{st}.n75", "n75", 0),
-        (
-            "mean fraction of 3D FL in FOV",
-            "3d.{st}.frac_fl_in_fov",
-            "frac_fl_in_fov",
-            2,
-        ),
-        ("mean FL (3D, mm)", "3d.{st}.fl_mean_mm", "fl3d_mean_mm", 2),
-        ("mean PA (3D, °)", "3d.{st}.pa_mean_deg", "pa3d_mean_deg", 2),
-        (
-            "linearized mean FL (mm)",
-            "linearized.{st}.fl_mean_mm",
-            "fllin_mean_mm",
-            2,
-        ),
-        (
-            "linearized mean PA (°)",
-            "linearized.{st}.pa_mean_deg",
-            "palin_mean_deg",
-            2,
-        ),
-        (
-            "mean FL, all in FOV (mm)",
-            "linearized.{st}.fl_all_mean_mm",
-            "fllin_all_mean_mm",
-            2,
-        ),
-        (
-            "mean PA, all in FOV (°)",
-            "linearized.{st}.pa_all_mean_deg",
-            "palin_all_mean_deg",
-            2,
-        ),
-    ] {
-        let mut cells = Vec::new();
-        for loc in ["centroid", "optimal"] {
-            for st in ["relaxed", "contracted"] {
-                let id = format!("ch4.table4_3.{loc}.{}", key.replace("{st}", st));
-                cells.push(if r.published_ids.contains(&id) {
-                    Cell::graded(id)
-                } else {
-                    Cell::value(format!("ch4.us.{loc}.{st}.{q}"), dec)
-                });
-            }
-        }
-        t43.row(label, cells);
-    }
-    t43.command = COMMAND.into();
-    t43.inputs = vec![INPUTS.into(), MODEL_INPUTS.into()];
-
-    let mut fe = Table::new("ch4.fe", "FE contraction (§4.3.3)", "HEX8 three-field elements on the main mesh, Table 4.2 B materials, activation and MTJ displacement ramped together over t ∈ [0, 1]; every accepted step passes the residual criterion. The calibrated rows (when present) are the labelled calibration [fe.calibration] that the contracted states come from.", &["quantity", "value"]);
-    fe.row("nodes", vec![Cell::value("ch4.fe.nodes", 0)])
-        .row("elements", vec![Cell::value("ch4.fe.elements", 0)])
-        .row(
-            "last converged time (1 = complete)",
-            vec![Cell::value("ch4.fe.reached_time", 4)],
-        )
-        .row("converged steps", vec![Cell::value("ch4.fe.steps", 0)]);
-    if r.calibrated {
-        fe.row(
-            "calibrated run [fe.calibration]: muscle G1 = G2 (MPa)",
-            vec![Cell::value("ch4.fe.calibrated.g_mpa", 3)],
-        )
-        .row(
-            "calibrated run: last converged time",
-            vec![Cell::value("ch4.fe.calibrated.reached_time", 4)],
-        )
-        .row(
-            "calibrated run: converged steps",
-            vec![Cell::value("ch4.fe.calibrated.steps", 0)],
-        )
-        .row(
-            "calibrated run: cut-backs",
-            vec![Cell::value("ch4.fe.calibrated.cutbacks", 0)],
-        );
-    }
-    fe.row(
-        "contracted FL at 50 % (mm)",
-        vec![Cell::graded("ch4.s4_4_1.fl.contracted_mm")],
-    )
-    .row(
-        "contracted PA at 50 % (°)",
-        vec![Cell::graded("ch4.s4_4_1.pa.contracted_deg")],
-    );
-    fe.command = COMMAND.into();
-    fe.inputs = vec![INPUTS.into(), MODEL_INPUTS.into()];
-    vec![geo, mesh, tr, forms, t43, fe]
-}
-
 /// Loads and checks this chapter's input files (see `ChapterEntry::check`).
 fn check(ctx: &Context) -> Result<(), ChapterError> {
     ChapterFiles::<Inputs>::load(ctx, ENTRY.folder)?;
@@ -1622,16 +1312,7 @@ fn run(ctx: &Context) -> Result<ChapterReport, ChapterError> {
     Ok(ChapterReport {
         id: ENTRY.id.into(),
         title: ENTRY.title.into(),
-        tables: {
-            let mut t = tables(&TableContext {
-                published_ids: published.number.iter().map(|n| n.id.clone()).collect(),
-                formulation: results.model.inputs.fibres.formulation,
-                calibrated: results.model.is_calibrated(),
-            });
-            t.push(validation::table(&results));
-            t.push(stiffness::table(&results.stiffness));
-            t
-        },
+        tables: tables::all(&results, &registry, &published),
         registry,
         published,
         figures,

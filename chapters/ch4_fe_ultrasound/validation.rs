@@ -2,19 +2,38 @@
 //! the model's linearized architecture at the centroid, at the text's optimal location [15, 5] and
 //! at the best location of the scan (`scan.rs`, beyond the text), each quantity as a z-score
 //! `(model − mean) / SD` against Table 4.1 and counted within 1 SD; and the scan's summary.
+//!
+//! The scan scores four quantities (relaxed FL and PA, their changes); the contracted means, the
+//! relaxed ones plus the window-tracking changes (`scan.rs`), are z-scored too, for Table 4.1's
+//! contracted column, but not counted.
 
 use super::scan::{self, LocationScore};
-use super::{Results, COMMAND, INPUTS, MODEL_INPUTS};
-use crate::report::{Cell, Registry, Table, Tolerance};
+use super::Results;
+use crate::report::{Registry, Tolerance};
 
-const KEYS: [&str; 4] = ["fl", "pa", "dfl", "dpa"];
-const UNITS: [&str; 4] = ["mm", "deg", "mm", "deg"];
-const LABELS: [&str; 4] = [
-    "relaxed FL (mm)",
-    "relaxed PA (°)",
-    "change in FL (mm)",
-    "change in PA (°)",
+/// Table 4.1's six quantities in its printed order (FL, then PA; relaxed, contracted, change):
+/// the key of `ch4.validation.<location>.<key>_{<unit>,z}` and the unit.
+pub(super) const QUANTITIES: [(&str, &str); 6] = [
+    ("fl", "mm"),
+    ("flc", "mm"),
+    ("dfl", "mm"),
+    ("pa", "deg"),
+    ("pac", "deg"),
+    ("dpa", "deg"),
 ];
+
+/// The model's values of [`QUANTITIES`] at a scored location.
+fn values(s: &LocationScore) -> [Option<f64>; 6] {
+    let plus = |a: Option<f64>, d: Option<f64>| a.zip(d).map(|(a, d)| a + d);
+    [
+        s.fl_mm,
+        plus(s.fl_mm, s.dfl_mm),
+        s.dfl_mm,
+        s.pa_deg,
+        plus(s.pa_deg, s.dpa_deg),
+        s.dpa_deg,
+    ]
+}
 
 /// The scores of the two placements of Table 4.3 and of the best scanned location.
 pub(super) fn locations(r: &Results) -> Vec<(&'static str, LocationScore)> {
@@ -54,22 +73,22 @@ pub fn add_quantities(q: &mut Registry, r: &Results) {
     let data = &r.inputs.us_data;
     let targets = [
         data.fl_relaxed_mm,
-        data.pa_relaxed_deg,
+        data.fl_contracted_mm,
         data.fl_change_mm,
+        data.pa_relaxed_deg,
+        data.pa_contracted_deg,
         data.pa_change_deg,
     ];
     for (name, s) in locations(r) {
         let pre = format!("ch4.validation.{name}");
-        let values = [s.fl_mm, s.pa_deg, s.dfl_mm, s.dpa_deg];
-        for (((key, unit), v), [mean, sd]) in KEYS.iter().zip(UNITS).zip(values).zip(targets) {
+        for (((key, unit), v), [mean, sd]) in QUANTITIES.iter().zip(values(&s)).zip(targets) {
             if let Some(v) = v {
-                q.add(
-                    &format!("{pre}.{key}_{unit}"),
-                    unit,
-                    v,
-                    "model (linearized, all fascicles in the FOV)",
-                    sv,
-                );
+                let what = if key.ends_with('c') {
+                    "model contracted (relaxed mean + window change, all fascicles in the FOV)"
+                } else {
+                    "model (linearized, all fascicles in the FOV)"
+                };
+                q.add(&format!("{pre}.{key}_{unit}"), unit, v, what, sv);
                 q.add(
                     &format!("{pre}.{key}_z"),
                     "SD",
@@ -143,65 +162,4 @@ pub fn add_quantities(q: &mut Registry, r: &Results) {
             ex,
         );
     }
-}
-
-/// Table 4.1 against the model at the centroid, [15, 5] and the best scanned location.
-pub fn table(r: &Results) -> Table {
-    let locs = locations(r);
-    let title = |name: &str, s: &LocationScore| {
-        format!("model at {name} [{}, {}]", s.offset_mm[0], s.offset_mm[1])
-    };
-    let mut columns = vec![
-        "quantity".to_string(),
-        "Table 4.1 (in vivo, mean ± SD)".to_string(),
-    ];
-    columns.extend(locs.iter().map(|(n, s)| title(n, s)));
-    let cols: Vec<&str> = columns.iter().map(String::as_str).collect();
-    let mut t = Table::new(
-        "ch4.table4_1",
-        "Table 4.1: in vivo ultrasound against the model (§4.3.6, §4.4.4, Figure 4.10)",
-        "Model: linearized means over all fascicles in the FOV (the text's 60.75 mm at [15, 5] is this mean); changes by window tracking, 50 % activation. Each model cell shows the value and its z-score against Table 4.1; the best location is the scan's (beyond the text: most quantities within 1 SD, then the smallest √Σz²). Changes need the FE contraction; where it did not reach 50 % activation they are absent.",
-        &cols,
-    );
-    let published = [
-        "ch4.table4_1.fl.relaxed_mm",
-        "ch4.table4_1.pa.relaxed_deg",
-        "ch4.table4_1.fl.change_mm",
-        "ch4.table4_1.pa.change_deg",
-    ];
-    for (i, key) in KEYS.iter().enumerate() {
-        let mut cells = vec![Cell::graded(published[i])];
-        for (name, s) in &locs {
-            let v = [s.fl_mm, s.pa_deg, s.dfl_mm, s.dpa_deg][i];
-            cells.push(match v {
-                Some(_) => Cell::value(format!("ch4.validation.{name}.{key}_{}", UNITS[i]), 2),
-                None => Cell::text(if i < 2 {
-                    "no fascicle in the FOV"
-                } else {
-                    "needs the contraction"
-                }),
-            });
-        }
-        t.row(LABELS[i], cells);
-        let mut z = vec![Cell::text("")];
-        for (name, s) in &locs {
-            let v = [s.fl_mm, s.pa_deg, s.dfl_mm, s.dpa_deg][i];
-            z.push(match v {
-                Some(_) => Cell::value(format!("ch4.validation.{name}.{key}_z"), 2),
-                None => Cell::text("—"),
-            });
-        }
-        t.row(&format!("{} z-score", LABELS[i]), z);
-    }
-    let mut within = vec![Cell::text("")];
-    let mut distance = vec![Cell::text("")];
-    for (name, _) in &locs {
-        within.push(Cell::value(format!("ch4.validation.{name}.within_sd"), 0));
-        distance.push(Cell::value(format!("ch4.validation.{name}.distance"), 2));
-    }
-    t.row("quantities within 1 SD", within);
-    t.row("distance √Σz²", distance);
-    t.command = COMMAND.into();
-    t.inputs = vec![INPUTS.into(), MODEL_INPUTS.into()];
-    t
 }
