@@ -804,6 +804,102 @@ pub fn figure(
     })
 }
 
+/// An oblique (orthographic, axonometric) view of 3D model coordinates for a 2D chart: `x`
+/// mediolateral, `y` anteroposterior, `z` proximodistal (up on the page), seen from the direction
+/// `c = (cos e sin a, cos e cos a, sin e)` (azimuth `a` from +y about z, elevation `e` above the
+/// x-y plane). A point maps to its coordinates along the view's right and up directions, so
+/// lengths parallel to the page keep their scale and nothing is mirrored.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Oblique {
+    pub azimuth_deg: f64,
+    pub elevation_deg: f64,
+}
+
+impl Oblique {
+    fn basis(&self) -> ([f64; 3], [f64; 3], [f64; 3]) {
+        let (a, e) = (
+            self.azimuth_deg.to_radians(),
+            self.elevation_deg.to_radians(),
+        );
+        let c = [e.cos() * a.sin(), e.cos() * a.cos(), e.sin()];
+        // right = (−c) × ẑ, normalised; up = right × (−c).
+        let right = {
+            let r = [-c[1], c[0], 0.0];
+            let n = (r[0] * r[0] + r[1] * r[1]).sqrt().max(1e-12);
+            [r[0] / n, r[1] / n, 0.0]
+        };
+        let f = [-c[0], -c[1], -c[2]];
+        let up = [
+            right[1] * f[2] - right[2] * f[1],
+            right[2] * f[0] - right[0] * f[2],
+            right[0] * f[1] - right[1] * f[0],
+        ];
+        (right, up, c)
+    }
+
+    /// The page coordinates (right, up) of `p`, mm.
+    pub fn project(&self, p: [f64; 3]) -> (f64, f64) {
+        let (r, u, _) = self.basis();
+        let dot = |a: [f64; 3]| a[0] * p[0] + a[1] * p[1] + a[2] * p[2];
+        (dot(r), dot(u))
+    }
+
+    /// The axis labels of a chart in this view.
+    pub fn labels(&self) -> (String, String) {
+        (
+            format!(
+                "across the view (mm; oblique view, azimuth {}°, elevation {}°)",
+                trim_number(self.azimuth_deg),
+                trim_number(self.elevation_deg)
+            ),
+            "up the view (mm)".to_string(),
+        )
+    }
+
+    /// A triad of the model axes, `length` mm long from `origin`, each labelled at its tip
+    /// with `names` (x, y, z).
+    pub fn triad(&self, origin: [f64; 3], length: f64, names: [&str; 3]) -> Vec<Mark> {
+        let o = self.project(origin);
+        let mut marks = Vec::new();
+        for (k, name) in names.iter().enumerate() {
+            let mut tip = origin;
+            tip[k] += length;
+            let t = self.project(tip);
+            marks.push(Mark::Polyline {
+                points: vec![o, t],
+                color: palette::BLACK,
+                width: 2,
+            });
+            marks.push(Mark::Text {
+                at: t,
+                text: (*name).to_string(),
+                color: palette::BLACK,
+            });
+        }
+        marks
+    }
+
+    /// A chart showing `points` (page coordinates) in this view with equal aspect and a margin of
+    /// `pad` mm, `width_px` wide.
+    pub fn chart(&self, title: &str, points: &[(f64, f64)], pad: f64, width_px: u32) -> Chart {
+        let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+        for &(x, y) in points.iter().filter(|p| p.0.is_finite() && p.1.is_finite()) {
+            x0 = x0.min(x);
+            x1 = x1.max(x);
+            y0 = y0.min(y);
+            y1 = y1.max(y);
+        }
+        if x0 > x1 {
+            (x0, x1, y0, y1) = (-1.0, 1.0, -1.0, 1.0);
+        }
+        let (xl, yl) = self.labels();
+        let mut chart = Chart::new(title, &xl, &yl, (x0 - pad, x1 + pad), (y0 - pad, y1 + pad));
+        chart.equal_aspect = true;
+        chart.width_px = width_px;
+        chart
+    }
+}
+
 /// One series of a grouped bar chart: its label, colour and one optional `(mean, SD)` per category.
 pub type BarSeries = (String, Rgb, Vec<Option<(f64, Option<f64>)>>);
 

@@ -1,12 +1,16 @@
 //! Chapter 4's figures: the tracts in the sagittal and frontal views (Figure 4.2D) for both
 //! boundary conditions, and the relaxed fascicle-length and pennation distributions (Figure 4.6).
 
-use super::{Results, COMMAND, INPUTS};
+use super::{Results, COMMAND, INPUTS, MODEL_INPUTS};
 use crate::chapter::ChapterError;
+use crate::geometry::mg::{MgSolid, Region};
 use crate::mg_model::relaxed::RunResult;
-use crate::plot::palette::{BLACK, BLUE, LIGHT_GREY, NO_DATA, ORANGE, REDDISH_PURPLE, VERMILLION};
-use crate::plot::{colormap, figure, Chart, Colorbar, Mark, Rgb};
+use crate::plot::palette::{
+    BAND, BLACK, BLUE, LIGHT_GREY, MID_GREY, NO_DATA, ORANGE, REDDISH_PURPLE, SKY_BLUE, VERMILLION,
+};
+use crate::plot::{colormap, figure, Chart, Colorbar, Mark, Oblique, Rgb};
 use crate::report::Figure;
+use nalgebra::Vector3;
 use std::fmt::Write;
 
 pub fn all(r: &Results) -> Result<Vec<Figure>, ChapterError> {
@@ -50,7 +54,587 @@ pub fn all(r: &Results) -> Result<Vec<Figure>, ChapterError> {
         dti(r)?,
         validation_bars(r, false)?,
         validation_bars(r, true)?,
+        stiffness_strains(r)?,
+        geometry_view(r)?,
+        fibre_vectors_view(r)?,
+        tracts_view(r, false)?,
+        tracts_view(r, true)?,
+        location_view(r)?,
     ])
+}
+
+/// The view of every 3D figure of the chapter: from posterior, medial and a little proximal.
+const VIEW: Oblique = Oblique {
+    azimuth_deg: -50.0,
+    elevation_deg: 25.0,
+};
+
+/// The names of the model axes at the triad's tips.
+const AXES: [&str; 3] = ["x lateral", "y posterior", "z proximal"];
+
+/// The colours of a wireframe: muscle, superficial and deep aponeurosis.
+type Wire = [Rgb; 3];
+const WIRE_COLOURED: Wire = [LIGHT_GREY, REDDISH_PURPLE, BLUE];
+const WIRE_GREY: Wire = [BAND, MID_GREY, MID_GREY];
+
+/// The solid as a wireframe in [`VIEW`]: eleven cross-sections and five lines along each muscle
+/// face, and the outline of each aponeurosis's outer face with five cross lines (all mapped from
+/// parameter lines of `MgSolid::map`, so they lie on the solid's surfaces); no hidden lines are
+/// removed. Appends `wire,<part>,x,y,z` rows to `csv`.
+fn wireframe(solid: &MgSolid, colours: Wire, csv: &mut String) -> Vec<Mark> {
+    let mut marks = Vec::new();
+    let mut line = |part: &str, params: Vec<Vector3<f64>>, color: Rgb, width: u32| {
+        let pts: Vec<[f64; 3]> = params
+            .iter()
+            .map(|p| {
+                let q = solid.map(*p);
+                [q.x, q.y, q.z]
+            })
+            .collect();
+        for p in &pts {
+            let _ = writeln!(csv, "wire,{part},{:.3},{:.3},{:.3},", p[0], p[1], p[2]);
+        }
+        marks.push(Mark::Polyline {
+            points: pts.iter().map(|p| VIEW.project(*p)).collect(),
+            color,
+            width,
+        });
+    };
+    let n = 48;
+    let steps = |a: f64, b: f64| -> Vec<f64> {
+        (0..=n).map(|k| a + (b - a) * k as f64 / n as f64).collect()
+    };
+    let at = |lo: f64, hi: f64, t: f64| lo + (hi - lo) * t;
+    if let Some(b) = solid.region_box(Region::Muscle) {
+        let (u0, u1, v0, v1) = (b.lo.x, b.hi.x, b.lo.y, b.hi.y);
+        for k in 0..=10 {
+            let w = at(b.lo.z, b.hi.z, k as f64 / 10.0);
+            let mut ring: Vec<Vector3<f64>> = steps(u0, u1)
+                .into_iter()
+                .map(|u| Vector3::new(u, v1, w))
+                .collect();
+            ring.extend(steps(v1, v0).into_iter().map(|v| Vector3::new(u1, v, w)));
+            ring.extend(steps(u1, u0).into_iter().map(|u| Vector3::new(u, v0, w)));
+            ring.extend(steps(v0, v1).into_iter().map(|v| Vector3::new(u0, v, w)));
+            line("muscle", ring, colours[0], 1);
+        }
+        for t in [0.0, 0.25, 0.5, 0.75, 1.0] {
+            let u = at(u0, u1, t);
+            for v in [v0, v1] {
+                let along = steps(b.lo.z, b.hi.z)
+                    .into_iter()
+                    .map(|w| Vector3::new(u, v, w))
+                    .collect();
+                line("muscle", along, colours[0], 1);
+            }
+        }
+    }
+    for (region, part, color) in [
+        (
+            Region::SuperficialApo,
+            "superficial aponeurosis",
+            colours[1],
+        ),
+        (Region::DeepApo, "deep aponeurosis", colours[2]),
+    ] {
+        let Some(b) = solid.region_box(region) else {
+            continue;
+        };
+        let v = if region == Region::SuperficialApo {
+            b.hi.y
+        } else {
+            b.lo.y
+        };
+        let (u0, u1, w0, w1) = (b.lo.x, b.hi.x, b.lo.z, b.hi.z);
+        let mut edge: Vec<Vector3<f64>> = steps(u0, u1)
+            .into_iter()
+            .map(|u| Vector3::new(u, v, w0))
+            .collect();
+        edge.extend(steps(w0, w1).into_iter().map(|w| Vector3::new(u1, v, w)));
+        edge.extend(steps(u1, u0).into_iter().map(|u| Vector3::new(u, v, w1)));
+        edge.extend(steps(w1, w0).into_iter().map(|w| Vector3::new(u0, v, w)));
+        line(part, edge, color, 2);
+        for k in 1..=5 {
+            let w = at(w0, w1, k as f64 / 6.0);
+            let cross = steps(u0, u1)
+                .into_iter()
+                .map(|u| Vector3::new(u, v, w))
+                .collect();
+            line(part, cross, color, 1);
+        }
+    }
+    marks
+}
+
+/// The page points of `marks`' polylines (to size a chart).
+fn mark_points(marks: &[Mark]) -> Vec<(f64, f64)> {
+    marks
+        .iter()
+        .flat_map(|m| match m {
+            Mark::Polyline { points, .. } | Mark::Points { points, .. } => points.clone(),
+            _ => Vec::new(),
+        })
+        .collect()
+}
+
+/// A chart in [`VIEW`] around `marks`, with the axis triad below the solid's lowest point.
+fn view_chart(title: &str, marks: Vec<Mark>, width_px: u32) -> Chart {
+    let pts = mark_points(&marks);
+    let mut chart = VIEW.chart(title, &pts, 12.0, width_px);
+    let length = 20.0;
+    let tips: Vec<(f64, f64)> = (0..3)
+        .map(|k| {
+            let mut e = [0.0; 3];
+            e[k] = length;
+            VIEW.project(e)
+        })
+        .collect();
+    let lo = |f: fn(&(f64, f64)) -> f64| tips.iter().map(f).fold(0.0, f64::min);
+    let hi = |f: fn(&(f64, f64)) -> f64| tips.iter().map(f).fold(0.0, f64::max);
+    let (min_dx, min_dy, max_dy) = (lo(|t| t.0), lo(|t| t.1), hi(|t| t.1));
+    chart.y_range.0 -= max_dy - min_dy + 16.0;
+    let (px, py) = (
+        chart.x_range.0 + 8.0 - min_dx,
+        chart.y_range.0 + 8.0 - min_dy,
+    );
+    // The model point [a, 0, c] that projects to (px, py).
+    let (r, u) = (VIEW.project([1.0, 0.0, 0.0]), VIEW.project([0.0, 0.0, 1.0]));
+    let det = r.0 * u.1 - r.1 * u.0;
+    let a = (px * u.1 - py * u.0) / det;
+    let c = (r.0 * py - r.1 * px) / det;
+    chart.marks = marks;
+    chart.marks.extend(VIEW.triad([a, 0.0, c], length, AXES));
+    chart
+}
+
+fn wire_legend(chart: &mut Chart, colours: Wire) {
+    chart
+        .legend
+        .push(("muscle surface lines".into(), colours[0]));
+    if colours[1] == colours[2] {
+        chart.legend.push(("aponeuroses".into(), colours[1]));
+    } else {
+        chart
+            .legend
+            .push(("superficial (proximal) aponeurosis".into(), colours[1]));
+        chart
+            .legend
+            .push(("deep (distal) aponeurosis".into(), colours[2]));
+    }
+}
+
+fn view_caption() -> String {
+    format!(
+        "Oblique orthographic view (azimuth {}°, elevation {}°: from posterior, medial and a little proximal; the triad gives the model axes, 20 mm each); the solid as lines on its surfaces mapped from the reconstruction's parameter lines, no hidden lines removed.",
+        VIEW.azimuth_deg, VIEW.elevation_deg
+    )
+}
+
+/// Figure 4.2 B: the reconstructed muscle and its two aponeuroses.
+fn geometry_view(r: &Results) -> Result<Figure, ChapterError> {
+    let mut csv = String::from("kind,part,x_mm,y_mm,z_mm,value\n");
+    let marks = wireframe(&r.model.solid, WIRE_COLOURED, &mut csv);
+    let mut chart = view_chart(
+        "Figure 4.2 B (reproduced): the muscle and aponeurosis geometry, oblique view",
+        marks,
+        520,
+    );
+    wire_legend(&mut chart, WIRE_COLOURED);
+    Ok(figure(
+        &chart,
+        "ch4_fig4_2b_geometry_view",
+        &format!(
+            "The reconstructed muscle volume and its superficial (proximal) and deep (distal) aponeurosis layers. {} The text lofts the MR segmentations (green contours) in CAD; no MR images are available, so this is the reconstruction of chapter 4's table ch4.table4_2a, and the contours drawn are its own cross-sections.",
+            view_caption()
+        ),
+        csv,
+        false,
+        COMMAND,
+        &[INPUTS, MODEL_INPUTS],
+    )?)
+}
+
+/// Points every `spacing` mm of arc length along `points`, with the unit tangent there.
+fn tangents(points: &[[f64; 3]], spacing: f64) -> Vec<([f64; 3], [f64; 3])> {
+    let mut out = Vec::new();
+    let mut next = 0.5 * spacing;
+    let mut s = 0.0;
+    for w in points.windows(2) {
+        let d = [w[1][0] - w[0][0], w[1][1] - w[0][1], w[1][2] - w[0][2]];
+        let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+        if len <= 0.0 {
+            continue;
+        }
+        while next <= s + len {
+            let t = (next - s) / len;
+            out.push((
+                [w[0][0] + t * d[0], w[0][1] + t * d[1], w[0][2] + t * d[2]],
+                [d[0] / len, d[1] / len, d[2] / len],
+            ));
+            next += spacing;
+        }
+        s += len;
+    }
+    out
+}
+
+/// Figure 4.2 C: the fibre directions in the muscle, as short segments along the tracts.
+fn fibre_vectors_view(r: &Results) -> Result<Figure, ChapterError> {
+    let mut csv = String::from("kind,part,x_mm,y_mm,z_mm,value\n");
+    let mut marks = wireframe(&r.model.solid, WIRE_GREY, &mut csv);
+    let run = &r.model.relaxed;
+    let stride = (run.complete.len() / 60).max(1);
+    let (spacing, half) = (12.0, 3.0);
+    let mut n = 0;
+    for (k, t) in run.complete.iter().enumerate().step_by(stride) {
+        for (p, d) in tangents(&t.points, spacing) {
+            let a = [p[0] - half * d[0], p[1] - half * d[1], p[2] - half * d[2]];
+            let b = [p[0] + half * d[0], p[1] + half * d[1], p[2] + half * d[2]];
+            let _ = writeln!(
+                csv,
+                "vector,{k},{:.3},{:.3},{:.3},{:.5} {:.5} {:.5}",
+                p[0], p[1], p[2], d[0], d[1], d[2]
+            );
+            marks.push(Mark::Polyline {
+                points: vec![VIEW.project(a), VIEW.project(b)],
+                color: BLUE,
+                width: 1,
+            });
+            marks.push(Mark::Points {
+                points: vec![VIEW.project(b)],
+                color: BLUE,
+                size: 1,
+            });
+            n += 1;
+        }
+    }
+    let mut chart = view_chart(
+        "Figure 4.2 C (reproduced): fibre directions in the muscle, oblique view",
+        marks,
+        520,
+    );
+    wire_legend(&mut chart, WIRE_GREY);
+    chart
+        .legend
+        .push(("fibre direction (6 mm, dot at the head)".into(), BLUE));
+    Ok(figure(
+        &chart,
+        "ch4_fig4_2c_fibre_vectors_view",
+        &format!(
+            "{n} unit fibre directions of the Laplace field (the text's Laplacian flow), drawn as 6 mm segments every {spacing} mm along {} of the {} complete tracts (the field's streamlines, so each tangent is the field's direction there; origin to insertion, the dot at the head). The text draws one vector per mesh element, assigned by nearest neighbour; the per-element field is not kept in the results, so it is sampled along the tracts here. The aponeuroses' own fibre directions (the text: distally directed in each element) are not drawn. {}",
+            run.complete.len().div_ceil(stride),
+            run.complete.len(),
+            view_caption()
+        ),
+        csv,
+        false,
+        COMMAND,
+        &[INPUTS, MODEL_INPUTS],
+    )?)
+}
+
+/// Figure 4.6 A (relaxed) or D (contracted, over the relaxed geometry): the physiological
+/// (≤ 75 mm, ≤ 90°) tracts coloured by their 3D length.
+fn tracts_view(r: &Results, contracted: bool) -> Result<Figure, ChapterError> {
+    let run = &r.model.relaxed;
+    let mask = super::physiological_mask(run, &r.model.inputs);
+    let state = if contracted {
+        r.model.contracted.as_ref()
+    } else {
+        None
+    };
+    let mut csv = String::from("kind,part,x_mm,y_mm,z_mm,value\n");
+    let mut marks = wireframe(&r.model.solid, WIRE_GREY, &mut csv);
+    let phys: Vec<usize> = (0..run.complete.len()).filter(|&k| mask[k]).collect();
+    let stride = (phys.len() / 150).max(1);
+    let top = 100.0;
+    let mut drawn = 0;
+    for &k in phys.iter().step_by(stride) {
+        let pts: Vec<[f64; 3]> = match state {
+            Some(s) => match s.fascicles.get(k) {
+                Some(f) => f.iter().map(|p| [p.x, p.y, p.z]).collect(),
+                None => continue,
+            },
+            None if contracted => continue,
+            None => run.complete[k].points.clone(),
+        };
+        let length = crate::tract::polyline_length(
+            &pts.iter()
+                .map(|p| Vector3::new(p[0], p[1], p[2]))
+                .collect::<Vec<_>>(),
+        );
+        for p in &pts {
+            let _ = writeln!(
+                csv,
+                "tract,{k},{:.3},{:.3},{:.3},{length:.3}",
+                p[0], p[1], p[2]
+            );
+        }
+        marks.push(Mark::Polyline {
+            points: pts.iter().map(|p| VIEW.project(*p)).collect(),
+            color: colormap(length / top),
+            width: 1,
+        });
+        drawn += 1;
+    }
+    let (panel, label, id) = if contracted {
+        (
+            "D",
+            "contracted (50 % activation) over the relaxed geometry",
+            "ch4_fig4_6d_tracts_contracted_view",
+        )
+    } else {
+        ("A", "relaxed", "ch4_fig4_6a_tracts_relaxed_view")
+    };
+    let mut chart = view_chart(
+        &format!("Figure 4.6 {panel} (reproduced): physiological tracts, {label}"),
+        marks,
+        600,
+    );
+    chart.colorbar = Some(Colorbar {
+        min: 0.0,
+        max: top,
+        label: "3D length (mm)".into(),
+    });
+    wire_legend(&mut chart, WIRE_GREY);
+    let f = &r.model.inputs.filters;
+    let which = format!(
+        "the {} complete tracts of ≤ {} mm and ≤ {}° when relaxed (of {}){}",
+        phys.len(),
+        f.max_fl_mm,
+        f.max_pa_deg,
+        run.complete.len(),
+        match stride {
+            1 => String::new(),
+            k => format!(", one in {k} drawn"),
+        }
+    );
+    let caption = if contracted && state.is_none() {
+        format!("No contracted state: the FE contraction did not reach 50 % activation (table ch4.fe), so no tract is drawn. {}", view_caption())
+    } else if contracted {
+        format!(
+            "{which}, deformed to 50 % activation{} and coloured by their contracted 3D length (0-{top} mm), over the relaxed geometry, as the text overlays them to show how the fascicles moved; {drawn} drawn. {}",
+            if r.model.is_calibrated() {
+                " (the labelled calibration of table ch4.fe)"
+            } else {
+                ""
+            },
+            view_caption()
+        )
+    } else {
+        format!(
+            "{which}, coloured by their relaxed 3D length (0-{top} mm), in the relaxed geometry (the text draws it as a dotted volume). {}",
+            view_caption()
+        )
+    };
+    Ok(figure(
+        &chart,
+        id,
+        &caption,
+        csv,
+        false,
+        COMMAND,
+        &[INPUTS, MODEL_INPUTS],
+    )?)
+}
+
+/// Figure 4.10 A: where the simulated images are taken, the probe footprints on the superficial
+/// face of the muscle.
+fn location_view(r: &Results) -> Result<Figure, ChapterError> {
+    let mut csv = String::from("kind,part,x_mm,y_mm,z_mm,value\n");
+    let mut marks = wireframe(&r.model.solid, WIRE_COLOURED, &mut csv);
+    let surface = &r.model.superficial;
+    // The superficial-face height under (x, z): the nearest interface sample's y.
+    let lift = |x: f64, z: f64| -> f64 {
+        surface
+            .iter()
+            .min_by(|a, b| {
+                let da = (a.x - x).powi(2) + (a.z - z).powi(2);
+                let db = (b.x - x).powi(2) + (b.z - z).powi(2);
+                da.total_cmp(&db)
+            })
+            .map_or(0.0, |p| p.y)
+    };
+    let mut legend = Vec::new();
+    for (p, name, color) in [
+        (&r.us[0], "centroid", ORANGE),
+        (&r.us[1], "optimal location", VERMILLION),
+    ] {
+        let f = &p.pair.frame;
+        let corner = |sa: f64, sc: f64| {
+            f.centre + sa * f.half_length_mm * f.e_a + sc * f.half_width_mm * f.e_c
+        };
+        let k = 24;
+        let mut ring = Vec::new();
+        for (a0, c0, a1, c1) in [
+            (-1.0, -1.0, 1.0, -1.0),
+            (1.0, -1.0, 1.0, 1.0),
+            (1.0, 1.0, -1.0, 1.0),
+            (-1.0, 1.0, -1.0, -1.0),
+        ] {
+            for i in 0..k {
+                let t = i as f64 / k as f64;
+                let q = corner(a0 + (a1 - a0) * t, c0 + (c1 - c0) * t);
+                ring.push([q.x, lift(q.x, q.z), q.z]);
+            }
+        }
+        ring.push(ring[0]);
+        let [ox, oz] = p.probe.offset_mm;
+        let label = format!("probe at [{ox}, {oz}] ({name})");
+        for q in &ring {
+            let _ = writeln!(
+                csv,
+                "probe,{},{:.3},{:.3},{:.3},",
+                crate::plot::csv_field(&label),
+                q[0],
+                q[1],
+                q[2]
+            );
+        }
+        let c = [f.centre.x, lift(f.centre.x, f.centre.z), f.centre.z];
+        marks.push(Mark::Polyline {
+            points: ring.iter().map(|q| VIEW.project(*q)).collect(),
+            color,
+            width: 3,
+        });
+        marks.push(Mark::Points {
+            points: vec![VIEW.project(c)],
+            color,
+            size: 5,
+        });
+        legend.push((label, color));
+    }
+    let mut chart = view_chart(
+        "Figure 4.10 A (reproduced): where the simulated images are taken",
+        marks,
+        520,
+    );
+    wire_legend(&mut chart, WIRE_COLOURED);
+    chart.legend.extend(legend);
+    Ok(figure(
+        &chart,
+        "ch4_fig4_10a_location_view",
+        &format!(
+            "The 60 × 15 mm probe footprints (outline; dot at the centre) at the optimal location [15, 5] (vermillion, the text's red dot) and at the centroid [0, 0] (orange), laid on the superficial face of the muscle (each outline point at the height of the nearest interface sample). The text shows only the red dot on its model. {}",
+            view_caption()
+        ),
+        csv,
+        false,
+        COMMAND,
+        &[INPUTS, MODEL_INPUTS],
+    )?)
+}
+
+/// Figure 4.11: the mean fascicle strain (Equation 6) at [15, 5] against the aponeurosis Young's
+/// modulus (log scale), for the 3D, 2D curved and linearized lengths (`stiffness::sweep`).
+fn stiffness_strains(r: &Results) -> Result<Figure, ChapterError> {
+    let sweep = &r.stiffness;
+    let mut sorted: Vec<&super::stiffness::SweepPoint> = sweep.iter().collect();
+    sorted.sort_by(|a, b| a.youngs_modulus_mpa.total_cmp(&b.youngs_modulus_mpa));
+    let logs: Vec<f64> = sorted
+        .iter()
+        .map(|p| p.youngs_modulus_mpa.log10())
+        .collect();
+    let (x0, x1) = (
+        logs.iter().copied().fold(1.0, f64::min).floor() - 0.3,
+        logs.iter().copied().fold(5.0, f64::max).ceil() + 0.3,
+    );
+    let mut chart = Chart::new(
+        "Figure 4.11 (reproduced): mean fascicle strain at [15, 5] against aponeurosis stiffness",
+        "aponeurosis Young's modulus, log10 of E in MPa",
+        "mean fascicle strain, Eq. 6 (%)",
+        (x0, x1),
+        (-1.0, 1.0),
+    );
+    let mut csv = String::from(
+        "youngs_modulus_mpa,reached_time,strain_3d_pct,n_3d,strain_curved_pct,n_curved,strain_linearized_pct,n_linearized\n",
+    );
+    let cell = |v: Option<(f64, usize)>| match v {
+        Some((m, n)) => format!("{:.6},{n}", 100.0 * m),
+        None => ",".into(),
+    };
+    for p in &sorted {
+        let _ = writeln!(
+            csv,
+            "{},{},{},{},{}",
+            p.youngs_modulus_mpa,
+            p.reached_time,
+            cell(p.strain_3d),
+            cell(p.strain_curved),
+            cell(p.strain_linearized)
+        );
+    }
+    let (mut lo, mut hi) = (0.0f64, 0.0f64);
+    let series: [(
+        &str,
+        Rgb,
+        fn(&super::stiffness::SweepPoint) -> Option<(f64, usize)>,
+    ); 3] = [
+        ("3D", BLUE, |p| p.strain_3d),
+        ("2D curved", SKY_BLUE, |p| p.strain_curved),
+        ("linearized", ORANGE, |p| p.strain_linearized),
+    ];
+    for (name, color, get) in series {
+        let pts: Vec<(f64, f64)> = sorted
+            .iter()
+            .zip(&logs)
+            .filter_map(|(p, x)| get(p).map(|(m, _)| (*x, 100.0 * m)))
+            .collect();
+        for (_, y) in &pts {
+            lo = lo.min(*y);
+            hi = hi.max(*y);
+        }
+        chart.marks.push(Mark::Polyline {
+            points: pts.clone(),
+            color,
+            width: 2,
+        });
+        chart.marks.push(Mark::Points {
+            points: pts,
+            color,
+            size: 4,
+        });
+        chart.legend.push((name.into(), color));
+    }
+    chart.marks.push(Mark::Polyline {
+        points: vec![(x0, 0.0), (x1, 0.0)],
+        color: LIGHT_GREY,
+        width: 1,
+    });
+    let span = (hi - lo).max(1.0);
+    chart.y_range = (lo - 0.12 * span, hi + 0.12 * span);
+    let original = r.model.inputs.fe.aponeurosis.youngs_modulus_mpa;
+    let caption = if sweep.is_empty() {
+        chart.marks.push(Mark::Text {
+            at: (x0 + 0.2, 0.0),
+            text: "not run: the base contraction did not reach 50 % activation".into(),
+            color: BLACK,
+        });
+        "The sweep is not run: the base contraction did not reach 50 % activation (chapter 4's table ch4.fe).".to_string()
+    } else {
+        let n = sorted
+            .first()
+            .and_then(|p| p.strain_3d)
+            .map_or(0, |(_, n)| n);
+        format!(
+            "Mean strain ε = (L_contracted − L_relaxed)/L_relaxed at 50 % activation{} for the {} moduli of table ch4.stiffness ({original} MPa is the model's own), over the {n} fascicles in the relaxed FOV followed into the contracted image (fascicle tracking; the 2D curved and linearized means over those of them that are still imaged and linearized). The text's means are over each state's own window set (§4.5) and its colours are blue, red and green; here blue, sky blue and orange. The text also plots the mean lengths; table ch4.stiffness gives the strains only, so only they are drawn.",
+            if r.model.is_calibrated() {
+                ", on the labelled calibration's muscle"
+            } else {
+                ""
+            },
+            sorted.len()
+        )
+    };
+    Ok(figure(
+        &chart,
+        "ch4_fig4_11_stiffness_strain",
+        &caption,
+        csv,
+        false,
+        COMMAND,
+        &[INPUTS],
+    )?)
 }
 
 /// Figure 4.7: relaxed 3D architecture of the ≤ 75 mm fascicles against the text's DTI values
