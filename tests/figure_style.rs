@@ -262,7 +262,7 @@ fn chapter_3s_figures_have_titles_descriptions_and_the_palette() {
         String::from_utf8_lossy(&run.stderr)
     );
     let figures = svgs(&out.join("figures"));
-    assert!(figures.len() >= 8, "{} SVGs", figures.len());
+    assert!(figures.len() >= 9, "{} SVGs", figures.len());
     for (name, svg) in &figures {
         title_and_desc(svg, name);
     }
@@ -274,6 +274,7 @@ fn chapter_3s_figures_have_titles_descriptions_and_the_palette() {
         "ch3_fig3_1b_model_frontal",
         "ch3_fig3_1b_model_sagittal",
         "ch3_fig3_1c_fibre_vectors",
+        "ch3_fibre_vectors_sagittal",
         "ch3_fig3_3_comparison",
         "ch3_guide_tradeoff_length",
         "ch3_guide_tradeoff_pennation",

@@ -16,6 +16,7 @@ pub fn all(r: &Results) -> Result<Vec<Figure>, ChapterError> {
     Ok(vec![
         frontal_model(r, &solid)?,
         sagittal_model(r, &solid)?,
+        fibre_vectors_frontal(r, &solid)?,
         fibre_vectors(r)?,
         tracts(r, &solid)?,
         histogram(r)?,
@@ -162,11 +163,102 @@ fn sagittal_model(r: &Results, solid: &Solid) -> Result<Figure, ChapterError> {
     Ok(figure(&chart, "ch3_fig3_1b_model_sagittal", "Sagittal section through the model (thickness exaggerated): the proximal tendon on the superficial face, the distal tendon on the deep face, and the two parallel cuts that divide it into three parts.", csv, false, COMMAND, &[INPUTS])?)
 }
 
+/// Figure 3.1C: the fibre directions in the frontal view, as the mean direction of the tract
+/// segments in each cell of a grid over the frontal plane, projected on it.
+fn fibre_vectors_frontal(r: &Results, solid: &Solid) -> Result<Figure, ChapterError> {
+    let lm = solid.spec.muscle_length_mm;
+    let cell = 6.0;
+    let (x0, x1) = (-45.0, 45.0);
+    let (nx, nz) = (((x1 - x0) / cell) as usize, (lm / cell).ceil() as usize + 1);
+    // Per cell: the sum of the unit directions of the segments whose midpoints fall in it.
+    let mut sums = vec![[0.0f64; 4]; nx * nz];
+    let complete: Vec<_> = r.main.tracts.iter().filter(|t| t.complete).collect();
+    for t in &complete {
+        for w in t.polyline.windows(2) {
+            let d = [w[1][0] - w[0][0], w[1][1] - w[0][1], w[1][2] - w[0][2]];
+            let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+            if len <= 0.0 {
+                continue;
+            }
+            let (mx, mz) = (0.5 * (w[0][0] + w[1][0]), 0.5 * (w[0][2] + w[1][2]));
+            let (i, k) = ((mx - x0) / cell, mz / cell);
+            if i < 0.0 || k < 0.0 || i >= nx as f64 || k >= nz as f64 {
+                continue;
+            }
+            let c = &mut sums[k as usize * nx + i as usize];
+            for (ca, da) in c.iter_mut().zip(d) {
+                *ca += da / len;
+            }
+            c[3] += 1.0;
+        }
+    }
+    let mut chart = Chart::new(
+        "Figure 3.1C (reproduced): fibre vectors, frontal view",
+        "x, mediolateral (mm)",
+        "z, along the muscle (mm)",
+        (x0, x1),
+        (-5.0, lm + 5.0),
+    );
+    chart.equal_aspect = true;
+    chart.width_px = 520;
+    chart.marks.push(Mark::Polyline {
+        points: outline(solid, 1.0, 0.0, lm),
+        color: GREY,
+        width: 1,
+    });
+    let mut csv = String::from("x_mm,z_mm,dx,dy,dz,segments\n");
+    let len = 0.8 * cell;
+    let mut arrows = 0;
+    for k in 0..nz {
+        for i in 0..nx {
+            let c = sums[k * nx + i];
+            let norm = (c[0] * c[0] + c[1] * c[1] + c[2] * c[2]).sqrt();
+            if c[3] < 1.0 || norm <= 0.0 {
+                continue;
+            }
+            let (dx, dy, dz) = (c[0] / norm, c[1] / norm, c[2] / norm);
+            let (x, z) = (x0 + (i as f64 + 0.5) * cell, (k as f64 + 0.5) * cell);
+            let _ = writeln!(csv, "{x:.2},{z:.2},{dx:.6},{dy:.6},{dz:.6},{}", c[3]);
+            let (a, b) = (
+                (x - 0.5 * len * dx, z - 0.5 * len * dz),
+                (x + 0.5 * len * dx, z + 0.5 * len * dz),
+            );
+            chart.marks.push(Mark::Polyline {
+                points: vec![a, b],
+                color: BLUE,
+                width: 1,
+            });
+            chart.marks.push(Mark::Points {
+                points: vec![b],
+                color: BLUE,
+                size: 2,
+            });
+            arrows += 1;
+        }
+    }
+    chart.legend.push(("outline".into(), GREY));
+    chart
+        .legend
+        .push(("fibre direction (dot at the head)".into(), BLUE));
+    Ok(figure(
+        &chart,
+        "ch3_fig3_1c_fibre_vectors",
+        &format!(
+            "Frontal view of the fibre directions: in each {cell} mm cell of the frontal plane ({arrows} cells), the mean unit direction of the segments of the {} complete tracts (the Laplace field's streamlines, each kept as 16 points, so a segment's direction is the field's averaged over it) whose midpoints fall in it, projected on the frontal plane (a shorter arrow: more through-thickness), pointing from origin to insertion. The text draws the CFD's own velocity vectors on its mesh; the field's values are not kept in the results, so its streamlines stand in for them.",
+            complete.len()
+        ),
+        csv,
+        false,
+        COMMAND,
+        &[INPUTS],
+    )?)
+}
+
 fn fibre_vectors(r: &Results) -> Result<Figure, ChapterError> {
     let s = &r.inputs;
     let (lm, t) = (s.cadaver.muscle_length_mm, s.model.thickness_mm);
     let mut chart = Chart::new(
-        "Figure 3.1C (reproduced): fibre vectors, mid-width sagittal section",
+        "Fibre vectors, mid-width sagittal section (beside Figure 3.1C)",
         "z, along the muscle (mm)",
         "y, through the thickness (mm)",
         (-5.0, lm + 5.0),
@@ -187,7 +279,7 @@ fn fibre_vectors(r: &Results) -> Result<Figure, ChapterError> {
             size: 2,
         });
     }
-    Ok(figure(&chart, "ch3_fig3_1c_fibre_vectors", "Unit fibre directions −∇φ/|∇φ| of the Laplace field (the text's 'Laplacian CFD'), sampled on the mid-width sagittal section, pointing from origin to insertion; thickness exaggerated.", csv, false, COMMAND, &[INPUTS])?)
+    Ok(figure(&chart, "ch3_fibre_vectors_sagittal", "Beyond the text (its Figure 3.1C is the frontal view, drawn above): unit fibre directions −∇φ/|∇φ| of the Laplace field (the text's 'Laplacian CFD'), sampled on the mid-width sagittal section, pointing from origin to insertion; thickness exaggerated. This section shows the pennation through the thickness that the frontal view cannot.", csv, false, COMMAND, &[INPUTS])?)
 }
 
 fn tracts(r: &Results, solid: &Solid) -> Result<Figure, ChapterError> {
