@@ -235,7 +235,7 @@ fn geometry_view(r: &Results) -> Result<Figure, ChapterError> {
     let mut csv = String::from("kind,part,x_mm,y_mm,z_mm,value\n");
     let marks = wireframe(&r.model.solid, WIRE_COLOURED, &mut csv);
     let mut chart = view_chart(
-        "Figure 4.2 B (reproduced): the muscle and aponeurosis geometry, oblique view",
+        "Figure 4.2 B (reproduced): muscle and aponeurosis geometry",
         marks,
         520,
     );
@@ -380,14 +380,14 @@ fn tracts_view(r: &Results, contracted: bool) -> Result<Figure, ChapterError> {
     let (panel, label, id) = if contracted {
         (
             "D",
-            "contracted (50 % activation) over the relaxed geometry",
+            "at 50 % activation",
             "ch4_fig4_6d_tracts_contracted_view",
         )
     } else {
         ("A", "relaxed", "ch4_fig4_6a_tracts_relaxed_view")
     };
     let mut chart = view_chart(
-        &format!("Figure 4.6 {panel} (reproduced): physiological tracts, {label}"),
+        &format!("Figure 4.6 {panel} (reproduced): physiological tracts {label}"),
         marks,
         600,
     );
@@ -612,12 +612,30 @@ fn stiffness_strains(r: &Results) -> Result<Figure, ChapterError> {
         });
         "The sweep is not run: the base contraction did not reach 50 % activation (chapter 4's table ch4.fe).".to_string()
     } else {
+        let unreached: Vec<String> = sorted
+            .iter()
+            .filter(|p| p.strain_3d.is_none())
+            .map(|p| {
+                format!(
+                    "{} MPa (FE time reached {})",
+                    p.youngs_modulus_mpa, p.reached_time
+                )
+            })
+            .collect();
+        let unreached = if unreached.is_empty() {
+            String::new()
+        } else {
+            format!(
+                " No strain, so no point: {}, short of the evaluation activation.",
+                unreached.join(", ")
+            )
+        };
         let n = sorted
             .first()
             .and_then(|p| p.strain_3d)
             .map_or(0, |(_, n)| n);
         format!(
-            "Mean strain ε = (L_contracted − L_relaxed)/L_relaxed at 50 % activation{} for the {} moduli of table ch4.stiffness ({original} MPa is the model's own), over the {n} fascicles in the relaxed FOV followed into the contracted image (fascicle tracking; the 2D curved and linearized means over those of them that are still imaged and linearized). The text's means are over each state's own window set (§4.5) and its colours are blue, red and green; here blue, sky blue and orange. The text also plots the mean lengths; table ch4.stiffness gives the strains only, so only they are drawn.",
+            "Mean strain ε = (L_contracted − L_relaxed)/L_relaxed at 50 % activation{} for the {} moduli of table ch4.stiffness ({original} MPa is the model's own), over the {n} fascicles in the relaxed FOV followed into the contracted image (fascicle tracking; the 2D curved and linearized means over those of them that are still imaged and linearized). The text's means are over each state's own window set (§4.5) and its colours are blue, red and green; here blue, sky blue and orange. The text also plots the mean lengths; table ch4.stiffness gives the strains only, so only they are drawn. The axis spans every point, so where the linearized means are much larger than the 3D and curved ones those two lie close to zero; table ch4.stiffness prints them all.{unreached}",
             if r.model.is_calibrated() {
                 ", on the labelled calibration's muscle"
             } else {
