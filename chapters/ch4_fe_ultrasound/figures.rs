@@ -525,6 +525,9 @@ fn location_view(r: &Results) -> Result<Figure, ChapterError> {
     )?)
 }
 
+/// How a sweep point's mean strain (and its fascicle count) is read.
+type Strain = fn(&super::stiffness::SweepPoint) -> Option<(f64, usize)>;
+
 /// Figure 4.11: the mean fascicle strain (Equation 6) at [15, 5] against the aponeurosis Young's
 /// modulus (log scale), for the 3D, 2D curved and linearized lengths (`stiffness::sweep`).
 fn stiffness_strains(r: &Results) -> Result<Figure, ChapterError> {
@@ -565,11 +568,7 @@ fn stiffness_strains(r: &Results) -> Result<Figure, ChapterError> {
         );
     }
     let (mut lo, mut hi) = (0.0f64, 0.0f64);
-    let series: [(
-        &str,
-        Rgb,
-        fn(&super::stiffness::SweepPoint) -> Option<(f64, usize)>,
-    ); 3] = [
+    let series: [(&str, Rgb, Strain); 3] = [
         ("3D", BLUE, |p| p.strain_3d),
         ("2D curved", SKY_BLUE, |p| p.strain_curved),
         ("linearized", ORANGE, |p| p.strain_linearized),
