@@ -229,8 +229,10 @@ fn fig5_1_means(r: &Results, pennation: bool) -> Result<Figure, ChapterError> {
         &chart,
         id,
         &format!(
-            "Relaxed mean ± SD (whiskers; none for a single fascicle) of the 3D and linearized {what} at the reference location, over all {} fascicles in the FOV and over the {} ≥ 75 % present (the rows of table ch5.table5). The text draws the two sets as solid and striped bars of one colour per method; here they are two groups.{}",
+            "Relaxed mean ± SD (whiskers; none for a single fascicle) of the 3D and linearized {what} at the reference location, over all fascicles in the FOV ({} 3D, {} linearized) and over the ≥ 75 % present ({} 3D, {} linearized; the rows of table ch5.table5). The text draws the two sets as solid and striped bars of one colour per method; here they are two groups.{}",
+            t.three_d.relaxed.n_in_fov,
             lin.n_in_fov,
+            t.three_d.relaxed.n_present,
             lin.n_present,
             missing_note(&categories, &series)
         ),
@@ -284,7 +286,7 @@ fn fig5_2(r: &Results, pennation: bool) -> Result<Figure, ChapterError> {
         &chart,
         id,
         &format!(
-            "Change in the mean 3D and linearized {what} from relaxed to contracted (50 % activation{}) at the reference location, window tracking: each state's own set, all fascicles in the FOV ({} relaxed, {} contracted) or the ≥ 75 % present ({} relaxed, {} contracted). The text's solid and striped bars are two groups here; the text's colours (blue 3D, green linearized) are the report's blue and orange.{}",
+            "Change in the mean 3D and linearized {what} from relaxed to contracted (50 % activation{}) at the reference location, window tracking: each state's own set, all fascicles in the FOV (linearized: {} relaxed, {} contracted) or the ≥ 75 % present (linearized: {} relaxed, {} contracted; the 3D sets can differ by the fascicles that are not linearized). The text's solid and striped bars are two groups here; the text's colours (blue 3D, green linearized) are the report's blue and orange.{}",
             if r.model.is_calibrated() {
                 "; the labelled calibration of chapter 4"
             } else {
