@@ -1,6 +1,7 @@
 //! Benchmarks of the finite-element core (§4.3.3): stiffness assembly and sparse factorisation +
 //! solve on unit-block HEX8 meshes of the muscle material (three-field), ~10k and ~50k dofs; the
-//! first steps of issue 19's pennate slab (3,367 nodes, HEX8 and TET4), the whole Newton path.
+//! first steps of issue 19's pennate slab (3,367 nodes, HEX8 and TET4), the whole Newton path, by
+//! the robust path and FEBio's algorithm, and the whole TET4 slab at three mesh sizes.
 use fascicle::fem::block::block_mesh;
 use fascicle::fem::material::{DevMaterial, Material};
 use fascicle::fem::{
@@ -90,21 +91,44 @@ fn factorise_indefinite(bencher: divan::Bencher, n: usize) {
 }
 
 /// The first two steps (t = 0.04) of issue 19's pennate slab, 40 × 20 × 120 mm, 6 × 12 × 36
-/// cells (3,367 nodes), activated, HEX8 three-field and TET4: the whole Newton path.
-#[divan::bench(args = ["hex8", "tet4"], sample_count = 1, sample_size = 1)]
-fn pennate_slab_two_steps(bencher: divan::Bencher, kind: &str) {
+/// cells (3,367 nodes), activated, HEX8 three-field and TET4, by the robust path and by FEBio's
+/// algorithm (`fem::Algorithm`): the whole Newton path.
+#[divan::bench(
+    args = ["hex8 robust", "hex8 febio", "tet4 robust", "tet4 febio"],
+    sample_count = 1,
+    sample_size = 1
+)]
+fn pennate_slab_two_steps(bencher: divan::Bencher, case: &str) {
+    let mut model = slab(case, [6, 12, 36]);
+    model.control.time_steps = 2;
+    bencher.bench_local(|| fascicle::fem::solve(&model, &mut |_| {}).unwrap().steps);
+}
+
+/// The whole activated TET4 slab by FEBio's algorithm at three mesh sizes (the cost exponent in
+/// dofs: 3 × 6 × 18, 6 × 12 × 36 and 8 × 16 × 48 cells).
+#[divan::bench(args = [3, 6, 8], sample_count = 1, sample_size = 1)]
+fn pennate_slab_tet4_febio_sizes(bencher: divan::Bencher, nx: usize) {
+    let model = slab("tet4 febio", [nx, 2 * nx, 6 * nx]);
+    bencher.bench_local(|| fascicle::fem::solve(&model, &mut |_| {}).unwrap().steps);
+}
+
+/// The pennate slab of `case` ("hex8|tet4 robust|febio") on `cells`, dtmax 0.02.
+fn slab(case: &str, cells: [usize; 3]) -> Model {
     use fascicle::fem::slab::{pennate_slab, SlabParams};
-    let kind = if kind == "hex8" {
+    use fascicle::fem::{Algorithm, QuasiNewton};
+    let kind = if case.starts_with("hex8") {
         ElementKind::Hex8
     } else {
         ElementKind::Tet4
     };
     let mut model = pennate_slab(&SlabParams {
         kind,
-        cells: [6, 12, 36],
+        cells,
         dtmax: 0.02,
         ..SlabParams::default()
     });
-    model.control.time_steps = 2;
-    bencher.bench_local(|| fascicle::fem::solve(&model, &mut |_| {}).unwrap().steps);
+    if case.ends_with("febio") {
+        model.control.algorithm = Algorithm::Febio(QuasiNewton::default());
+    }
+    model
 }

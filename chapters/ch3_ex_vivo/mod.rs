@@ -79,7 +79,11 @@ fn contents() -> Vec<(&'static str, &'static str)> {
         ),
         (
             "figure ch3_fig3_1c_fibre_vectors",
-            "fibre vectors on the mid-width sagittal section",
+            "fibre vectors in the frontal view",
+        ),
+        (
+            "figure ch3_fibre_vectors_sagittal",
+            "fibre vectors on the mid-width sagittal section (beyond the text)",
         ),
         (
             "figure ch3_fig3_2b_tracts",

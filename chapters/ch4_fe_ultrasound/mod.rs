@@ -75,12 +75,24 @@ fn contents() -> Vec<(&'static str, &'static str)> {
             "the fibre-field formulations side by side",
         ),
         (
+            "figure ch4_fig4_2b_geometry_view, ch4_fig4_2c_fibre_vectors_view",
+            "oblique views of the geometry and the fibre directions",
+        ),
+        (
             "figure ch4_fig4_2d_tracts",
             "tracts in the sagittal and frontal views, both boundary conditions",
         ),
         (
             "figure ch4_fig4_6_distributions",
             "relaxed fascicle length and pennation distributions",
+        ),
+        (
+            "figure ch4_fig4_6a_tracts_relaxed_view, ch4_fig4_6d_tracts_contracted_view",
+            "oblique views of the physiological tracts, relaxed and contracted",
+        ),
+        (
+            "figure ch4_fig4_10a_location_view",
+            "oblique view of the probe footprints at [0, 0] and [15, 5]",
         ),
         (
             "table ch4.table4_3",
@@ -93,6 +105,10 @@ fn contents() -> Vec<(&'static str, &'static str)> {
         (
             "table ch4.stiffness",
             "aponeurosis stiffness sweep and fascicle strain (Figure 4.11)",
+        ),
+        (
+            "figure ch4_fig4_11_stiffness_strain",
+            "Figure 4.11: mean fascicle strain against the aponeurosis modulus",
         ),
         (
             "figure ch4_fig4_8_image_*, ch4_fig4_9_image_*",

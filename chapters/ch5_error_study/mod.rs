@@ -99,7 +99,11 @@ fn contents() -> Vec<(&'static str, &'static str)> {
         ),
         (
             "figure ch5_fig5_1_*",
-            "Figure 5.1: per-fascicle 3D, curved and linearized FL and PA",
+            "Figure 5.1: per-fascicle 3D, curved and linearized FL and PA; B/D the means ± SD",
+        ),
+        (
+            "figure ch5_fig5_2a_change_length, ch5_fig5_2b_change_pennation",
+            "Figure 5.2: the change of the means with contraction",
         ),
         (
             "figure ch5_fig5_3_error_vs_fov",
@@ -108,6 +112,14 @@ fn contents() -> Vec<(&'static str, &'static str)> {
         (
             "figure ch5_fig5_4b_map",
             "Figure 5.4B: map of differences from the reference",
+        ),
+        (
+            "figure ch5_fig5_5_change_length, ch5_fig5_5_change_pennation",
+            "Figure 5.5: the change in mean linearized FL and PA by location",
+        ),
+        (
+            "figure ch5_fig5_6_*, ch5_fig5_7_*",
+            "Figures 5.6 and 5.7: tracking and aponeurosis-line comparisons, FL and PA",
         ),
         (
             "figure ch5_app1_*",

@@ -1,9 +1,9 @@
 //! Reader for the subset of FEBio 4.0 `.feb` input that the dissertation's models use (§4.3.3),
 //! and the common solid-mechanics input around it.
 //!
-//! Sections: `Module` (solid), `Control` (time stepping and Newton tolerances; settings that only
-//! change FEBio's path to the same converged answer, such as BFGS options, or only its output,
-//! are accepted and ignored), `Globals` (ignored), `Material` (muscle material, Mooney-Rivlin,
+//! Sections: `Module` (solid), `Control` (time stepping, convergence norms and FEBio's
+//! quasi-Newton settings, which select `Algorithm::Febio`; settings of FEBio's linear algebra or
+//! output only are accepted and ignored), `Globals` (ignored), `Material` (muscle material, Mooney-Rivlin,
 //! neo-Hookean, fiber-exp-pow(-uncoupled), isotropic elastic, (uncoupled) fiber-exp-linear,
 //! Veronda-Westmann, Ogden, trans iso Mooney-Rivlin / Veronda-Westmann without active contraction,
 //! (uncoupled) prescribed uniaxial / fiber / trans iso / isotropic active contraction,

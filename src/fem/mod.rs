@@ -1,8 +1,9 @@
 //! Nonlinear quasi-static finite elements for muscle and aponeurosis (§4.3.3), FEBio-compatible.
 //!
-//! Equilibrium `R(u) = f_ext(t) − f_int(u) = 0` is solved by Newton–Raphson with the consistent
-//! tangent, load stepping along load curves with automatic cut-back, and FEBio's convergence
-//! norms (`solver`). Materials (`material`, `muscle`, `invariants`, `tensor`) follow FEBio 4's
+//! Equilibrium `R(u) = f_ext(t) − f_int(u) = 0` is solved, per `Control::algorithm`, by the
+//! robust Newton–Raphson with the consistent tangent and automatic cut-back that the chapters use
+//! (`solver`), or by FEBio's quasi-Newton and time stepper as FEBio 4 runs a `.feb` file
+//! (`solver::quasi_newton`, `solver::stepper`), both with FEBio's convergence norms. Materials (`material`, `muscle`, `invariants`, `tensor`) follow FEBio 4's
 //! equations exactly; TET4 is FEBio's one-point displacement element and HEX8 its three-field
 //! (mean dilatation) element for uncoupled materials, plain 2×2×2 Gauss for coupled ones
 //! (`element`). The stiffness lives on a fixed sparse pattern with reused symbolic
