@@ -617,3 +617,90 @@ fn a_node_twice_in_one_set_is_one_condition() {
     let e = parse_feb(&twice, "mu03.feb").unwrap_err().to_string();
     assert!(e.contains("already fixed"), "{e}");
 }
+
+/// FEBio's algorithm settings are read into `Algorithm::Febio` (FEBio 4's defaults where a file
+/// is silent), written back by the writer, and refused where fascicle does not implement them.
+#[test]
+fn febio_algorithm_settings_are_read_written_and_refused_where_unimplemented() {
+    use fascicle::fem::{write_feb, Algorithm, QuasiNewton, Strategy};
+    let case_a = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/reference/febio-cases/A_tet4_sym_stretch_act.feb"),
+    )
+    .unwrap();
+    let model = parse_feb(&case_a, "a.feb").unwrap().model;
+    assert_eq!(
+        model.control.algorithm,
+        Algorithm::Febio(QuasiNewton::default())
+    );
+    let settings = case_a
+        .replace(
+            "<max_ups>10</max_ups>",
+            "<max_ups>4</max_ups><max_buffer_size>2</max_buffer_size><cycle_buffer>0</cycle_buffer><cmax>1000</cmax>",
+        )
+        .replace("<max_refs>15</max_refs>", "<max_refs>7</max_refs><lsmin>0.05</lsmin><lsiter>3</lsiter><max_residual>1e9</max_residual>")
+        .replace("<diverge_reform>1</diverge_reform>", "<diverge_reform>0</diverge_reform>")
+        .replace("<aggressiveness>0</aggressiveness>", "<aggressiveness>1</aggressiveness>");
+    let want = QuasiNewton {
+        max_ups: 4,
+        max_buffer_size: 2,
+        cycle_buffer: false,
+        cmax: 1000.0,
+        max_refs: 7,
+        lsmin: 0.05,
+        lsiter: 3,
+        max_residual: 1e9,
+        diverge_reform: false,
+        aggressiveness: 1,
+        ..QuasiNewton::default()
+    };
+    let model = parse_feb(&settings, "a.feb").unwrap().model;
+    assert_eq!(model.control.algorithm, Algorithm::Febio(want));
+    let back = parse_feb(&write_feb(&model, &[]), "back.feb")
+        .unwrap()
+        .model;
+    assert_eq!(back.control.algorithm, model.control.algorithm);
+
+    for (ty, strategy) in [
+        ("full Newton", Strategy::FullNewton),
+        ("modified Newton", Strategy::ModifiedNewton),
+    ] {
+        let text = case_a.replace(
+            "<qn_method type=\"BFGS\">\n\t\t\t\t<max_ups>10</max_ups>\n\t\t\t</qn_method>",
+            &format!("<qn_method type=\"{ty}\"/>"),
+        );
+        let model = parse_feb(&text, "a.feb").unwrap().model;
+        let Algorithm::Febio(q) = model.control.algorithm else {
+            panic!("{ty}: not FEBio's algorithm");
+        };
+        assert_eq!((q.strategy, q.max_ups), (strategy, 0), "{ty}");
+        // Both reach FEBio's answer to its own tolerances: the final stress within 1e-4.
+        let last = |m: &fascicle::fem::Model| {
+            let mut s = None;
+            solve(m, &mut |r: &StepResult| s = Some(r.element_stress[0])).unwrap();
+            s.unwrap()
+        };
+        let bfgs = last(&parse_feb(&case_a, "a.feb").unwrap().model);
+        let other = last(&model);
+        assert!(
+            (bfgs - other).norm() <= 1e-4 * bfgs.norm(),
+            "{ty}: {other} against BFGS {bfgs}"
+        );
+        let back = parse_feb(&write_feb(&model, &[]), "back.feb")
+            .unwrap()
+            .model;
+        assert_eq!(back.control.algorithm, model.control.algorithm, "{ty}");
+    }
+
+    let broyden = case_a.replace("type=\"BFGS\"", "type=\"Broyden\"");
+    match parse_feb(&broyden, "a.feb") {
+        Err(FemError::Input { tag, message, .. }) => {
+            assert_eq!(tag, "qn_method");
+            assert!(
+                message.contains("'Broyden' is not implemented") && message.contains("--robust"),
+                "{message}"
+            );
+        }
+        other => panic!("{other:?}"),
+    }
+}
