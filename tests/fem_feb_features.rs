@@ -704,3 +704,53 @@ fn febio_algorithm_settings_are_read_written_and_refused_where_unimplemented() {
         other => panic!("{other:?}"),
     }
 }
+
+/// The logfiles hold the states FEBio's `output_level` asks for: with a must-point curve on
+/// `dtmax`, `OUTPUT_MUST_POINTS` logs the steps that land on its points (not the initial state),
+/// `OUTPUT_FINAL` the end state, `OUTPUT_NEVER` nothing; `OUTPUT_MINOR_ITRS` is refused.
+#[test]
+fn the_logfiles_follow_febios_output_level() {
+    let case_a = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/reference/febio-cases/A_tet4_sym_stretch_act.feb"),
+    )
+    .unwrap();
+    let must = case_a
+        .replace("<dtmax>0.1</dtmax>", "<dtmax lc=\"3\">0.1</dtmax>")
+        .replace(
+            "\t</LoadData>",
+            "\t\t<load_controller id=\"3\" type=\"loadcurve\">\n\t\t\t<interpolate>STEP</interpolate>\n\t\t\t<extend>CONSTANT</extend>\n\t\t\t<points>\n\t\t\t\t<pt>0,0.1</pt>\n\t\t\t\t<pt>0.55,0.1</pt>\n\t\t\t\t<pt>1.25,0.1</pt>\n\t\t\t\t<pt>2,0.1</pt>\n\t\t\t</points>\n\t\t</load_controller>\n\t</LoadData>",
+        );
+    let logged = |level: &str| -> Option<Vec<String>> {
+        let text = must.replace("OUTPUT_MAJOR_ITRS", level);
+        let dir = std::env::temp_dir().join(format!(
+            "fascicle-output-level-{}-{level}",
+            std::process::id()
+        ));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let feb = dir.join("a.feb");
+        std::fs::write(&feb, text).unwrap();
+        fascicle::fem::run_feb_file(&feb, &dir.join("out")).unwrap();
+        let log = std::fs::read_to_string(dir.join("out/A_tet4_sym_stretch_act_u1.txt")).ok()?;
+        Some(
+            log.lines()
+                .filter_map(|l| l.strip_prefix("*Time  = "))
+                .map(str::to_string)
+                .collect(),
+        )
+    };
+    let all = logged("OUTPUT_MAJOR_ITRS").unwrap();
+    assert_eq!(all[0], "0");
+    for t in ["0.55", "1.25", "2"] {
+        assert!(all.iter().any(|x| x == t), "{t} not a step: {all:?}");
+    }
+    assert_eq!(logged("OUTPUT_MUST_POINTS").unwrap(), ["0.55", "1.25", "2"]);
+    assert_eq!(logged("OUTPUT_FINAL").unwrap(), ["2"]);
+    assert_eq!(logged("OUTPUT_NEVER"), None);
+    let minor = must.replace("OUTPUT_MAJOR_ITRS", "OUTPUT_MINOR_ITRS");
+    assert!(matches!(
+        parse_feb(&minor, "a.feb"),
+        Err(FemError::Input { tag, .. }) if tag == "output_level"
+    ));
+}

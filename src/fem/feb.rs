@@ -30,7 +30,7 @@ use super::material::{
 };
 use super::model::{
     Algorithm, Control, ElementBlock, ElementKind, Extend, FixedBc, Interpolation, LoadCurve,
-    Model, NodalLoad, Param, PrescribedBc, QuasiNewton, Strategy,
+    Model, NodalLoad, OutputLevel, Param, PrescribedBc, QuasiNewton, Strategy,
 };
 use super::muscle::MuscleParams;
 use super::xml::{decode_bytes, parse, XmlNode};
@@ -767,7 +767,6 @@ const IGNORED_CONTROL: &[&str] = &[
     "plot_zero_state",
     "plot_range",
     "plot_level",
-    "output_level",
     "plot_stride",
     "adaptor_re_solve",
 ];
@@ -811,6 +810,26 @@ fn read_control(
                 if ch.text.trim() != "STATIC" {
                     return cx.err(ch, "unsupported analysis, expected STATIC");
                 }
+            }
+            "output_level" => {
+                cx.allow_attrs(ch, &[])?;
+                c.output_level = match ch.text.trim() {
+                    "OUTPUT_NEVER" | "0" => OutputLevel::Never,
+                    "OUTPUT_MAJOR_ITRS" | "1" => OutputLevel::MajorIterations,
+                    "OUTPUT_MUST_POINTS" | "3" => OutputLevel::MustPoints,
+                    "OUTPUT_FINAL" | "4" => OutputLevel::Final,
+                    o => {
+                        return cx.err(
+                            ch,
+                            format!(
+                                "unsupported output_level '{}', expected OUTPUT_NEVER, \
+                                 OUTPUT_MAJOR_ITRS, OUTPUT_MUST_POINTS or OUTPUT_FINAL \
+                                 (fascicle logs converged states, not iterations)",
+                                clip(o)
+                            ),
+                        )
+                    }
+                };
             }
             t if IGNORED_CONTROL.contains(&t) => {}
             // Logfile data at every step is what the writer does: only stride 1 is that.

@@ -1,7 +1,8 @@
 //! FEBio-format logfiles and the `.feb` runner behind `fascicle fem FILE.feb` (§4.3.3).
 //!
-//! Each requested `node_data`/`element_data` file holds one block per converged step (step 0 is
-//! the initial state):
+//! Each requested `node_data`/`element_data` file holds one block per state FEBio's
+//! `output_level` asks for (by default every converged step, step 0 being the initial state; with
+//! `OUTPUT_MUST_POINTS` the steps that land on a must point, with `OUTPUT_FINAL` the end state):
 //!
 //! ```text
 //! *Step  = 1
@@ -15,7 +16,7 @@
 //! is rewritten after each converged step through a temporary file and a rename, so an
 //! interrupted or failed solve leaves complete files holding every converged step.
 use super::feb::{read_feb, LogRequest, LogTarget};
-use super::model::Model;
+use super::model::{Model, OutputLevel};
 use super::solver::{solve, StepResult};
 use super::FemError;
 use std::path::{Path, PathBuf};
@@ -137,7 +138,22 @@ pub fn run_feb_file(path: &Path, out_dir: &Path) -> Result<FebRun, FemError> {
     run_feb_file_as(path, out_dir, None)
 }
 
+/// Whether `t` is a must point of the time stepper (a point of the `dtmax` curve), as FEBio's
+/// `m_nmust` marks the step that lands on one; none without a time stepper.
+fn on_must_point(model: &Model, t: f64) -> bool {
+    let c = &model.control;
+    let eps = 1e-9 * model.end_time();
+    c.time_stepper
+        && c.dtmax_curve.is_some_and(|k| {
+            model.curves[k]
+                .points
+                .iter()
+                .any(|p| p.0 > 0.0 && (p.0 - t).abs() <= eps)
+        })
+}
+
 /// [`run_feb_file`] with the algorithm `algorithm` in place of the file's (FEBio's) where given.
+/// The logfiles get the states FEBio's `output_level` asks for (`OutputLevel`).
 pub fn run_feb_file_as(
     path: &Path,
     out_dir: &Path,
@@ -155,16 +171,30 @@ pub fn run_feb_file_as(
     let mut contents = vec![String::new(); feb.logs.len()];
     let mut history = Vec::new();
     let mut write_err = None;
-    let result = solve(&feb.model, &mut |step: &StepResult| {
+    let model = &feb.model;
+    let level = model.control.output_level;
+    let mut last = None;
+    let result = solve(model, &mut |step: &StepResult| {
         history.push(StepSummary {
             step: step.step,
             time: step.time,
             iterations: step.iterations,
         });
-        for (k, req) in feb.logs.iter().enumerate() {
-            contents[k].push_str(&format_block(req, &feb.model, step));
-            if let Err(e) = write_atomic(&files[k], &contents[k]) {
-                write_err.get_or_insert(e);
+        let logged = match level {
+            OutputLevel::Never => false,
+            OutputLevel::MajorIterations => true,
+            OutputLevel::MustPoints => step.step > 0 && on_must_point(model, step.time),
+            OutputLevel::Final => {
+                last = Some(step.clone());
+                false
+            }
+        };
+        if logged {
+            for (k, req) in feb.logs.iter().enumerate() {
+                contents[k].push_str(&format_block(req, model, step));
+                if let Err(e) = write_atomic(&files[k], &contents[k]) {
+                    write_err.get_or_insert(e);
+                }
             }
         }
     });
@@ -172,6 +202,12 @@ pub fn run_feb_file_as(
         return Err(e);
     }
     let sol = result?;
+    // OUTPUT_FINAL: the last state, once the run has reached its end.
+    if let Some(step) = last.filter(|_| level == OutputLevel::Final) {
+        for (k, req) in feb.logs.iter().enumerate() {
+            write_atomic(&files[k], &format_block(req, model, &step))?;
+        }
+    }
     Ok(FebRun {
         norm: sol.norm,
         history,

@@ -57,7 +57,7 @@ pub use material::{
 };
 pub use model::{
     Algorithm, Control, ElementBlock, ElementKind, Extend, FixedBc, Interpolation, LoadCurve,
-    Model, NodalLoad, Param, PrescribedBc, QuasiNewton, Strategy,
+    Model, NodalLoad, OutputLevel, Param, PrescribedBc, QuasiNewton, Strategy,
 };
 pub use muscle::MuscleParams;
 pub use solver::{linearize, solve, IterationRecord, Linearization, Solution, StepResult};

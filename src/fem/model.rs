@@ -317,6 +317,21 @@ pub struct Control {
     /// (the chapters' default) or FEBio's quasi-Newton with its automatic time stepper (what a
     /// `.feb` file gets).
     pub algorithm: Algorithm,
+    /// Which converged states the logfiles get (FEBio's `output_level`).
+    pub output_level: OutputLevel,
+}
+
+/// FEBio's `output_level`: when the logfiles (`<logfile>` data) are written.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OutputLevel {
+    /// `OUTPUT_NEVER`: no logfile data.
+    Never,
+    /// `OUTPUT_MAJOR_ITRS` (FEBio's default): the initial state and every converged step.
+    MajorIterations,
+    /// `OUTPUT_MUST_POINTS`: the converged steps that end on a must point of the time stepper.
+    MustPoints,
+    /// `OUTPUT_FINAL`: the last state of a run that reaches its end time.
+    Final,
 }
 
 /// The nonlinear solver and time-stepping rules of a solve.
@@ -420,6 +435,7 @@ impl Default for Control {
             must_point_rtol: 0.0,
             must_point_max_iter: 0,
             algorithm: Algorithm::Robust,
+            output_level: OutputLevel::MajorIterations,
         }
     }
 }

@@ -13,8 +13,7 @@
 //!   `dt₀ / (max_retries + 1)` (`dt₀` the step that failed first; `aggressiveness` 1: by the factor
 //!   `cutback`); FEBio checks no `dtmin` there. When the retries are spent the run stops.
 //!
-//! The logfiles get every converged step. FEBio's `output_level` (`OUTPUT_MUST_POINTS`,
-//! `OUTPUT_FINAL`) is not followed: a `.feb` that asks for it gets every step all the same.
+//! Which of the converged steps the logfiles get is FEBio's `output_level` (`logfile`).
 use super::{FemError, Problem, StepResult, MAX_RUN_ITERATIONS};
 use crate::fem::{Model, QuasiNewton};
 
