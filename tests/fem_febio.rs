@@ -1,5 +1,7 @@
 //! fascicle against FEBio 4: the reference cases' logfiles (stresses, J, reactions,
-//! displacements) step by step to 1e-6 relative, and FEBio's verification-suite gold norms.
+//! displacements) step by step to 1e-6 relative, FEBio's verification-suite gold norms, and the
+//! stretch-then-activate cases whose FEBio logfiles were made here (`febio-stretch`), all solved
+//! by FEBio's algorithm as a `.feb` gets it.
 use fascicle::fem::run_feb_file;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -156,4 +158,105 @@ fn testsuite_mu03_norm() {
 #[test]
 fn testsuite_te01_norm() {
     gold("te01", 0.44268188785);
+}
+
+/// The stretch-then-activate cases of `tests/reference/febio-stretch` (its `make_cases.py` says
+/// what they are; FEBio 4's logfiles beside them), run by FEBio's algorithm: every state both
+/// logged agrees to 1e-4 in the reactions (relative to the largest) and 1e-4 in the displacements
+/// (relative to the largest), the run ends where FEBio's ends, the summed end reaction agrees to
+/// 1e-5, and at least `common` of FEBio's logged times are fascicle's too. Measured on the
+/// project's machine: the TET4 cases take FEBio's steps to the end (21 of 21 and 23 of 23 states),
+/// the HEX8 cases share the first 16 states and then part by a step (an iteration count at a
+/// convergence threshold) to meet again at t = 2 (16 of 22 and 16 of 23); `common` leaves room
+/// for another machine's round-off. Where FEBio stops (`stops`: the soft case, 13 states to
+/// t = 1.06606), fascicle stops at the same time.
+fn stretch_case(name: &str, common: usize, stops: bool) {
+    let dir = reference("febio-stretch");
+    let out = scratch(name);
+    let run = run_feb_file(&dir.join(format!("{name}.feb")), &out);
+    assert_eq!(run.is_err(), stops, "{name}: {:?}", run.as_ref().err());
+    let mut shared = 0;
+    for (suffix, tol) in [("Rx1", 1e-4), ("u1", 1e-4)] {
+        let file = format!("{name}_{suffix}.txt");
+        let theirs = parse_log(&std::fs::read_to_string(dir.join(&file)).unwrap());
+        let ours = parse_log(&std::fs::read_to_string(out.join(&file)).unwrap());
+        let scale = theirs
+            .values()
+            .flatten()
+            .flat_map(|(_, v)| v.iter())
+            .fold(0.0f64, |m, v| m.max(v.abs()));
+        let last = |log: &BTreeMap<String, Vec<(usize, Vec<f64>)>>| {
+            log.keys()
+                .map(|t| t.parse::<f64>().unwrap())
+                .fold(0.0, f64::max)
+        };
+        assert!(
+            (last(&theirs) - last(&ours)).abs() < 1e-6,
+            "{file}: FEBio ends at {}, fascicle at {}",
+            last(&theirs),
+            last(&ours)
+        );
+        let mut matched = 0;
+        for (time, rows) in &theirs {
+            let Some(mine) = ours.get(time) else { continue };
+            matched += 1;
+            for ((id, a), (id2, b)) in rows.iter().zip(mine) {
+                assert_eq!(id, id2);
+                for (x, y) in a.iter().zip(b) {
+                    assert!(
+                        (x - y).abs() <= tol * scale,
+                        "{file} t={time} node {id}: FEBio {x:e}, fascicle {y:e}"
+                    );
+                }
+            }
+        }
+        assert!(
+            matched >= common,
+            "{file}: {matched} of FEBio's {} logged times are fascicle's (expected {common})",
+            theirs.len()
+        );
+        if suffix == "Rx1" {
+            let end = |log: &BTreeMap<String, Vec<(usize, Vec<f64>)>>| -> f64 {
+                let (_, rows) = log.iter().last().unwrap();
+                rows.iter().map(|(_, v)| v[0]).sum()
+            };
+            let (a, b) = (end(&theirs), end(&ours));
+            assert!(
+                (a - b).abs() <= 1e-5 * a.abs(),
+                "{name}: end reaction FEBio {a}, fascicle {b}"
+            );
+            eprintln!(
+                "{name}: {matched} of {} logged states shared, end reaction FEBio {a:.7e}, fascicle {b:.7e}",
+                theirs.len()
+            );
+            shared = matched;
+        }
+    }
+    assert!(shared > 0);
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+#[test]
+fn stretch_then_activation_tet4_coarse_follows_febio_step_by_step() {
+    stretch_case("S_tet4_2x1x1", 16, false);
+}
+
+#[test]
+fn stretch_then_activation_tet4_fine_follows_febio_step_by_step() {
+    stretch_case("S_tet4_6x3x3", 17, false);
+}
+
+#[test]
+fn stretch_then_activation_hex8_coarse_follows_febio() {
+    stretch_case("S_hex8_2x1x1", 12, false);
+}
+
+#[test]
+fn stretch_then_activation_hex8_fine_follows_febio() {
+    stretch_case("S_hex8_6x3x3", 12, false);
+}
+
+#[test]
+fn stretch_then_activation_soft_tet4_stops_where_febio_stops() {
+    stretch_case("S_tet4_6x3x3_soft", 10, true);
 }

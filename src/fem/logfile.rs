@@ -11,7 +11,7 @@
 //! 2,0.1,0,0
 //! ```
 //!
-//! with numbers printed as C's `%.12g` (times as `%g`). Reactions are reported as FEBio does: the
+//! with numbers printed as C's `%.12g` (times as `%.9g`, as FEBio's `DataRecord`). Reactions are reported as FEBio does: the
 //! internal force on prescribed dofs and 0 on dofs held by zero displacement or free. Every file
 //! is rewritten after each converged step through a temporary file and a rename, so an
 //! interrupted or failed solve leaves complete files holding every converged step.
@@ -54,7 +54,7 @@ pub fn format_block(req: &LogRequest, model: &Model, step: &StepResult) -> Strin
     let mut s = format!(
         "*Step  = {}\n*Time  = {}\n*Data  = {}\n",
         step.step,
-        format_g(step.time, 6),
+        format_g(step.time, 9),
         req.data.join(";")
     );
     for &item in &req.items {

@@ -2,9 +2,13 @@
 """Writes the stretch-then-activate agreement cases of issue 19 (tests/fem_febio.rs): a 10 x 5 x 5 mm
 box of FEBio's muscle material with an oblique fibre, clamped on x = 0, stretched by 1 mm on x = 10
 (t 0..1), then fully activated (t 1..2); TET4 and HEX8, coarse (2 x 1 x 1 cells) and fine
-(6 x 3 x 3). The FEBio logfiles beside them were written by FEBio 4 (febiosoftware/FEBio at
-65622b5, built on the project's 2-core machine) from these files: `febio4 -i CASE.feb`.
-Run: python3 make_cases.py (writes the four .feb files into this folder)."""
+(6 x 3 x 3), with g1 = g2 = 0.05 MPa; and the fine TET4 with g1 = g2 = 0.005 MPa, which FEBio
+cannot take to full activation (the `_soft` case). Lofl = 1.05, so that the undeformed state is
+not on the passive fibre's kink at lambda = Lofl (there the first tangent has the passive fibre
+stiffness or not by the round-off of lambda, which FEBio and fascicle compute differently).
+The FEBio logfiles beside them were written by FEBio 4 (febiosoftware/FEBio at 65622b5, built on
+the project's 2-core machine) from these files: `febio4 -i CASE.feb -silent`.
+Run: python3 make_cases.py (writes the five .feb files into this folder)."""
 import os
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -13,7 +17,7 @@ SIZE = (10.0, 5.0, 5.0)
 TETS = [(1, 2, 4, 8), (1, 6, 2, 8), (1, 4, 3, 8), (1, 3, 7, 8), (1, 5, 6, 8), (1, 7, 5, 8)]
 
 
-def case(kind, cells):
+def case(kind, cells, g=0.05, suffix=""):
     nx, ny, nz = cells
     nid = lambda i, j, k: 1 + i + (nx + 1) * (j + (ny + 1) * k)
     nodes = []
@@ -33,7 +37,7 @@ def case(kind, cells):
                     elems.extend([[c[a] for a in t] for t in TETS])
     x0 = [nid(0, j, k) for k in range(nz + 1) for j in range(ny + 1)]
     x1 = [nid(nx, j, k) for k in range(nz + 1) for j in range(ny + 1)]
-    name = f"S_{kind}_{'x'.join(map(str, cells))}"
+    name = f"S_{kind}_{'x'.join(map(str, cells))}{suffix}"
     node_xml = "".join(f'\t\t\t<node id="{n}">{x[0]:g},{x[1]:g},{x[2]:g}</node>\n' for n, x in nodes)
     elem_xml = "".join(f'\t\t\t<elem id="{e + 1}">{",".join(map(str, c))}</elem>\n' for e, c in enumerate(elems))
     text = f"""<?xml version="1.0" encoding="ISO-8859-1"?>
@@ -73,12 +77,12 @@ def case(kind, cells):
 		<material id="1" name="muscle" type="muscle material">
 			<density>1</density>
 			<k>10.0</k>
-			<g1>0.0005</g1>
-			<g2>0.0005</g2>
+			<g1>{g}</g1>
+			<g2>{g}</g2>
 			<g3>0</g3>
 			<p1>0.05</p1>
 			<p2>6.6</p2>
-			<Lofl>1</Lofl>
+			<Lofl>1.05</Lofl>
 			<smax>0.3</smax>
 			<lam_max>1.4</lam_max>
 			<activation lc="2">1</activation>
@@ -146,3 +150,4 @@ if __name__ == "__main__":
     for kind in ("tet4", "hex8"):
         for cells in ((2, 1, 1), (6, 3, 3)):
             print(case(kind, cells))
+    print(case("tet4", (6, 3, 3), g=0.005, suffix="_soft"))
