@@ -798,10 +798,7 @@ fn read_control(
     cx.allow_attrs(sec, &[])?;
     // FEBio steps by exactly step_size when the file has no <time_stepper>.
     c.time_stepper = sec.children.iter().any(|ch| ch.tag == "time_stepper");
-    let mut qn = match c.algorithm {
-        Algorithm::Febio(q) => q,
-        Algorithm::Robust => QuasiNewton::default(),
-    };
+    let mut qn = c.algorithm.quasi_newton();
     for ch in &sec.children {
         match ch.tag.as_str() {
             "time_steps" => c.time_steps = cx.int(ch, &ch.text)?,

@@ -138,20 +138,6 @@ pub fn run_feb_file(path: &Path, out_dir: &Path) -> Result<FebRun, FemError> {
     run_feb_file_as(path, out_dir, None)
 }
 
-/// Whether `t` is a must point of the time stepper (a point of the `dtmax` curve), as FEBio's
-/// `m_nmust` marks the step that lands on one; none without a time stepper.
-fn on_must_point(model: &Model, t: f64) -> bool {
-    let c = &model.control;
-    let eps = 1e-9 * model.end_time();
-    c.time_stepper
-        && c.dtmax_curve.is_some_and(|k| {
-            model.curves[k]
-                .points
-                .iter()
-                .any(|p| p.0 > 0.0 && (p.0 - t).abs() <= eps)
-        })
-}
-
 /// [`run_feb_file`] with the algorithm `algorithm` in place of the file's (FEBio's) where given.
 /// The logfiles get the states FEBio's `output_level` asks for (`OutputLevel`).
 pub fn run_feb_file_as(
@@ -173,25 +159,29 @@ pub fn run_feb_file_as(
     let mut write_err = None;
     let model = &feb.model;
     let level = model.control.output_level;
-    let mut last = None;
     let result = solve(model, &mut |step: &StepResult| {
         history.push(StepSummary {
             step: step.step,
             time: step.time,
             iterations: step.iterations,
         });
+        // FEBio marks the steps that land on a must point only when it has a time stepper.
         let logged = match level {
             OutputLevel::Never => false,
-            OutputLevel::MajorIterations => true,
-            OutputLevel::MustPoints => step.step > 0 && on_must_point(model, step.time),
-            OutputLevel::Final => {
-                last = Some(step.clone());
-                false
+            OutputLevel::MajorIterations | OutputLevel::Final => true,
+            OutputLevel::MustPoints => {
+                model.control.time_stepper && step.step > 0 && model.on_must_point(step.time)
             }
         };
         if logged {
             for (k, req) in feb.logs.iter().enumerate() {
-                contents[k].push_str(&format_block(req, model, step));
+                let block = format_block(req, model, step);
+                if level == OutputLevel::Final {
+                    // Only the last state is kept, and written once the run reaches its end.
+                    contents[k] = block;
+                    continue;
+                }
+                contents[k].push_str(&block);
                 if let Err(e) = write_atomic(&files[k], &contents[k]) {
                     write_err.get_or_insert(e);
                 }
@@ -202,10 +192,9 @@ pub fn run_feb_file_as(
         return Err(e);
     }
     let sol = result?;
-    // OUTPUT_FINAL: the last state, once the run has reached its end.
-    if let Some(step) = last.filter(|_| level == OutputLevel::Final) {
-        for (k, req) in feb.logs.iter().enumerate() {
-            write_atomic(&files[k], &format_block(req, model, &step))?;
+    if level == OutputLevel::Final {
+        for (file, text) in files.iter().zip(&contents) {
+            write_atomic(file, text)?;
         }
     }
     Ok(FebRun {

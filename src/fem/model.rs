@@ -392,6 +392,17 @@ pub enum Strategy {
     ModifiedNewton,
 }
 
+impl Algorithm {
+    /// FEBio's settings: the model's own, or FEBio's defaults for the robust path (what a `.feb`
+    /// written from such a model asks FEBio for).
+    pub fn quasi_newton(&self) -> QuasiNewton {
+        match self {
+            Algorithm::Febio(q) => *q,
+            Algorithm::Robust => QuasiNewton::default(),
+        }
+    }
+}
+
 impl Default for QuasiNewton {
     fn default() -> Self {
         QuasiNewton {
@@ -493,6 +504,21 @@ impl Model {
     /// End time `time_steps · step_size`.
     pub fn end_time(&self) -> f64 {
         self.control.time_steps as f64 * self.control.step_size
+    }
+
+    /// The must points: the times of the `dtmax` curve's points (none without one).
+    pub fn must_points(&self) -> Vec<f64> {
+        self.control
+            .dtmax_curve
+            .map(|k| self.curves[k].points.iter().map(|p| p.0).collect())
+            .unwrap_or_default()
+    }
+
+    /// Whether a step ending at `t` ends on a must point (after t = 0).
+    pub fn on_must_point(&self, t: f64) -> bool {
+        self.must_points()
+            .iter()
+            .any(|&m| m > 0.0 && (m - t).abs() <= 1e-10 * m)
     }
 }
 

@@ -568,13 +568,7 @@ impl<'m> Problem<'m> {
     /// residual criterion and at least `must_point_max_iter` iterations.
     fn control_at(&self, t: f64) -> super::Control {
         let mut c = self.model.control.clone();
-        let must_point = c.dtmax_curve.is_some_and(|k| {
-            self.model.curves[k]
-                .points
-                .iter()
-                .any(|q| q.0 > 0.0 && (q.0 - t).abs() <= 1e-10 * q.0)
-        });
-        if c.must_point_rtol > 0.0 && must_point {
+        if c.must_point_rtol > 0.0 && self.model.on_must_point(t) {
             c.rtol = c.must_point_rtol;
             c.max_iter = c.max_iter.max(c.must_point_max_iter);
         }
@@ -1172,10 +1166,7 @@ fn robust_steps(
     let c = &model.control;
     let t_end = model.end_time();
     let eps = 1e-10 * t_end.max(1.0);
-    let must_points: Vec<f64> = c
-        .dtmax_curve
-        .map(|k| model.curves[k].points.iter().map(|q| q.0).collect())
-        .unwrap_or_default();
+    let must_points = model.must_points();
     let (mut t, mut dt, mut step, mut retries, mut cutbacks) =
         (0.0, c.step_size, 0usize, 0usize, 0usize);
     let mut last_increment: Option<(Vec<f64>, f64)> = None;

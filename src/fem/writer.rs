@@ -20,9 +20,7 @@ use super::feb::{LogRequest, LogTarget};
 use super::material::{
     ActiveShape, CoupledMaterial, DevMaterial, FiberExpLinear, Material, PrescribedActive,
 };
-use super::model::{
-    Algorithm, ElementKind, Extend, Interpolation, Model, Param, QuasiNewton, Strategy,
-};
+use super::model::{ElementKind, Extend, Interpolation, Model, Param, Strategy};
 use super::solver::StepResult;
 use std::collections::BTreeMap;
 use std::fmt::Write;
@@ -325,7 +323,8 @@ fn time_stepper_xml(c: &crate::fem::Control) -> String {
     if !c.time_stepper {
         return String::new();
     }
-    let q = febio_settings(c);
+    // FEBio has no robust path: a robust-path model asks FEBio for its defaults.
+    let q = c.algorithm.quasi_newton();
     format!(
         "\t\t<time_stepper type=\"default\">\n\t\t\t<max_retries>{}</max_retries>\n\t\t\t<opt_iter>{}</opt_iter>\n\t\t\t<dtmin>{}</dtmin>\n\t\t\t{}\n\t\t\t<aggressiveness>{}</aggressiveness>\n\t\t\t<cutback>{}</cutback>\n\t\t\t<dtforce>{}</dtforce>\n\t\t</time_stepper>\n",
         c.max_retries,
@@ -338,18 +337,10 @@ fn time_stepper_xml(c: &crate::fem::Control) -> String {
     )
 }
 
-/// The FEBio algorithm a written file asks for: the model's own, or FEBio's defaults for a model
-/// solved by the robust path (FEBio has no such path; `fascicle fem --robust` gives it back).
-fn febio_settings(c: &crate::fem::Control) -> QuasiNewton {
-    match c.algorithm {
-        Algorithm::Febio(q) => q,
-        Algorithm::Robust => QuasiNewton::default(),
-    }
-}
-
 /// FEBio's nonlinear-solver settings inside `<solver>`: line search, reformations, `qn_method`.
 fn quasi_newton_xml(c: &crate::fem::Control) -> String {
-    let q = febio_settings(c);
+    // FEBio has no robust path: a robust-path model asks FEBio for its defaults.
+    let q = c.algorithm.quasi_newton();
     let mut s = format!(
         "\t\t\t<lsmin>{}</lsmin>\n\t\t\t<lsiter>{}</lsiter>\n\t\t\t<max_refs>{}</max_refs>\n\t\t\t<diverge_reform>{}</diverge_reform>\n\t\t\t<reform_each_time_step>{}</reform_each_time_step>\n",
         num(q.lsmin),

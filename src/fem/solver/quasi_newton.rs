@@ -115,7 +115,7 @@ impl Problem<'_> {
         reform: bool,
         history: &mut Vec<super::IterationRecord>,
     ) -> Result<(super::Assembled, usize), Failure> {
-        let c: Control = self.model.control.clone();
+        let c = &self.model.control;
         let base = u.to_vec();
         let mut bfgs = Bfgs::new(q);
         let mut reformations = 0usize;
@@ -159,7 +159,7 @@ impl Problem<'_> {
                     indefinite: self.last_factorisation != super::Factorisation::Llt,
                 });
             }
-            let (s, a1, r1) = self.febio_line_search(u, &du, &r0, &f_ext, t, &c, q)?;
+            let (s, a1, r1) = self.febio_line_search(u, &du, &r0, &f_ext, t, c, q)?;
             let norm_r1 = dot(&r1, &r1);
             let norm_u = s * s * dot(&du, &du);
             let norm_big_u = self.free_increment_norm2(u, &base);

@@ -18,6 +18,7 @@ use super::{FemError, Problem, StepResult, MAX_RUN_ITERATIONS};
 use crate::fem::{Model, QuasiNewton};
 
 /// FEBio's `FETimeStepController` state.
+#[derive(Clone)]
 struct Stepper {
     /// The next step's size (FEBio's `m_step->m_dt`).
     dt: f64,
@@ -41,10 +42,7 @@ impl Stepper {
             dtp: c.step_size,
             ddt: 0.0,
             retries: 0,
-            must: c
-                .dtmax_curve
-                .map(|k| model.curves[k].points.iter().map(|p| p.0).collect())
-                .unwrap_or_default(),
+            must: model.must_points(),
             next_must: None,
             on_must: false,
         }
@@ -86,10 +84,10 @@ impl Stepper {
             }
         }
         self.dtp = dtn;
-        if !self.must.is_empty() {
-            dtn = self.check_must_points(t, dtn, model.end_time());
-        }
         let t_end = model.end_time();
+        if !self.must.is_empty() {
+            dtn = self.check_must_points(t, dtn, t_end);
+        }
         if t + dtn > t_end {
             dtn = t_end - t;
         }
@@ -142,10 +140,8 @@ impl Stepper {
     /// first (for `Problem::first_step_inverts`).
     fn first_step_sizes(&self, h: f64, model: &Model, q: &QuasiNewton) -> Vec<f64> {
         let c = &model.control;
-        let mut probe = Stepper {
-            dt: h,
-            ..self.clone_state()
-        };
+        let mut probe = self.clone();
+        probe.dt = h;
         let mut dts = vec![h];
         while c.time_stepper && probe.retries < c.max_retries {
             probe.retry(c.max_retries, q, c.cutback);
@@ -155,18 +151,6 @@ impl Stepper {
             dts.push(probe.dt);
         }
         dts
-    }
-
-    fn clone_state(&self) -> Self {
-        Stepper {
-            dt: self.dt,
-            dtp: self.dtp,
-            ddt: self.ddt,
-            retries: self.retries,
-            must: Vec::new(),
-            next_must: None,
-            on_must: false,
-        }
     }
 }
 
