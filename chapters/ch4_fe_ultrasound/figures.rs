@@ -109,13 +109,7 @@ fn wireframe(solid: &MgSolid, colours: Wire, csv: &mut String) -> Vec<Mark> {
         let (u0, u1, v0, v1) = (b.lo.x, b.hi.x, b.lo.y, b.hi.y);
         for k in 0..=10 {
             let w = at(b.lo.z, b.hi.z, k as f64 / 10.0);
-            let mut ring: Vec<Vector3<f64>> = steps(u0, u1)
-                .into_iter()
-                .map(|u| Vector3::new(u, v1, w))
-                .collect();
-            ring.extend(steps(v1, v0).into_iter().map(|v| Vector3::new(u1, v, w)));
-            ring.extend(steps(u1, u0).into_iter().map(|u| Vector3::new(u, v0, w)));
-            ring.extend(steps(v0, v1).into_iter().map(|v| Vector3::new(u0, v, w)));
+            let ring = rectangle_loop(n, (u0, u1), (v1, v0), |u, v| Vector3::new(u, v, w));
             line("muscle", ring, colours[0], 1);
         }
         for t in [0.0, 0.25, 0.5, 0.75, 1.0] {
@@ -146,13 +140,7 @@ fn wireframe(solid: &MgSolid, colours: Wire, csv: &mut String) -> Vec<Mark> {
             b.lo.y
         };
         let (u0, u1, w0, w1) = (b.lo.x, b.hi.x, b.lo.z, b.hi.z);
-        let mut edge: Vec<Vector3<f64>> = steps(u0, u1)
-            .into_iter()
-            .map(|u| Vector3::new(u, v, w0))
-            .collect();
-        edge.extend(steps(w0, w1).into_iter().map(|w| Vector3::new(u1, v, w)));
-        edge.extend(steps(u1, u0).into_iter().map(|u| Vector3::new(u, v, w1)));
-        edge.extend(steps(w1, w0).into_iter().map(|w| Vector3::new(u0, v, w)));
+        let edge = rectangle_loop(n, (u0, u1), (w0, w1), |u, w| Vector3::new(u, v, w));
         line(part, edge, color, 2);
         for k in 1..=5 {
             let w = at(w0, w1, k as f64 / 6.0);
@@ -164,6 +152,23 @@ fn wireframe(solid: &MgSolid, colours: Wire, csv: &mut String) -> Vec<Mark> {
         }
     }
     marks
+}
+
+/// The closed loop around the rectangle `[a0, a1] × [b0, b1]` in `n` segments a side: `a0 → a1`
+/// at `b0`, `b0 → b1` at `a1`, back at `b1` and at `a0`, each parameter pair mapped by `point`.
+fn rectangle_loop(
+    n: usize,
+    (a0, a1): (f64, f64),
+    (b0, b1): (f64, f64),
+    point: impl Fn(f64, f64) -> Vector3<f64>,
+) -> Vec<Vector3<f64>> {
+    let side = |from: f64, to: f64| (0..=n).map(move |k| from + (to - from) * k as f64 / n as f64);
+    side(a0, a1)
+        .map(|a| point(a, b0))
+        .chain(side(b0, b1).map(|b| point(a1, b)))
+        .chain(side(a1, a0).map(|a| point(a, b1)))
+        .chain(side(b1, b0).map(|b| point(a0, b)))
+        .collect()
 }
 
 /// The page points of `marks`' polylines (to size a chart).
