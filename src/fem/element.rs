@@ -19,7 +19,7 @@
 //! An element with `J ≤ 0` at a point is reported as inverted (the solver then cuts the step).
 use super::material::{pressure_tangent, volumetric, Material};
 use super::model::ElementKind;
-use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, Vector3};
 
 /// Reference coordinates (ξ, η, ζ) of the eight HEX8 nodes, in VTK/FEBio order.
 pub const HEX8_CORNER_SIGNS: [[f64; 3]; 8] = [
@@ -127,10 +127,15 @@ pub fn shape_functions(kind: ElementKind, xi: &Vector3<f64>) -> Vec<f64> {
     }
 }
 
-struct Point {
+/// The most nodes of an element kind, and the most integration points of its rule (HEX8: 8).
+pub const MAX_NODES: usize = 8;
+
+/// The kinematics at one integration point of an element with `N` nodes.
+#[derive(Clone, Copy)]
+struct Point<const N: usize> {
     f: Matrix3<f64>,
     j: f64,
-    grad_x: Vec<Vector3<f64>>,
+    grad_x: [Vector3<f64>; N],
     dv: f64,
     dv0: f64,
 }
@@ -144,13 +149,22 @@ fn jacobian(x: &[Vector3<f64>], grads: &[Vector3<f64>]) -> Matrix3<f64> {
     j
 }
 
-fn kinematics(
+/// The kinematics at the `P` points of the rule of an `N`-node element, on the stack.
+fn kinematics<const N: usize, const P: usize>(
     kind: ElementKind,
     xref: &[Vector3<f64>],
     xcur: &[Vector3<f64>],
-) -> Result<Vec<Point>, Inverted> {
-    let mut out = Vec::new();
-    for (grads, w) in rule(kind) {
+) -> Result<[Point<N>; P], Inverted> {
+    let mut out = [Point {
+        f: Matrix3::zeros(),
+        j: 0.0,
+        grad_x: [Vector3::zeros(); N],
+        dv: 0.0,
+        dv0: 0.0,
+    }; P];
+    let rule = rule(kind);
+    debug_assert_eq!(rule.len(), P);
+    for ((grads, w), point) in rule.iter().zip(out.iter_mut()) {
         let j0 = jacobian(xref, grads);
         let jc = jacobian(xcur, grads);
         let det0 = j0.determinant();
@@ -161,14 +175,13 @@ fn kinematics(
             return Err(Inverted { j });
         }
         let jc_inv_t = jc.try_inverse().ok_or(Inverted { j })?.transpose();
-        let grad_x = grads.iter().map(|g| jc_inv_t * g).collect();
-        out.push(Point {
-            f,
-            j,
-            grad_x,
-            dv: det0 * j * *w,
-            dv0: det0 * *w,
-        });
+        for (gx, g) in point.grad_x.iter_mut().zip(grads) {
+            *gx = jc_inv_t * g;
+        }
+        point.f = f;
+        point.j = j;
+        point.dv = det0 * j * *w;
+        point.dv0 = det0 * *w;
     }
     Ok(out)
 }
@@ -228,6 +241,19 @@ fn c_times_b(c: &nalgebra::Matrix6<f64>, g: &Vector3<f64>) -> nalgebra::Matrix6x
     })
 }
 
+impl ElementResult {
+    /// An empty result, to be filled by [`evaluate_into`] (which sizes it).
+    pub fn empty() -> Self {
+        ElementResult {
+            force: DVector::zeros(0),
+            stiffness: DMatrix::zeros(0, 0),
+            stress: Matrix3::zeros(),
+            j: 0.0,
+            f: Matrix3::zeros(),
+        }
+    }
+}
+
 /// Internal force, stiffness (if `with_stiffness`) and mean stress of one element.
 pub fn evaluate(
     kind: ElementKind,
@@ -238,15 +264,68 @@ pub fn evaluate(
     activation: f64,
     with_stiffness: bool,
 ) -> Result<ElementResult, Inverted> {
-    let n = kind.nodes();
-    let pts = kinematics(kind, xref, xcur)?;
+    let mut out = ElementResult::empty();
+    evaluate_into(
+        kind,
+        material,
+        xref,
+        xcur,
+        fibre,
+        activation,
+        with_stiffness,
+        &mut out,
+    )?;
+    Ok(out)
+}
+
+/// [`evaluate`] into a reused result: its force and stiffness keep their storage from one
+/// element to the next (the stiffness is left empty unless `with_stiffness`). Without the
+/// stiffness the material's tangent is not computed; the force is the same bit for bit.
+#[allow(clippy::too_many_arguments)]
+pub fn evaluate_into(
+    kind: ElementKind,
+    material: &Material,
+    xref: &[Vector3<f64>],
+    xcur: &[Vector3<f64>],
+    fibre: &Vector3<f64>,
+    activation: f64,
+    with_stiffness: bool,
+    out: &mut ElementResult,
+) -> Result<(), Inverted> {
+    let args = (material, fibre, activation, with_stiffness);
+    match kind {
+        ElementKind::Tet4 => {
+            evaluate_points(kinematics::<4, 1>(kind, xref, xcur)?, kind, args, out)
+        }
+        ElementKind::Hex8 => {
+            evaluate_points(kinematics::<8, 8>(kind, xref, xcur)?, kind, args, out)
+        }
+    }
+    Ok(())
+}
+
+/// [`evaluate_into`] from the kinematics at the `P` points of an `N`-node element.
+fn evaluate_points<const N: usize, const P: usize>(
+    pts: [Point<N>; P],
+    kind: ElementKind,
+    (material, fibre, activation, with_stiffness): (&Material, &Vector3<f64>, f64, bool),
+    out: &mut ElementResult,
+) {
+    let n = N;
     let three_field = kind == ElementKind::Hex8 && material.is_uncoupled();
-    let mut force = DVector::zeros(3 * n);
-    let mut stiffness = if with_stiffness {
-        DMatrix::zeros(3 * n, 3 * n)
+    if out.force.len() != 3 * n {
+        out.force = DVector::zeros(3 * n);
     } else {
-        DMatrix::zeros(0, 0)
-    };
+        out.force.fill(0.0);
+    }
+    let k_size = if with_stiffness { 3 * n } else { 0 };
+    if out.stiffness.nrows() != k_size {
+        out.stiffness = DMatrix::zeros(k_size, k_size);
+    } else {
+        out.stiffness.fill(0.0);
+    }
+    let force = &mut out.force;
+    let stiffness = &mut out.stiffness;
     let mut stress_sum = Matrix3::zeros();
     let mut j_sum = 0.0;
     let mut f_sum = Matrix3::zeros();
@@ -263,21 +342,30 @@ pub fn evaluate(
     };
 
     for p in &pts {
-        let (sigma, c) = if three_field {
-            let r = material.deviatoric(&p.f, fibre, activation);
-            (
-                r.stress + Matrix3::identity() * p_bar,
-                r.tangent + pressure_tangent(p_bar, 0.0),
-            )
-        } else {
-            let r = material.response(&p.f, fibre, activation);
-            (r.stress, r.tangent)
+        let (sigma, c) = match (three_field, with_stiffness) {
+            (true, true) => {
+                let r = material.deviatoric(&p.f, fibre, activation);
+                (
+                    r.stress + Matrix3::identity() * p_bar,
+                    r.tangent + pressure_tangent(p_bar, 0.0),
+                )
+            }
+            (true, false) => (
+                material.deviatoric_stress(&p.f, fibre, activation) + Matrix3::identity() * p_bar,
+                Matrix6::zeros(),
+            ),
+            (false, true) => {
+                let r = material.response(&p.f, fibre, activation);
+                (r.stress, r.tangent)
+            }
+            (false, false) => (material.stress(&p.f, fibre, activation), Matrix6::zeros()),
         };
         stress_sum += sigma;
         j_sum += p.j;
         f_sum += p.f;
+        let grad_x = &p.grad_x;
         for a in 0..n {
-            let fa = sigma * p.grad_x[a] * p.dv;
+            let fa = sigma * grad_x[a] * p.dv;
             for i in 0..3 {
                 force[3 * a + i] += fa[i];
             }
@@ -285,13 +373,15 @@ pub fn evaluate(
         if with_stiffness {
             // The tangent has the major symmetry (hyperelastic), so K_ba = K_abᵀ: the blocks
             // b ≥ a are computed and mirrored.
-            let cb: Vec<nalgebra::Matrix6x3<f64>> =
-                p.grad_x.iter().map(|g| c_times_b(&c, g)).collect();
+            let mut cb = [nalgebra::Matrix6x3::zeros(); N];
+            for (cb, g) in cb.iter_mut().zip(grad_x) {
+                *cb = c_times_b(&c, g);
+            }
             for a in 0..n {
-                let sga = sigma * p.grad_x[a];
+                let sga = sigma * grad_x[a];
                 for b in a..n {
-                    let geo = p.grad_x[b].dot(&sga);
-                    let kab = material_block(&p.grad_x[a], &cb[b]) + Matrix3::identity() * geo;
+                    let geo = grad_x[b].dot(&sga);
+                    let kab = material_block(&grad_x[a], &cb[b]) + Matrix3::identity() * geo;
                     for i in 0..3 {
                         for k in 0..3 {
                             stiffness[(3 * a + i, 3 * b + k)] += kab[(i, k)] * p.dv;
@@ -313,7 +403,7 @@ pub fn evaluate(
         }
     }
     if three_field && with_stiffness {
-        let mut g = vec![Vector3::zeros(); n];
+        let mut g = [Vector3::zeros(); N];
         for p in &pts {
             for (ga, gx) in g.iter_mut().zip(&p.grad_x) {
                 *ga += gx * p.dv;
@@ -331,11 +421,7 @@ pub fn evaluate(
         }
     }
     let np = pts.len() as f64;
-    Ok(ElementResult {
-        force,
-        stiffness,
-        stress: stress_sum / np,
-        j: j_sum / np,
-        f: f_sum / np,
-    })
+    out.stress = stress_sum / np;
+    out.j = j_sum / np;
+    out.f = f_sum / np;
 }

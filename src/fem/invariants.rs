@@ -11,7 +11,7 @@
 //! stress and tangent follow by the isochoric projection (`tensor::isochoric_projection`). This is
 //! FEBio's construction for its uncoupled materials (FEUncoupledMaterial, FEMuscleMaterial).
 use super::tensor::{
-    dyad, identity4, identity_outer, isochoric_projection, odot, outer, push_forward,
+    dev, dyad, identity4, identity_outer, isochoric_projection, odot, push_forward, to_voigt,
 };
 use nalgebra::{Matrix3, Matrix6, Vector3};
 
@@ -63,27 +63,45 @@ impl InvariantDerivatives {
     }
 }
 
-/// Fictitious reference stress `S̄` and tangent `ℂ̄` from invariant derivatives.
-pub fn reference_response(
-    c: &Matrix3<f64>,
-    a0: &Vector3<f64>,
-    w: &InvariantDerivatives,
-) -> (Matrix3<f64>, Matrix6<f64>) {
+/// `∂I_i/∂C̃` of `(Ĩ1, Ĩ2, Ĩ4, Ĩ5)` at `C̃ = c`.
+fn invariant_gradients(c: &Matrix3<f64>, a0: &Vector3<f64>) -> [Matrix3<f64>; 4] {
     let id = Matrix3::identity();
     let ca = c * a0;
-    let grads = [
+    [
         id,
         id * c.trace() - c,
         dyad(a0, a0),
         dyad(a0, &ca) + dyad(&ca, a0),
-    ];
+    ]
+}
+
+/// Fictitious reference stress `S̄ = 2 Σ_i W_i ∂I_i/∂C̃`.
+fn reference_stress(grads: &[Matrix3<f64>; 4], w: &InvariantDerivatives) -> Matrix3<f64> {
     let mut s = Matrix3::zeros();
+    for (g, d) in grads.iter().zip(&w.d) {
+        s += g * (2.0 * d);
+    }
+    s
+}
+
+/// Fictitious reference tangent `ℂ̄` (the module header's formula); the outer products are
+/// formed from the gradients' Voigt vectors, computed once.
+fn reference_tangent(
+    grads: &[Matrix3<f64>; 4],
+    a0: &Vector3<f64>,
+    w: &InvariantDerivatives,
+) -> Matrix6<f64> {
+    let voigt = grads.map(|g| to_voigt(&g));
     let mut cc = Matrix6::zeros();
     for i in 0..4 {
-        s += grads[i] * (2.0 * w.d[i]);
         for j in 0..4 {
             if w.dd[i][j] != 0.0 {
-                cc += outer(&grads[i], &grads[j]) * (4.0 * w.dd[i][j]);
+                let scale = 4.0 * w.dd[i][j];
+                for q in 0..6 {
+                    for p in 0..6 {
+                        cc[(p, q)] += (voigt[i][p] * voigt[j][q]) * scale;
+                    }
+                }
             }
         }
     }
@@ -91,22 +109,69 @@ pub fn reference_response(
         cc += (identity_outer() - identity4()) * (4.0 * w.d[1]);
     }
     if w.d[3] != 0.0 {
-        cc += odot(&id, &dyad(a0, a0)) * (8.0 * w.d[3]);
+        cc += odot(&Matrix3::identity(), &dyad(a0, a0)) * (8.0 * w.d[3]);
     }
-    (s, cc)
+    cc
+}
+
+/// Fictitious reference stress `S̄` and tangent `ℂ̄` from invariant derivatives.
+pub fn reference_response(
+    c: &Matrix3<f64>,
+    a0: &Vector3<f64>,
+    w: &InvariantDerivatives,
+) -> (Matrix3<f64>, Matrix6<f64>) {
+    let grads = invariant_gradients(c, a0);
+    (
+        reference_stress(&grads, w),
+        reference_tangent(&grads, a0, w),
+    )
+}
+
+/// The isochoric part of a deformation gradient `F`: `J`, `F̃ = J^{-1/3} F` and `C̃ = F̃ᵀF̃`.
+#[derive(Debug, Clone, Copy)]
+pub struct Isochoric {
+    /// `J = det F`.
+    pub j: f64,
+    /// `F̃ = J^{-1/3} F`.
+    pub ft: Matrix3<f64>,
+    /// `C̃ = F̃ᵀF̃`.
+    pub c: Matrix3<f64>,
+}
+
+impl Isochoric {
+    /// The isochoric part of `f`.
+    pub fn of(f: &Matrix3<f64>) -> Self {
+        let j = f.determinant();
+        let ft = f * j.powf(-1.0 / 3.0);
+        Isochoric {
+            j,
+            ft,
+            c: ft.transpose() * ft,
+        }
+    }
 }
 
 /// Deviatoric Cauchy stress and spatial tangent of an invariant-based isochoric energy.
 pub fn deviatoric_response(
-    f: &Matrix3<f64>,
+    iso: &Isochoric,
     a0: &Vector3<f64>,
     w: &InvariantDerivatives,
 ) -> (Matrix3<f64>, Matrix6<f64>) {
-    let j = f.determinant();
-    let ft = f * j.powf(-1.0 / 3.0);
-    let c = ft.transpose() * ft;
+    let Isochoric { j, ft, c } = *iso;
     let (s_ref, c_ref) = reference_response(&c, a0, w);
     let s_bar = ft * s_ref * ft.transpose() / j;
     let c_bar = push_forward(&ft, &c_ref) / j;
     isochoric_projection(&s_bar, &c_bar)
+}
+
+/// The stress of [`deviatoric_response`] alone (the same operations, bit for bit), for a
+/// residual that needs no tangent.
+pub fn deviatoric_stress(
+    iso: &Isochoric,
+    a0: &Vector3<f64>,
+    w: &InvariantDerivatives,
+) -> Matrix3<f64> {
+    let Isochoric { j, ft, c } = *iso;
+    let s_ref = reference_stress(&invariant_gradients(&c, a0), w);
+    dev(&(ft * s_ref * ft.transpose() / j))
 }

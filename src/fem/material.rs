@@ -29,7 +29,9 @@
 //! Fiber-exp-pow energy with `x = I_n − 1` (uncoupled: `Ĩ4 − 1`): `W = ξ/(αβ)(e^{αx^β} − 1)`,
 //! or `(ξ/β) x^β` when `α = 0`; `W' = ξ x^{β−1} e^{αx^β}`,
 //! `W'' = ξ x^{β−2}((αx^β + 1)β − 1) e^{αx^β}`.
-use super::invariants::{deviatoric_response, InvariantDerivatives, Invariants};
+use super::invariants::{
+    deviatoric_response, deviatoric_stress, InvariantDerivatives, Invariants, Isochoric,
+};
 use super::model::Param;
 use super::muscle::MuscleParams;
 pub use super::ogden::Ogden;
@@ -421,28 +423,53 @@ impl Material {
 
     /// Deviatoric stress and tangent of an uncoupled material (zero for a coupled one).
     pub fn deviatoric(&self, f: &Matrix3<f64>, a0: &Vector3<f64>, activation: f64) -> Response {
+        self.deviatoric_as(f, a0, activation, true)
+    }
+
+    /// The stress of [`Material::deviatoric`] alone, bit for bit the same, without the tangent's
+    /// work (a residual evaluation).
+    pub fn deviatoric_stress(
+        &self,
+        f: &Matrix3<f64>,
+        a0: &Vector3<f64>,
+        activation: f64,
+    ) -> Matrix3<f64> {
+        self.deviatoric_as(f, a0, activation, false).stress
+    }
+
+    /// [`Material::deviatoric`], with a zero tangent unless `tangent`.
+    fn deviatoric_as(
+        &self,
+        f: &Matrix3<f64>,
+        a0: &Vector3<f64>,
+        activation: f64,
+        tangent: bool,
+    ) -> Response {
         let mut r = Response {
             stress: Matrix3::zeros(),
             tangent: Matrix6::zeros(),
         };
         if let Material::Uncoupled { parts, .. } = self {
-            let j = f.determinant();
-            let ft = f * j.powf(-1.0 / 3.0);
-            let inv = Invariants::of(&(ft.transpose() * ft), a0);
+            let iso = Isochoric::of(f);
+            let inv = Invariants::of(&iso.c, a0);
             let mut w = InvariantDerivatives::default();
             for part in parts {
                 w.add(&part.derivatives(&inv, activation));
             }
-            let (s, c) = deviatoric_response(f, a0, &w);
-            r.stress = s;
-            r.tangent = c;
+            if tangent {
+                (r.stress, r.tangent) = deviatoric_response(&iso, a0, &w);
+            } else {
+                r.stress = deviatoric_stress(&iso, a0, &w);
+            }
             for part in parts {
                 match part {
                     DevMaterial::PrescribedActive(a) => r.stress += a.stress(f, a0, activation),
                     DevMaterial::Ogden(o) => {
                         let (s, c) = o.response(f);
                         r.stress += s;
-                        r.tangent += c;
+                        if tangent {
+                            r.tangent += c;
+                        }
                     }
                     _ => {}
                 }
@@ -454,13 +481,33 @@ impl Material {
     /// Total Cauchy stress and spatial tangent at deformation gradient `f`, reference fibre `a0`
     /// (unit) and muscle activation `activation`.
     pub fn response(&self, f: &Matrix3<f64>, a0: &Vector3<f64>, activation: f64) -> Response {
+        self.response_as(f, a0, activation, true)
+    }
+
+    /// The stress of [`Material::response`] alone, bit for bit the same, without the tangent's
+    /// work (a residual evaluation).
+    pub fn stress(&self, f: &Matrix3<f64>, a0: &Vector3<f64>, activation: f64) -> Matrix3<f64> {
+        self.response_as(f, a0, activation, false).stress
+    }
+
+    /// [`Material::response`], with a zero tangent unless `tangent` (an uncoupled material's
+    /// deviatoric tangent is then not computed).
+    fn response_as(
+        &self,
+        f: &Matrix3<f64>,
+        a0: &Vector3<f64>,
+        activation: f64,
+        tangent: bool,
+    ) -> Response {
         let j = f.determinant();
         match self {
             Material::Uncoupled { k, .. } => {
-                let mut r = self.deviatoric(f, a0, activation);
+                let mut r = self.deviatoric_as(f, a0, activation, tangent);
                 let (p, upp) = volumetric(*k, j);
                 r.stress += Matrix3::identity() * p;
-                r.tangent += pressure_tangent(p, j * upp);
+                if tangent {
+                    r.tangent += pressure_tangent(p, j * upp);
+                }
                 r
             }
             Material::Coupled { parts } => {
@@ -471,7 +518,9 @@ impl Material {
                 for part in parts {
                     let (s, c) = coupled_response(part, f, a0, activation);
                     r.stress += s;
-                    r.tangent += c;
+                    if tangent {
+                        r.tangent += c;
+                    }
                 }
                 r
             }

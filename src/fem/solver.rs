@@ -70,13 +70,15 @@
 //! [`FemError::NoConvergence`] holding the step, time and residual history. A first step whose
 //! every allowed attempt inverts elements at its first full update stops at once, with their
 //! count and place, as FEBio's run does (`first_step`).
-use super::element::{evaluate, is_inverted, ElementResult};
+use super::element::{is_inverted, MAX_NODES};
 use super::model::{ElementKind, Model};
 use super::sparse::{Factorisation, SparseSystem};
 use super::{Algorithm, FemError, Material};
+use assembly::Layout;
 use nalgebra::{Matrix3, Vector3};
 use rayon::prelude::*;
 
+mod assembly;
 mod first_step;
 mod quasi_newton;
 mod stepper;
@@ -215,14 +217,29 @@ pub(super) struct Problem<'m> {
     n_eq: usize,
     elems: Vec<Elem>,
     system: Option<SparseSystem>,
-    /// Number of element stiffness entries in the pattern (the `n_eq` diagonal ones follow).
-    element_entries: usize,
+    /// Where each element's forces and stiffness values go in an assembly.
+    layout: Layout,
     /// Smallest shift tried by the damped direction (set per iteration by the viscous
     /// continuation; adapted by the Levenberg–Marquardt fallback of the modified direction).
     damping: f64,
     /// The shift of the last damped direction (where its search starts next time).
     last_shift: Option<f64>,
     last_factorisation: Factorisation,
+}
+
+/// The equation of each of `e`'s degrees of freedom under the dof map `dofs` (x, y, z of node 0,
+/// then node 1, ...; `None` where prescribed or fixed): the first `3 × nodes` entries.
+fn equations(dofs: &[Dof], e: &Elem) -> [Option<usize>; 3 * MAX_NODES] {
+    let mut v = [None; 3 * MAX_NODES];
+    for (a, &n) in e.nodes.iter().enumerate() {
+        for d in 0..3 {
+            v[3 * a + d] = match dofs[3 * n + d] {
+                Dof::Free(q) => Some(q),
+                _ => None,
+            };
+        }
+    }
+    v
 }
 
 impl<'m> Problem<'m> {
@@ -340,6 +357,7 @@ impl<'m> Problem<'m> {
                 });
             }
         }
+        let layout = Layout::new(&elems, nn, |e| equations(&dofs, e));
         let mut p = Problem {
             model,
             materials: model.materials.clone(),
@@ -347,7 +365,7 @@ impl<'m> Problem<'m> {
             n_eq,
             elems,
             system: None,
-            element_entries: 0,
+            layout,
             damping: 1e-4,
             last_shift: None,
             last_factorisation: Factorisation::Llt,
@@ -356,9 +374,10 @@ impl<'m> Problem<'m> {
             let mut entries = Vec::new();
             for e in &p.elems {
                 let eqs = p.element_eqs(e);
-                for &ri in &eqs {
+                let eqs = &eqs[..3 * e.nodes.len()];
+                for &ri in eqs {
                     if let Some(r) = ri {
-                        for &ci in &eqs {
+                        for &ci in eqs {
                             if let Some(c) = ci {
                                 entries.push((r, c));
                             }
@@ -368,24 +387,16 @@ impl<'m> Problem<'m> {
             }
             // Diagonal entries after the element ones: zero normally, the shift of a damped
             // Newton direction where the stiffness is not positive definite.
-            p.element_entries = entries.len();
+            debug_assert_eq!(entries.len(), p.layout.element_entries());
             entries.extend((0..n_eq).map(|q| (q, q)));
             p.system = Some(SparseSystem::new(n_eq, &entries).map_err(FemError::LinearSolve)?);
         }
         Ok(p)
     }
 
-    fn element_eqs(&self, e: &Elem) -> Vec<Option<usize>> {
-        let mut v = Vec::with_capacity(3 * e.nodes.len());
-        for &n in &e.nodes {
-            for d in 0..3 {
-                v.push(match self.dofs[3 * n + d] {
-                    Dof::Free(q) => Some(q),
-                    _ => None,
-                });
-            }
-        }
-        v
+    /// The equation of each of `e`'s degrees of freedom ([`equations`]).
+    fn element_eqs(&self, e: &Elem) -> [Option<usize>; 3 * MAX_NODES] {
+        equations(&self.dofs, e)
     }
 
     /// The current positions of the nodes of `e` at the displacements `u`.
@@ -400,94 +411,12 @@ impl<'m> Problem<'m> {
     fn any_inverted(&self, u: &[f64]) -> bool {
         self.elems
             .par_iter()
-            .any(|e| is_inverted(e.kind, &self.current_positions(e, u)))
+            .any(|e| is_inverted(e.kind, &self.element_positions(e, u).1[..e.nodes.len()]))
     }
 
     /// Internal forces, stiffness values (pattern order), predictor `K_fp Δu_p` and element stress.
     fn assemble(&self, u: &[f64], du_p: Option<&[f64]>, t: f64) -> Result<Assembled, Failure> {
         self.assemble_with(u, du_p, t, true)
-    }
-
-    /// [`Problem::assemble`], without the stiffness (no values, zero diagonal, no predictor)
-    /// unless `with_stiffness`: the residual of a line-search trial.
-    fn assemble_with(
-        &self,
-        u: &[f64],
-        du_p: Option<&[f64]>,
-        t: f64,
-        with_stiffness: bool,
-    ) -> Result<Assembled, Failure> {
-        let model = self.model;
-        let cv = model.curve_values(t);
-        let acts: Vec<f64> = self.materials.iter().map(|m| m.activation(&cv)).collect();
-        let nd = 3 * model.nodes.len();
-        let mut out = Assembled {
-            values: Vec::with_capacity(self.element_entries + self.n_eq),
-            diag: vec![0.0; self.n_eq],
-            f_int: vec![0.0; nd],
-            predictor: vec![0.0; self.n_eq],
-            stress: Vec::with_capacity(self.elems.len()),
-            deformation: Vec::with_capacity(self.elems.len()),
-            j: Vec::with_capacity(self.elems.len()),
-        };
-        const CHUNK: usize = 2048;
-        for (c, chunk) in self.elems.chunks(CHUNK).enumerate() {
-            let results: Vec<Result<ElementResult, Failure>> = chunk
-                .par_iter()
-                .enumerate()
-                .map(|(i, e)| {
-                    let xref: Vec<Vector3<f64>> = e.nodes.iter().map(|&n| model.nodes[n]).collect();
-                    let xcur = self.current_positions(e, u);
-                    evaluate(
-                        e.kind,
-                        &self.materials[e.material],
-                        &xref,
-                        &xcur,
-                        &e.fibre,
-                        acts[e.material],
-                        with_stiffness,
-                    )
-                    .map_err(|inv| Failure::Inverted(inv.j, Some(c * CHUNK + i)))
-                })
-                .collect();
-            for (e, r) in chunk.iter().zip(results) {
-                let r = r?;
-                let eqs = self.element_eqs(e);
-                let nl = eqs.len();
-                for (a, &n) in e.nodes.iter().enumerate() {
-                    for d in 0..3 {
-                        out.f_int[3 * n + d] += r.force[3 * a + d];
-                    }
-                }
-                for (i, eq) in eqs.iter().enumerate().filter(|_| with_stiffness) {
-                    if let Some(row) = *eq {
-                        for (j, col) in eqs.iter().enumerate() {
-                            if let Some(c) = *col {
-                                out.values.push(r.stiffness[(i, j)]);
-                                if c == row {
-                                    out.diag[row] += r.stiffness[(i, j)];
-                                }
-                            }
-                        }
-                        if let Some(dp) = du_p {
-                            for j in 0..nl {
-                                let gd = 3 * e.nodes[j / 3] + j % 3;
-                                if matches!(self.dofs[gd], Dof::Prescribed(_)) {
-                                    out.predictor[row] += r.stiffness[(i, j)] * dp[gd];
-                                }
-                            }
-                        }
-                    }
-                }
-                out.stress.push(r.stress);
-                out.deformation.push(r.f);
-                out.j.push(r.j);
-            }
-        }
-        if with_stiffness {
-            out.values.resize(out.values.len() + self.n_eq, 0.0);
-        }
-        Ok(out)
     }
 
     fn external(&self, t: f64) -> Vec<f64> {
@@ -858,7 +787,7 @@ impl<'m> Problem<'m> {
         let mut values = a.values.clone();
         let mut attempt = |mu: f64| -> Option<Vec<f64>> {
             for (q, d) in a.diag.iter().enumerate() {
-                values[self.element_entries + q] = mu * d.abs().max(1e-12 * big);
+                values[self.layout.element_entries() + q] = mu * d.abs().max(1e-12 * big);
             }
             match self.system.as_mut().map(|s| s.solve_spd(&values, rhs)) {
                 Some(Ok(Some(du))) => Some(du),

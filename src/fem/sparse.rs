@@ -27,6 +27,7 @@ use faer::sparse::linalg::cholesky::{
 use faer::sparse::linalg::solvers::{Lu, SymbolicLu};
 use faer::sparse::{Pair, SparseColMat, SymbolicSparseColMat};
 use faer::{Conj, Mat, Par, Side};
+use rayon::prelude::*;
 
 /// Which factorisation solved the last system.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -195,15 +196,21 @@ impl SparseSystem {
                 self.entries
             ));
         }
+        // Each stored entry is its own sum: in parallel, the same bytes on any thread count.
         let (order, starts) = (&self.order, &self.starts);
-        for (s, v) in self.matrix.val_mut().iter_mut().enumerate() {
-            let (a, b) = (starts[s] as usize, starts[s + 1] as usize);
-            let mut sum = values[order[a] as usize];
-            for &k in &order[a + 1..b] {
-                sum += values[k as usize];
-            }
-            *v = sum;
-        }
+        self.matrix
+            .val_mut()
+            .par_iter_mut()
+            .enumerate()
+            .with_min_len(4096)
+            .for_each(|(s, v)| {
+                let (a, b) = (starts[s] as usize, starts[s + 1] as usize);
+                let mut sum = values[order[a] as usize];
+                for &k in &order[a + 1..b] {
+                    sum += values[k as usize];
+                }
+                *v = sum;
+            });
         self.lblt_held = false;
         self.held = Held::None;
         Ok(())
