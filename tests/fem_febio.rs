@@ -260,3 +260,59 @@ fn stretch_then_activation_hex8_fine_follows_febio() {
 fn stretch_then_activation_soft_tet4_stops_where_febio_stops() {
     stretch_case("S_tet4_6x3x3_soft", 10, true);
 }
+
+/// The pennate slab of `fem::slab` (120 × 40 × 20 mm class, 2,592 HEX8 three-field elements,
+/// Table 4.2 B's muscle between neo-Hookean aponeuroses, distal end pulled while the activation
+/// ramps to 1; `tests/reference/febio-slab`, written by fascicle, FEBio 4's `R_distal.txt` beside
+/// it), by FEBio's algorithm. FEBio needs seven retries of its first step (the reference state
+/// sits on the muscle's passive kink at λ̃ = Lofl, which side each point falls decided by the
+/// last bit of `F`), takes 163 steps and stops at t = 0.904002233 after its eight retries there.
+/// fascicle, with FEBio's rounding of `F` and λ̃, takes the same steps and stops at the same time
+/// (measured: all 164 logged states shared, the reactions within 7.2e-6 of the largest at the
+/// first steps and 1e-12 after); the test asks every shared state within 1e-4 of the largest
+/// reaction, the same last time, and 150 of the 164 states (room for another machine's libm).
+#[test]
+fn activated_hex8_slab_takes_febios_steps_and_stops_where_febio_stops() {
+    let dir = reference("febio-slab");
+    let out = scratch("slab_hex8_act");
+    let run = run_feb_file(&dir.join("slab_hex8_act.feb"), &out);
+    assert!(
+        run.is_err(),
+        "FEBio stops at t = 0.904; fascicle ran on: {run:?}"
+    );
+    let theirs = parse_log(&std::fs::read_to_string(dir.join("R_distal.txt")).unwrap());
+    let ours = parse_log(&std::fs::read_to_string(out.join("R_distal.txt")).unwrap());
+    let last = |log: &BTreeMap<String, Vec<(usize, Vec<f64>)>>| {
+        log.keys()
+            .map(|t| t.parse::<f64>().unwrap())
+            .fold(0.0, f64::max)
+    };
+    assert!(
+        (last(&theirs) - last(&ours)).abs() < 1e-9,
+        "FEBio stops after t = {}, fascicle after t = {}",
+        last(&theirs),
+        last(&ours)
+    );
+    let scale = theirs
+        .values()
+        .flatten()
+        .flat_map(|(_, v)| v.iter())
+        .fold(0.0f64, |m, v| m.max(v.abs()));
+    let mut shared = 0;
+    for (time, rows) in &theirs {
+        let Some(mine) = ours.get(time) else { continue };
+        shared += 1;
+        for ((id, a), (id2, b)) in rows.iter().zip(mine) {
+            assert_eq!(id, id2);
+            for (x, y) in a.iter().zip(b) {
+                assert!(
+                    (x - y).abs() <= 1e-4 * scale,
+                    "t={time} node {id}: FEBio {x:e}, fascicle {y:e}"
+                );
+            }
+        }
+    }
+    eprintln!("{shared} of FEBio's {} logged states shared", theirs.len());
+    assert!(shared >= 150, "{shared} of {} states shared", theirs.len());
+    let _ = std::fs::remove_dir_all(&out);
+}

@@ -17,7 +17,7 @@
 //! - **HEX8, coupled material**: plain 2×2×2 Gauss displacement element.
 //!
 //! An element with `J ≤ 0` at a point is reported as inverted (the solver then cuts the step).
-use super::material::{pressure_tangent, volumetric, Material};
+use super::material::{pressure_tangent, volumetric, Material, Rounding};
 use super::model::ElementKind;
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, Vector3};
 
@@ -149,11 +149,54 @@ fn jacobian(x: &[Vector3<f64>], grads: &[Vector3<f64>]) -> Matrix3<f64> {
     j
 }
 
+/// `(∂X/∂ξ)⁻¹` by cofactors over the determinant `det`, term by term as FEBio's
+/// `FESolidDomain::invjac0` forms it, so that `F` below has FEBio's rounding (the muscle's passive
+/// fibre curve has a kink at `λ̃ = Lofl`, which the reference state sits on: which side a point
+/// falls is decided by the last bit of `F`).
+fn reference_inverse(j: &Matrix3<f64>, det: f64) -> Matrix3<f64> {
+    let deti = 1.0 / det;
+    let m = |r: usize, c: usize| j[(r, c)];
+    let mut ji = Matrix3::zeros();
+    ji[(0, 0)] = deti * (m(1, 1) * m(2, 2) - m(1, 2) * m(2, 1));
+    ji[(1, 0)] = deti * (m(1, 2) * m(2, 0) - m(1, 0) * m(2, 2));
+    ji[(2, 0)] = deti * (m(1, 0) * m(2, 1) - m(1, 1) * m(2, 0));
+    ji[(0, 1)] = deti * (m(0, 2) * m(2, 1) - m(0, 1) * m(2, 2));
+    ji[(1, 1)] = deti * (m(0, 0) * m(2, 2) - m(0, 2) * m(2, 0));
+    ji[(2, 1)] = deti * (m(0, 1) * m(2, 0) - m(0, 0) * m(2, 1));
+    ji[(0, 2)] = deti * (m(0, 1) * m(1, 2) - m(1, 1) * m(0, 2));
+    ji[(1, 2)] = deti * (m(0, 2) * m(1, 0) - m(0, 0) * m(1, 2));
+    ji[(2, 2)] = deti * (m(0, 0) * m(1, 1) - m(0, 1) * m(1, 0));
+    ji
+}
+
+/// `F = Σ_a x_a ⊗ ∇_X N_a` with `∇_X N_a = J0⁻ᵀ ∂N_a/∂ξ`, summed node by node as FEBio's
+/// `FESolidDomain::defgrad` does.
+fn deformation_gradient(
+    j0_inv: &Matrix3<f64>,
+    grads: &[Vector3<f64>],
+    x: &[Vector3<f64>],
+) -> Matrix3<f64> {
+    let ji = |r: usize, c: usize| j0_inv[(r, c)];
+    let mut f = Matrix3::zeros();
+    for (g, xa) in grads.iter().zip(x) {
+        let gx = ji(0, 0) * g.x + ji(1, 0) * g.y + ji(2, 0) * g.z;
+        let gy = ji(0, 1) * g.x + ji(1, 1) * g.y + ji(2, 1) * g.z;
+        let gz = ji(0, 2) * g.x + ji(1, 2) * g.y + ji(2, 2) * g.z;
+        for r in 0..3 {
+            f[(r, 0)] += gx * xa[r];
+            f[(r, 1)] += gy * xa[r];
+            f[(r, 2)] += gz * xa[r];
+        }
+    }
+    f
+}
+
 /// The kinematics at the `P` points of the rule of an `N`-node element, on the stack.
 fn kinematics<const N: usize, const P: usize>(
     kind: ElementKind,
     xref: &[Vector3<f64>],
     xcur: &[Vector3<f64>],
+    rounding: Rounding,
 ) -> Result<[Point<N>; P], Inverted> {
     let mut out = [Point {
         f: Matrix3::zeros(),
@@ -168,8 +211,11 @@ fn kinematics<const N: usize, const P: usize>(
         let j0 = jacobian(xref, grads);
         let jc = jacobian(xcur, grads);
         let det0 = j0.determinant();
-        let j0_inv = j0.try_inverse().ok_or(Inverted { j: 0.0 })?;
-        let f = jc * j0_inv;
+        let f = match rounding {
+            Rounding::Febio if det0 == 0.0 => return Err(Inverted { j: 0.0 }),
+            Rounding::Febio => deformation_gradient(&reference_inverse(&j0, det0), grads, xcur),
+            Rounding::Plain => jc * j0.try_inverse().ok_or(Inverted { j: 0.0 })?,
+        };
         let j = f.determinant();
         if j.is_nan() || j <= 0.0 || det0 <= 0.0 {
             return Err(Inverted { j });
@@ -273,14 +319,16 @@ pub fn evaluate(
         fibre,
         activation,
         with_stiffness,
+        Rounding::Plain,
         &mut out,
     )?;
     Ok(out)
 }
 
-/// [`evaluate`] into a reused result: its force and stiffness keep their storage from one
-/// element to the next (the stiffness is left empty unless `with_stiffness`). Without the
-/// stiffness the material's tangent is not computed; the force is the same bit for bit.
+/// [`evaluate`] into a reused result, with the kinematics rounded as `rounding` says: its force
+/// and stiffness keep their storage from one element to the next (the stiffness is left empty
+/// unless `with_stiffness`). Without the stiffness the material's tangent is not computed; the
+/// force is the same bit for bit.
 #[allow(clippy::too_many_arguments)]
 pub fn evaluate_into(
     kind: ElementKind,
@@ -290,16 +338,23 @@ pub fn evaluate_into(
     fibre: &Vector3<f64>,
     activation: f64,
     with_stiffness: bool,
+    rounding: Rounding,
     out: &mut ElementResult,
 ) -> Result<(), Inverted> {
-    let args = (material, fibre, activation, with_stiffness);
+    let args = (material, fibre, activation, with_stiffness, rounding);
     match kind {
-        ElementKind::Tet4 => {
-            evaluate_points(kinematics::<4, 1>(kind, xref, xcur)?, kind, args, out)
-        }
-        ElementKind::Hex8 => {
-            evaluate_points(kinematics::<8, 8>(kind, xref, xcur)?, kind, args, out)
-        }
+        ElementKind::Tet4 => evaluate_points(
+            kinematics::<4, 1>(kind, xref, xcur, rounding)?,
+            kind,
+            args,
+            out,
+        ),
+        ElementKind::Hex8 => evaluate_points(
+            kinematics::<8, 8>(kind, xref, xcur, rounding)?,
+            kind,
+            args,
+            out,
+        ),
     }
     Ok(())
 }
@@ -308,7 +363,13 @@ pub fn evaluate_into(
 fn evaluate_points<const N: usize, const P: usize>(
     pts: [Point<N>; P],
     kind: ElementKind,
-    (material, fibre, activation, with_stiffness): (&Material, &Vector3<f64>, f64, bool),
+    (material, fibre, activation, with_stiffness, rounding): (
+        &Material,
+        &Vector3<f64>,
+        f64,
+        bool,
+        Rounding,
+    ),
     out: &mut ElementResult,
 ) {
     let n = N;
@@ -342,23 +403,17 @@ fn evaluate_points<const N: usize, const P: usize>(
     };
 
     for p in &pts {
-        let (sigma, c) = match (three_field, with_stiffness) {
-            (true, true) => {
-                let r = material.deviatoric(&p.f, fibre, activation);
-                (
-                    r.stress + Matrix3::identity() * p_bar,
-                    r.tangent + pressure_tangent(p_bar, 0.0),
-                )
-            }
-            (true, false) => (
-                material.deviatoric_stress(&p.f, fibre, activation) + Matrix3::identity() * p_bar,
-                Matrix6::zeros(),
-            ),
-            (false, true) => {
-                let r = material.response(&p.f, fibre, activation);
-                (r.stress, r.tangent)
-            }
-            (false, false) => (material.stress(&p.f, fibre, activation), Matrix6::zeros()),
+        let (sigma, c) = if three_field {
+            let r = material.deviatoric_with(&p.f, fibre, activation, with_stiffness, rounding);
+            let c = if with_stiffness {
+                r.tangent + pressure_tangent(p_bar, 0.0)
+            } else {
+                Matrix6::zeros()
+            };
+            (r.stress + Matrix3::identity() * p_bar, c)
+        } else {
+            let r = material.response_with(&p.f, fibre, activation, with_stiffness, rounding);
+            (r.stress, r.tangent)
         };
         stress_sum += sigma;
         j_sum += p.j;

@@ -15,7 +15,7 @@ use super::tensor::{
 };
 use nalgebra::{Matrix3, Matrix6, Vector3};
 
-/// The four invariants of `C̃` used by the uncoupled materials.
+/// The four invariants of `C̃` used by the uncoupled materials, and the deviatoric fibre stretch.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Invariants {
     /// `Ĩ1 = tr C̃`.
@@ -26,6 +26,9 @@ pub struct Invariants {
     pub i4: f64,
     /// `Ĩ5 = a0·C̃²a0`.
     pub i5: f64,
+    /// `λ̃ = √Ĩ4`, or, from a deformation gradient, `|F a0| J^{-1/3}` as FEBio's muscle material
+    /// computes it (its rounding decides the side of the passive curve's kink at `λ̃ = Lofl`).
+    pub fibre_stretch: f64,
 }
 
 impl Invariants {
@@ -33,11 +36,21 @@ impl Invariants {
     pub fn of(c: &Matrix3<f64>, a0: &Vector3<f64>) -> Self {
         let i1 = c.trace();
         let ca = c * a0;
+        let i4 = a0.dot(&ca);
         Invariants {
             i1,
             i2: 0.5 * (i1 * i1 - (c * c).trace()),
-            i4: a0.dot(&ca),
+            i4,
             i5: ca.dot(&ca),
+            fibre_stretch: i4.sqrt(),
+        }
+    }
+
+    /// [`Invariants::of`] the isochoric part `iso` of `f`, with the fibre stretch from `f`.
+    pub fn of_deformation(f: &Matrix3<f64>, iso: &Isochoric, a0: &Vector3<f64>) -> Self {
+        Invariants {
+            fibre_stretch: (f * a0).norm() * iso.j.powf(-1.0 / 3.0),
+            ..Invariants::of(&iso.c, a0)
         }
     }
 }

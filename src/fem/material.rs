@@ -280,6 +280,19 @@ pub enum Material {
     },
 }
 
+/// How the kinematics are rounded: the same quantities, computed in a different order.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Rounding {
+    /// fascicle's own: `F = (∂x/∂ξ)(∂X/∂ξ)⁻¹`, the fibre stretch `λ̃ = √Ĩ4` (the chapters'
+    /// robust path).
+    Plain,
+    /// FEBio's, term by term (`FESolidDomain::invjac0` / `defgrad`, `FEMuscleMaterial`:
+    /// `λ̃ = |F a0| J^{-1/3}`), for FEBio's algorithm: the muscle's reference state sits on the
+    /// passive curve's kink at `λ̃ = Lofl`, which side each point takes is decided by the last bit,
+    /// and FEBio's path with it.
+    Febio,
+}
+
 /// Cauchy stress and spatial tangent (Voigt) at a point.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Response {
@@ -423,27 +436,19 @@ impl Material {
 
     /// Deviatoric stress and tangent of an uncoupled material (zero for a coupled one).
     pub fn deviatoric(&self, f: &Matrix3<f64>, a0: &Vector3<f64>, activation: f64) -> Response {
-        self.deviatoric_as(f, a0, activation, true)
+        self.deviatoric_with(f, a0, activation, true, Rounding::Plain)
     }
 
-    /// The stress of [`Material::deviatoric`] alone, bit for bit the same, without the tangent's
-    /// work (a residual evaluation).
-    pub fn deviatoric_stress(
-        &self,
-        f: &Matrix3<f64>,
-        a0: &Vector3<f64>,
-        activation: f64,
-    ) -> Matrix3<f64> {
-        self.deviatoric_as(f, a0, activation, false).stress
-    }
-
-    /// [`Material::deviatoric`], with a zero tangent unless `tangent`.
-    fn deviatoric_as(
+    /// [`Material::deviatoric`] with the fibre stretch rounded as `rounding` says, and a zero
+    /// tangent unless `tangent` (the stress is then the same bit for bit, without the tangent's
+    /// work: a residual evaluation).
+    pub fn deviatoric_with(
         &self,
         f: &Matrix3<f64>,
         a0: &Vector3<f64>,
         activation: f64,
         tangent: bool,
+        rounding: Rounding,
     ) -> Response {
         let mut r = Response {
             stress: Matrix3::zeros(),
@@ -451,7 +456,10 @@ impl Material {
         };
         if let Material::Uncoupled { parts, .. } = self {
             let iso = Isochoric::of(f);
-            let inv = Invariants::of(&iso.c, a0);
+            let inv = match rounding {
+                Rounding::Febio => Invariants::of_deformation(f, &iso, a0),
+                Rounding::Plain => Invariants::of(&iso.c, a0),
+            };
             let mut w = InvariantDerivatives::default();
             for part in parts {
                 w.add(&part.derivatives(&inv, activation));
@@ -481,28 +489,24 @@ impl Material {
     /// Total Cauchy stress and spatial tangent at deformation gradient `f`, reference fibre `a0`
     /// (unit) and muscle activation `activation`.
     pub fn response(&self, f: &Matrix3<f64>, a0: &Vector3<f64>, activation: f64) -> Response {
-        self.response_as(f, a0, activation, true)
+        self.response_with(f, a0, activation, true, Rounding::Plain)
     }
 
-    /// The stress of [`Material::response`] alone, bit for bit the same, without the tangent's
-    /// work (a residual evaluation).
-    pub fn stress(&self, f: &Matrix3<f64>, a0: &Vector3<f64>, activation: f64) -> Matrix3<f64> {
-        self.response_as(f, a0, activation, false).stress
-    }
-
-    /// [`Material::response`], with a zero tangent unless `tangent` (an uncoupled material's
-    /// deviatoric tangent is then not computed).
-    fn response_as(
+    /// [`Material::response`] with the fibre stretch rounded as `rounding` says, and a zero
+    /// tangent unless `tangent` (an uncoupled material's deviatoric tangent is then not computed;
+    /// the stress is the same bit for bit).
+    pub fn response_with(
         &self,
         f: &Matrix3<f64>,
         a0: &Vector3<f64>,
         activation: f64,
         tangent: bool,
+        rounding: Rounding,
     ) -> Response {
         let j = f.determinant();
         match self {
             Material::Uncoupled { k, .. } => {
-                let mut r = self.deviatoric_as(f, a0, activation, tangent);
+                let mut r = self.deviatoric_with(f, a0, activation, tangent, rounding);
                 let (p, upp) = volumetric(*k, j);
                 r.stress += Matrix3::identity() * p;
                 if tangent {

@@ -2,7 +2,10 @@
 //! "muscle material" (FEBioMech/FEMuscleMaterial.cpp), used for the MG muscle belly (§4.3.3,
 //! Table 4.2 B).
 //!
-//! With `λ̃ = √Ĩ4` the deviatoric fibre stretch and Criscione's invariants
+//! With `λ̃ = √Ĩ4` the deviatoric fibre stretch (computed as FEBio does, `|F a0| J^{-1/3}`, where
+//! a deformation gradient is at hand: the reference state sits on the passive curve's kink at
+//! `λ̃ = Lofl = 1`, and which branch a point takes there is decided by the last bit of `λ̃`, so
+//! the first tangent, and with it FEBio's path, follows FEBio's rounding) and Criscione's invariants
 //! `B1² = Ĩ5/Ĩ4² − 1` (along-fibre shear) and `B2 = acosh w`, `w = (Ĩ1Ĩ4 − Ĩ5)/(2√Ĩ4)`
 //! (cross-fibre shear), the isochoric energy is
 //!
@@ -95,7 +98,7 @@ impl MuscleParams {
     /// Invariant derivatives of `W̃` at activation `alpha`.
     pub fn derivatives(&self, inv: &Invariants, alpha: f64) -> InvariantDerivatives {
         let (i1, i4, i5) = (inv.i1, inv.i4, inv.i5);
-        let lam = i4.sqrt();
+        let lam = inv.fibre_stretch;
         let mut w = InvariantDerivatives::default();
         // Along-fibre shear: F1 = G1 (I5/I4² − 1).
         w.d[2] += -2.0 * self.g1 * i5 / i4.powi(3);

@@ -71,6 +71,7 @@
 //! every allowed attempt inverts elements at its first full update stops at once, with their
 //! count and place, as FEBio's run does (`first_step`).
 use super::element::{is_inverted, MAX_NODES};
+use super::material::Rounding;
 use super::model::{ElementKind, Model};
 use super::sparse::{Factorisation, SparseSystem};
 use super::{Algorithm, FemError, Material};
@@ -225,6 +226,11 @@ pub(super) struct Problem<'m> {
     /// The shift of the last damped direction (where its search starts next time).
     last_shift: Option<f64>,
     last_factorisation: Factorisation,
+    /// Negative pivots of the last `LDLᵀ` ([`Factorisation::Ldlt`]).
+    last_negative_pivots: usize,
+    /// The kinematics' rounding: FEBio's for FEBio's algorithm, fascicle's own for the robust
+    /// path.
+    rounding: Rounding,
 }
 
 /// The equation of each of `e`'s degrees of freedom under the dof map `dofs` (x, y, z of node 0,
@@ -369,6 +375,11 @@ impl<'m> Problem<'m> {
             damping: 1e-4,
             last_shift: None,
             last_factorisation: Factorisation::Llt,
+            last_negative_pivots: 0,
+            rounding: match model.control.algorithm {
+                Algorithm::Febio(_) => Rounding::Febio,
+                Algorithm::Robust => Rounding::Plain,
+            },
         };
         if n_eq > 0 {
             let mut entries = Vec::new();
@@ -475,6 +486,15 @@ impl<'m> Problem<'m> {
             .filter(|(_, d)| matches!(d, Dof::Free(_)))
             .map(|(g, _)| u[g] * u[g])
             .sum()
+    }
+
+    /// Whether the last factorised stiffness was not positive definite.
+    fn indefinite(&self) -> bool {
+        match self.last_factorisation {
+            Factorisation::Llt => false,
+            Factorisation::Ldlt => self.last_negative_pivots > 0,
+            Factorisation::Lblt | Factorisation::Lu => true,
+        }
     }
 
     /// `K x = R`; after an indefinite stiffness (an accepted `LBLᵀ`) the next is expected to be

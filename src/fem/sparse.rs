@@ -22,7 +22,8 @@ use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::solvers::SolveCore;
 use faer::perm::PermRef;
 use faer::sparse::linalg::cholesky::{
-    factorize_symbolic_cholesky, IntranodeLbltRef, LltRef, SymbolicCholesky, SymbolicCholeskyRaw,
+    factorize_symbolic_cholesky, IntranodeLbltRef, LdltRef, LltRef, SymbolicCholesky,
+    SymbolicCholeskyRaw,
 };
 use faer::sparse::linalg::solvers::{Lu, SymbolicLu};
 use faer::sparse::{Pair, SparseColMat, SymbolicSparseColMat};
@@ -38,6 +39,8 @@ pub enum Factorisation {
     Lblt,
     /// Sparse LU (last resort).
     Lu,
+    /// `LDLᵀ` without pivoting, as FEBio's skyline solver factorises (positive definite or not).
+    Ldlt,
 }
 
 /// Numeric storage of the Cholesky / `LBLᵀ` factors, reused by every factorisation.
@@ -75,6 +78,7 @@ enum Held {
     None,
     Llt,
     Lblt,
+    Ldlt,
     Lu(Box<Lu<usize, f64>>),
 }
 
@@ -222,6 +226,65 @@ impl SparseSystem {
         self.solve_llt(rhs)
     }
 
+    /// Solves `K x = b` by `LDLᵀ` without pivoting (FEBio's skyline solver factorises so, with
+    /// the same cost as Cholesky whether or not `K` is positive definite): the answer and the
+    /// number of negative pivots (by Sylvester's law of inertia, `K`'s negative eigenvalues), or
+    /// `None` at a zero pivot, a non-finite answer, or a relative residual above 1e-8 (no
+    /// pivoting can lose accuracy on an indefinite matrix).
+    pub fn solve_ldlt(
+        &mut self,
+        values: &[f64],
+        rhs: &[f64],
+    ) -> Result<Option<(Vec<f64>, usize)>, String> {
+        self.fill(values)?;
+        self.prepare()?;
+        let (sym, work) = match (&self.cholesky, &mut self.work) {
+            (Some(s), Some(w)) => (s, w),
+            _ => unreachable!("prepared above"),
+        };
+        let par = Par::Seq;
+        // (`fill` forgot the held factors: a failure below leaves none.)
+        let Ok(ldlt) = sym.factorize_numeric_ldlt(
+            &mut work.l_values,
+            self.matrix.as_ref(),
+            Side::Lower,
+            Default::default(),
+            par,
+            MemStack::new(&mut work.scratch),
+            Default::default(),
+        ) else {
+            return Ok(None);
+        };
+        let mut x = Mat::from_fn(self.n, 1, |i, _| rhs[i]);
+        ldlt.solve_in_place_with_conj(Conj::No, x.as_mut(), par, MemStack::new(&mut work.scratch));
+        let out: Vec<f64> = (0..self.n).map(|i| x[(i, 0)]).collect();
+        if !(out.iter().all(|v| v.is_finite()) && self.accurate(&out, rhs)) {
+            return Ok(None);
+        }
+        let (Some(sym), Some(work)) = (&self.cholesky, &self.work) else {
+            unreachable!("prepared above");
+        };
+        let negative = diagonal_positions(sym)
+            .iter()
+            .filter(|&&p| work.l_values[p] < 0.0)
+            .count();
+        self.held = Held::Ldlt;
+        Ok(Some((out, negative)))
+    }
+
+    /// Whether `x` solves the filled system to a relative residual of 1e-8.
+    fn accurate(&self, x: &[f64], rhs: &[f64]) -> bool {
+        let kx = matvec(&self.matrix, x);
+        let err: f64 = kx
+            .iter()
+            .zip(rhs)
+            .map(|(a, b)| (a - b) * (a - b))
+            .sum::<f64>()
+            .sqrt();
+        let scale: f64 = rhs.iter().map(|b| b * b).sum::<f64>().sqrt();
+        err <= 1e-8 * scale.max(f64::MIN_POSITIVE)
+    }
+
     /// Solves `K x = b`: Cholesky first, then `LBLᵀ` if `K` is not positive definite, LU if the
     /// `LBLᵀ` factors are not accurate.
     pub fn solve(
@@ -290,13 +353,20 @@ impl SparseSystem {
         match &self.held {
             Held::None => return None,
             Held::Lu(lu) => lu.solve_in_place_with_conj(Conj::No, x.as_mut()),
-            Held::Llt | Held::Lblt => {
+            Held::Llt | Held::Lblt | Held::Ldlt => {
                 let (Some(sym), Some(work)) = (&self.cholesky, &mut self.work) else {
                     return None;
                 };
                 let stack = MemStack::new(&mut work.scratch);
                 if matches!(self.held, Held::Llt) {
                     LltRef::new(sym, &work.l_values).solve_in_place_with_conj(
+                        Conj::No,
+                        x.as_mut(),
+                        par,
+                        stack,
+                    );
+                } else if matches!(self.held, Held::Ldlt) {
+                    LdltRef::new(sym, &work.l_values).solve_in_place_with_conj(
                         Conj::No,
                         x.as_mut(),
                         par,
@@ -326,6 +396,7 @@ impl SparseSystem {
             let par = Par::Seq;
             let req = StackReq::any_of(&[
                 sym.factorize_numeric_llt_scratch::<f64>(par, Default::default()),
+                sym.factorize_numeric_ldlt_scratch::<f64>(par, Default::default()),
                 sym.factorize_numeric_intranode_lblt_scratch::<f64>(par, Default::default()),
                 sym.solve_in_place_scratch::<f64>(1, par),
             ]);
@@ -408,15 +479,7 @@ impl SparseSystem {
         let out: Vec<f64> = (0..self.n).map(|i| x[(i, 0)]).collect();
         // Pivoting only within supernodes can lose accuracy: accept the answer only if its
         // relative residual is small.
-        let kx = matvec(&self.matrix, &out);
-        let err: f64 = kx
-            .iter()
-            .zip(rhs)
-            .map(|(a, b)| (a - b) * (a - b))
-            .sum::<f64>()
-            .sqrt();
-        let scale: f64 = rhs.iter().map(|b| b * b).sum::<f64>().sqrt();
-        if !(out.iter().all(|v| v.is_finite()) && err <= 1e-8 * scale.max(f64::MIN_POSITIVE)) {
+        if !(out.iter().all(|v| v.is_finite()) && self.accurate(&out, rhs)) {
             self.held = Held::None;
             return Ok(None);
         }

@@ -160,6 +160,7 @@ impl Problem<'_> {
                     &e.fibre,
                     acts[e.material],
                     with_stiffness,
+                    self.rounding,
                     r,
                 ) {
                     return Evaluated::Inverted(inv.j);

@@ -73,7 +73,7 @@ impl Problem<'_> {
             increment_norm2: super::dot(&du, &du),
             energy: super::dot(&du, &r0).abs(),
             line_search: 0.0,
-            indefinite: self.last_factorisation != super::Factorisation::Llt,
+            indefinite: self.indefinite(),
         };
         Some((trial, record))
     }

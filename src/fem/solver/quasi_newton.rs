@@ -156,7 +156,7 @@ impl Problem<'_> {
                     increment_norm2: dot(&du, &du),
                     energy: norm_ei,
                     line_search: 0.0,
-                    indefinite: self.last_factorisation != super::Factorisation::Llt,
+                    indefinite: self.indefinite(),
                 });
             }
             let (s, a1, r1) = self.febio_line_search(u, &du, &r0, &f_ext, t, c, q)?;
@@ -170,7 +170,7 @@ impl Problem<'_> {
                 increment_norm2: norm_u,
                 energy: norm_e1,
                 line_search: s,
-                indefinite: self.last_factorisation != super::Factorisation::Llt,
+                indefinite: self.indefinite(),
             });
             if !norm_r1.is_finite() || !norm_u.is_finite() {
                 return Err(Failure::Diverged(
@@ -240,9 +240,23 @@ impl Problem<'_> {
                 q.max_refs
             )));
         }
-        let du = self.linear_solve(values, rhs)?;
+        let du = self.febio_linear_solve(values, rhs)?;
         *reformations += 1;
         Ok(du)
+    }
+
+    /// `K⁻¹ rhs` as FEBio's skyline solver computes it, by `LDLᵀ` without pivoting; where that
+    /// meets a zero pivot or loses accuracy (FEBio would stop) by the robust path's
+    /// factorisations ([`Problem::linear_solve`]).
+    fn febio_linear_solve(&mut self, values: &[f64], rhs: &[f64]) -> Result<Vec<f64>, Failure> {
+        if let Some(sys) = self.system.as_mut() {
+            if let Some((x, negative)) = sys.solve_ldlt(values, rhs).map_err(Failure::Diverged)? {
+                self.last_factorisation = super::Factorisation::Ldlt;
+                self.last_negative_pivots = negative;
+                return Ok(x);
+            }
+        }
+        self.linear_solve(values, rhs)
     }
 
     /// `Δu = H b` with the held factors and BFGS updates (FEBio's `BFGSSolver::SolveEquations`).
