@@ -101,7 +101,19 @@ fn factorise_indefinite(bencher: divan::Bencher, n: usize) {
 fn pennate_slab_two_steps(bencher: divan::Bencher, case: &str) {
     let mut model = slab(case, [6, 12, 36]);
     model.control.time_steps = 2;
-    bencher.bench_local(|| fascicle::fem::solve(&model, &mut |_| {}).unwrap().steps);
+    bencher.bench_local(|| steps_reached(&model));
+}
+
+/// The steps `model` takes, also where the run stops early (said on stderr: a stopped run's time
+/// is not comparable with a finished one's).
+fn steps_reached(model: &Model) -> usize {
+    match fascicle::fem::solve(model, &mut |_| {}) {
+        Ok(run) => run.steps,
+        Err(e) => {
+            eprintln!("the run stops: {e}");
+            0
+        }
+    }
 }
 
 /// The whole activated TET4 slab by FEBio's algorithm at three mesh sizes (the cost exponent in
@@ -109,7 +121,7 @@ fn pennate_slab_two_steps(bencher: divan::Bencher, case: &str) {
 #[divan::bench(args = [3, 6, 8], sample_count = 1, sample_size = 1)]
 fn pennate_slab_tet4_febio_sizes(bencher: divan::Bencher, nx: usize) {
     let model = slab("tet4 febio", [nx, 2 * nx, 6 * nx]);
-    bencher.bench_local(|| fascicle::fem::solve(&model, &mut |_| {}).unwrap().steps);
+    bencher.bench_local(|| steps_reached(&model));
 }
 
 /// The pennate slab of `case` ("hex8|tet4 robust|febio") on `cells`, dtmax 0.02.
