@@ -57,6 +57,8 @@ fn entry_path(step_dir: &std::path::Path, hash: &str) -> PathBuf {
 pub struct Cache {
     dir: Option<PathBuf>,
     log: Mutex<Vec<String>>,
+    /// The wall seconds of every step computed in this build, in the order they finished.
+    seconds: Mutex<Vec<(String, f64)>>,
     /// Results computed or read in this build, by key hash (JSON).
     memory: Mutex<BTreeMap<String, Vec<u8>>>,
 }
@@ -66,6 +68,7 @@ impl Cache {
         Cache {
             dir: Some(dir),
             log: Mutex::new(Vec::new()),
+            seconds: Mutex::new(Vec::new()),
             memory: Mutex::new(Default::default()),
         }
     }
@@ -74,6 +77,7 @@ impl Cache {
         Cache {
             dir: None,
             log: Mutex::new(Vec::new()),
+            seconds: Mutex::new(Vec::new()),
             memory: Mutex::new(Default::default()),
         }
     }
@@ -81,6 +85,22 @@ impl Cache {
     /// What the cache did in this build, one line per step.
     pub fn log(&self) -> Vec<String> {
         self.log.lock().map(|l| l.clone()).unwrap_or_default()
+    }
+
+    /// The wall seconds of each step computed in this build (for `timings.json`; not an output
+    /// that is compared between runs).
+    pub fn seconds(&self) -> Vec<(String, f64)> {
+        self.seconds.lock().map(|l| l.clone()).unwrap_or_default()
+    }
+
+    /// `compute`, with its wall time noted under `step`.
+    fn timed<T, E>(&self, step: &str, compute: impl FnOnce() -> Result<T, E>) -> Result<T, E> {
+        let start = std::time::Instant::now();
+        let value = compute()?;
+        if let Ok(mut l) = self.seconds.lock() {
+            l.push((step.to_string(), start.elapsed().as_secs_f64()));
+        }
+        Ok(value)
     }
 
     fn note(&self, line: String) {
@@ -169,7 +189,7 @@ impl Cache {
         T: Serialize + DeserializeOwned,
     {
         let Some(dir) = &self.dir else {
-            let value = compute()?;
+            let value = self.timed(step, compute)?;
             self.note(format!("{step}: computed (cache disabled)"));
             return Ok(value);
         };
@@ -183,7 +203,7 @@ impl Cache {
             return Ok(value);
         }
         let why = self.why_rerun(&step_dir, source, key_json);
-        let value = compute()?;
+        let value = self.timed(step, compute)?;
         self.note(format!("{step}: computed ({why})"));
         let stored = serde_json::to_vec(&value).ok();
         let latest =

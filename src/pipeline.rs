@@ -80,6 +80,8 @@ pub struct ChapterRun {
     pub reports: Vec<ChapterReport>,
     pub seconds: Vec<(String, f64)>,
     pub cache_log: Vec<String>,
+    /// The wall seconds of every step computed (not reused) in this build.
+    pub step_seconds: Vec<(String, f64)>,
 }
 
 /// Checks what a build needs before it computes anything: the output folder, and every input
@@ -130,6 +132,7 @@ pub fn run_chapters(opts: &BuildOptions) -> Result<ChapterRun, BuildError> {
         reports,
         seconds: timings,
         cache_log: ctx.cache.log(),
+        step_seconds: ctx.cache.seconds(),
     })
 }
 
@@ -151,6 +154,7 @@ fn build_into(opts: &BuildOptions) -> Result<(Vec<ChapterReport>, Vec<PathBuf>),
         reports,
         seconds: timings,
         cache_log,
+        step_seconds,
     } = run_chapters(opts)?;
     let files = crate::report::render::render(&reports)?;
     let mut staging = Staging::new(&opts.out_dir)?;
@@ -161,6 +165,7 @@ fn build_into(opts: &BuildOptions) -> Result<(Vec<ChapterReport>, Vec<PathBuf>),
         "chapters_s": timings.iter().map(|(c, s)| (c.clone(), serde_json::json!(s))).collect::<serde_json::Map<_, _>>(),
         "total_s": start.elapsed().as_secs_f64(),
         "cache": cache_log,
+        "steps_s": step_seconds.iter().map(|(s, t)| serde_json::json!({"step": s, "seconds": t})).collect::<Vec<_>>(),
     });
     staging.write(
         "report/timings.json",

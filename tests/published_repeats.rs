@@ -70,8 +70,15 @@ fn a_repeated_number_takes_the_first_ones_rule_and_value() {
         // grades are compared below.
         assert_eq!(f.unit, n.unit, "{}: unit", n.id);
         assert_eq!(f.acceptable, n.acceptable, "{}: tolerance", n.id);
-        // A graded SD of a repeat repeats the first one's graded SD (`PublishedNumber::sd_number`).
-        if n.sd_quantity.is_some() {
+        // A graded SD of a repeat repeats the first one's graded SD (`PublishedNumber::sd_number`),
+        // unless the first printing has none and the SD is printed first here.
+        if n.sd_printed_first {
+            assert!(
+                f.sd.is_none(),
+                "{}: its SD is marked printed first here, but {first} prints one",
+                n.id
+            );
+        } else if n.sd_quantity.is_some() {
             assert!(
                 f.sd_quantity.is_some() && f.sd == n.sd,
                 "{}: its SD is graded as a repeat of {first}'s, which has none or another",

@@ -530,14 +530,13 @@ fn location_view(r: &Results) -> Result<Figure, ChapterError> {
     )?)
 }
 
-/// How a sweep point's mean strain (and its fascicle count) is read.
-type Strain = fn(&super::stiffness::SweepPoint) -> Option<(f64, usize)>;
-
 /// Figure 4.11: the mean fascicle strain (Equation 6) at [15, 5] against the aponeurosis Young's
-/// modulus (log scale), for the 3D, 2D curved and linearized lengths (`stiffness::sweep`).
+/// modulus (log scale), for the 3D, 2D curved and linearized lengths: the text's window strains
+/// as lines, the tracked ones (beyond the text) as thin lines (`stiffness::sweep`).
 fn stiffness_strains(r: &Results) -> Result<Figure, ChapterError> {
+    use super::stiffness::{MeanStrain, Strains, SweepPoint};
     let sweep = &r.stiffness;
-    let mut sorted: Vec<&super::stiffness::SweepPoint> = sweep.iter().collect();
+    let mut sorted: Vec<&SweepPoint> = sweep.iter().collect();
     sorted.sort_by(|a, b| a.youngs_modulus_mpa.total_cmp(&b.youngs_modulus_mpa));
     let logs: Vec<f64> = sorted
         .iter()
@@ -554,51 +553,63 @@ fn stiffness_strains(r: &Results) -> Result<Figure, ChapterError> {
         (x0, x1),
         (-1.0, 1.0),
     );
-    let mut csv = String::from(
-        "youngs_modulus_mpa,reached_time,strain_3d_pct,n_3d,strain_curved_pct,n_curved,strain_linearized_pct,n_linearized\n",
-    );
-    let cell = |v: Option<(f64, usize)>| match v {
-        Some((m, n)) => format!("{:.6},{n}", 100.0 * m),
-        None => ",".into(),
+    let mut csv = String::from("youngs_modulus_mpa,reached_time");
+    for prefix in ["", "tracked_"] {
+        for (name, _) in Strains::default().named() {
+            let _ = write!(
+                csv,
+                ",{prefix}strain_{name}_pct,{prefix}n_{name}_relaxed,{prefix}n_{name}_contracted"
+            );
+        }
+    }
+    csv.push('\n');
+    let cell = |v: Option<MeanStrain>| match v {
+        Some(m) => format!("{:.6},{},{}", 100.0 * m.strain, m.n_relaxed, m.n_contracted),
+        None => ",,".into(),
     };
     for p in &sorted {
-        let _ = writeln!(
-            csv,
-            "{},{},{},{},{}",
-            p.youngs_modulus_mpa,
-            p.reached_time,
-            cell(p.strain_3d),
-            cell(p.strain_curved),
-            cell(p.strain_linearized)
-        );
+        let _ = write!(csv, "{},{}", p.youngs_modulus_mpa, p.reached_time);
+        for strains in [&p.window, &p.tracked] {
+            for (_, v) in strains.named() {
+                let _ = write!(csv, ",{}", cell(v));
+            }
+        }
+        csv.push('\n');
     }
     let (mut lo, mut hi) = (0.0f64, 0.0f64);
-    let series: [(&str, Rgb, Strain); 3] = [
-        ("3D", BLUE, |p| p.strain_3d),
-        ("2D curved", SKY_BLUE, |p| p.strain_curved),
-        ("linearized", ORANGE, |p| p.strain_linearized),
-    ];
-    for (name, color, get) in series {
-        let pts: Vec<(f64, f64)> = sorted
-            .iter()
-            .zip(&logs)
-            .filter_map(|(p, x)| get(p).map(|(m, _)| (*x, 100.0 * m)))
-            .collect();
-        for (_, y) in &pts {
-            lo = lo.min(*y);
-            hi = hi.max(*y);
+    let colours = [BLUE, SKY_BLUE, ORANGE];
+    let labels = ["3D", "2D curved", "linearized"];
+    for (tracked, width, size) in [(false, 2, 4), (true, 1, 2)] {
+        for (k, (colour, label)) in colours.into_iter().zip(labels).enumerate() {
+            let pts: Vec<(f64, f64)> = sorted
+                .iter()
+                .zip(&logs)
+                .filter_map(|(p, x)| {
+                    let strains = if tracked { &p.tracked } else { &p.window };
+                    strains.named()[k].1.map(|m| (*x, 100.0 * m.strain))
+                })
+                .collect();
+            for (_, y) in &pts {
+                lo = lo.min(*y);
+                hi = hi.max(*y);
+            }
+            chart.marks.push(Mark::Polyline {
+                points: pts.clone(),
+                color: colour,
+                width,
+            });
+            chart.marks.push(Mark::Points {
+                points: pts,
+                color: colour,
+                size,
+            });
+            let name = if tracked {
+                format!("{label}, tracked (beyond the text)")
+            } else {
+                label.to_string()
+            };
+            chart.legend.push((name, colour));
         }
-        chart.marks.push(Mark::Polyline {
-            points: pts.clone(),
-            color,
-            width: 2,
-        });
-        chart.marks.push(Mark::Points {
-            points: pts,
-            color,
-            size: 4,
-        });
-        chart.legend.push((name.into(), color));
     }
     chart.marks.push(Mark::Polyline {
         points: vec![(x0, 0.0), (x1, 0.0)],
@@ -618,7 +629,7 @@ fn stiffness_strains(r: &Results) -> Result<Figure, ChapterError> {
     } else {
         let unreached: Vec<String> = sorted
             .iter()
-            .filter(|p| p.strain_3d.is_none())
+            .filter(|p| p.window.three_d.is_none())
             .map(|p| {
                 format!(
                     "{} MPa (FE time reached {})",
@@ -634,12 +645,18 @@ fn stiffness_strains(r: &Results) -> Result<Figure, ChapterError> {
                 unreached.join(", ")
             )
         };
-        let n = sorted
-            .first()
-            .and_then(|p| p.strain_3d)
-            .map_or(0, |(_, n)| n);
+        let counts = sorted
+            .iter()
+            .find(|p| p.youngs_modulus_mpa == original)
+            .and_then(|p| p.window.three_d)
+            .map_or(String::new(), |m| {
+                format!(
+                    " (at {original} MPa {} relaxed and {} contracted fascicles)",
+                    m.n_relaxed, m.n_contracted
+                )
+            });
         format!(
-            "Mean strain ε = (L_contracted − L_relaxed)/L_relaxed at 50 % activation{} for the {} moduli of table ch4.stiffness ({original} MPa is the model's own), over the {n} fascicles in the relaxed FOV followed into the contracted image (fascicle tracking; the 2D curved and linearized means over those of them that are still imaged and linearized). The text's means are over each state's own window set (§4.5) and its colours are blue, red and green; here blue, sky blue and orange. The text also plots the mean lengths; table ch4.stiffness gives the strains only, so only they are drawn. The axis spans every point, so where the linearized means are much larger than the 3D and curved ones those two lie close to zero; table ch4.stiffness prints them all.{unreached}",
+            "Mean strain at 50 % activation{} for the {} moduli of table ch4.stiffness ({original} MPa is the model's own). Thick lines: the text's definition (§4.5), Eq. 6 on each state's mean length over the fascicles of ≤ 75 mm relaxed length in that state's FOV{counts}, not the same fascicles in the two states. Thin lines, beyond the text: the mean of each relaxed in-FOV fascicle's own strain, followed into the contracted image. The text's colours are blue, red and green; here blue, sky blue and orange. The text also plots the mean lengths; table ch4.stiffness gives the strains, so only they are drawn.{unreached}",
             if r.model.is_calibrated() {
                 ", on the labelled calibration's muscle"
             } else {

@@ -30,45 +30,129 @@ use crate::mg_model::{cached_continuation, cached_contraction, MgModel};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+/// A mean fascicle strain (Equation 6) and the fascicles behind it in each state.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct MeanStrain {
+    pub strain: f64,
+    pub n_relaxed: usize,
+    pub n_contracted: usize,
+}
+
+/// The 3D, 2D curved and linearized mean strains of one definition.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct Strains {
+    pub three_d: Option<MeanStrain>,
+    pub curved: Option<MeanStrain>,
+    pub linearized: Option<MeanStrain>,
+}
+
+impl Strains {
+    /// The three strains with the names the quantities and the figure's data use.
+    pub fn named(&self) -> [(&'static str, Option<MeanStrain>); 3] {
+        [
+            ("3d", self.three_d),
+            ("curved", self.curved),
+            ("linearized", self.linearized),
+        ]
+    }
+}
+
 /// One modulus of the sweep.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SweepPoint {
     pub youngs_modulus_mpa: f64,
     pub reached_time: f64,
-    /// Mean strains (3D, 2D curved, linearized) and the fascicles behind each.
-    pub strain_3d: Option<(f64, usize)>,
-    pub strain_curved: Option<(f64, usize)>,
-    pub strain_linearized: Option<(f64, usize)>,
+    /// The text's strains (§4.5): each state's mean length over its own FOV set.
+    pub window: Strains,
+    /// Beyond the text: the mean of the per-fascicle strains of the relaxed FOV set, followed.
+    pub tracked: Strains,
 }
 
-fn mean(pairs: &[(f64, f64)]) -> Option<(f64, usize)> {
+/// `mean(contracted) / mean(relaxed) − 1` over two sets of lengths (window tracking).
+fn window_strain(relaxed: &[f64], contracted: &[f64]) -> Option<MeanStrain> {
+    if relaxed.is_empty() || contracted.is_empty() {
+        return None;
+    }
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    Some(MeanStrain {
+        strain: mean(contracted) / mean(relaxed) - 1.0,
+        n_relaxed: relaxed.len(),
+        n_contracted: contracted.len(),
+    })
+}
+
+/// The mean of `(l_c − l_r) / l_r` over pairs of one fascicle's lengths (fascicle tracking).
+fn tracked_strain(pairs: &[(f64, f64)]) -> Option<MeanStrain> {
     if pairs.is_empty() {
         return None;
     }
     let s: f64 = pairs.iter().map(|(r, c)| (c - r) / r).sum();
-    Some((s / pairs.len() as f64, pairs.len()))
+    Some(MeanStrain {
+        strain: s / pairs.len() as f64,
+        n_relaxed: pairs.len(),
+        n_contracted: pairs.len(),
+    })
 }
 
-/// The mean strains of one contracted image (see the module documentation).
-pub fn strains(p: &Placement) -> [Option<(f64, usize)>; 3] {
-    let rel = &p.pair.relaxed.fascicles;
-    let con = &p.pair.contracted.fascicles;
-    let mut three_d = Vec::new();
-    let mut curved = Vec::new();
-    let mut linear = Vec::new();
-    for (r, c) in rel.iter().zip(con) {
-        if r.fraction_in_fov <= 0.0 {
+/// The mean strains of one placement, by both definitions, over the fascicles that pass the
+/// filters of §4.3.6 (relaxed length ≤ 75 mm; Table 4.3's sets) and are in the FOV (fraction
+/// > 0: §4.4.5 finds none present ≥ 75 % in both states at the optimal location).
+///
+/// - `window` (the text, §4.5: "We calculated the mean strain using the average fascicle lengths
+///   in the FOV, which were not the same fascicles at rest or activated"): Equation 6 applied to
+///   the mean lengths, `ε = L̄_c / L̄_r − 1`, each mean over that state's own in-FOV set (for the
+///   linearized lengths, those of them that could be linearized).
+/// - `tracked` (beyond the text; the model can follow a fascicle): the mean of each relaxed
+///   in-FOV fascicle's own strain, for the 2D curved lengths over those still in the FOV when
+///   contracted, for the linearized over those linearized in both states.
+pub fn strains(p: &Placement) -> (Strains, Strains) {
+    let (rel, con) = (&p.pair.relaxed.fascicles, &p.pair.contracted.fascicles);
+    let passes = p.table.relaxed_records.iter().map(|r| r.passes_filters);
+    let in_fov = |f: &crate::ultrasound::measure::FascicleMeasurement| f.fraction_in_fov > 0.0;
+    let mut window = [
+        [Vec::new(), Vec::new()],
+        [Vec::new(), Vec::new()],
+        [Vec::new(), Vec::new()],
+    ];
+    let mut tracked = [Vec::new(), Vec::new(), Vec::new()];
+    for ((r, c), ok) in rel.iter().zip(con).zip(passes) {
+        if !ok {
             continue;
         }
-        three_d.push((r.length_3d_mm, c.length_3d_mm));
-        if c.fraction_in_fov > 0.0 {
-            curved.push((r.curved.length_mm, c.curved.length_mm));
+        for (state, f) in [r, c].into_iter().enumerate() {
+            if in_fov(f) {
+                window[0][state].push(f.length_3d_mm);
+                window[1][state].push(f.curved.length_mm);
+                if let Ok(l) = &f.linearized {
+                    window[2][state].push(l.length_mm);
+                }
+            }
+        }
+        if !in_fov(r) {
+            continue;
+        }
+        tracked[0].push((r.length_3d_mm, c.length_3d_mm));
+        if in_fov(c) {
+            tracked[1].push((r.curved.length_mm, c.curved.length_mm));
         }
         if let (Ok(a), Ok(b)) = (&r.linearized, &c.linearized) {
-            linear.push((a.length_mm, b.length_mm));
+            tracked[2].push((a.length_mm, b.length_mm));
         }
     }
-    [mean(&three_d), mean(&curved), mean(&linear)]
+    let [w3, wc, wl] = window.map(|[r, c]| window_strain(&r, &c));
+    let [t3, tc, tl] = tracked.map(|pairs| tracked_strain(&pairs));
+    (
+        Strains {
+            three_d: w3,
+            curved: wc,
+            linearized: wl,
+        },
+        Strains {
+            three_d: t3,
+            curved: tc,
+            linearized: tl,
+        },
+    )
 }
 
 /// The continuation chains of the sweep: outward from the original modulus, the moduli below it
@@ -176,13 +260,12 @@ pub fn sweep(
     }
     let original = model.inputs.fe.aponeurosis.youngs_modulus_mpa;
     let point = |e: f64, p: &Placement, reached: f64| {
-        let [a, b, c] = strains(p);
+        let (window, tracked) = strains(p);
         SweepPoint {
             youngs_modulus_mpa: e,
             reached_time: reached,
-            strain_3d: a,
-            strain_curved: b,
-            strain_linearized: c,
+            window,
+            tracked,
         }
     };
     let mut out = vec![point(original, base, model.contraction().reached_time)];
@@ -239,9 +322,8 @@ pub fn sweep(
             SweepPoint {
                 youngs_modulus_mpa: e,
                 reached_time: reached,
-                strain_3d: None,
-                strain_curved: None,
-                strain_linearized: None,
+                window: Strains::default(),
+                tracked: Strains::default(),
             }
         });
     }
@@ -278,61 +360,109 @@ pub fn add_quantities(
             "FE time reached",
             Tolerance::SOLVER,
         );
-        for (key, v) in [
-            ("strain_3d_pct", p.strain_3d),
-            ("strain_curved_pct", p.strain_curved),
-            ("strain_linearized_pct", p.strain_linearized),
+        for (prefix, strains, what) in [
+            ("strain", &p.window, "the text's mean fascicle strain (Eq. 6 on each state's mean length over its own FOV set) at the optimal location"),
+            ("tracked_strain", &p.tracked, "mean of the per-fascicle strains of the relaxed FOV set followed into the contracted image (beyond the text) at the optimal location"),
         ] {
-            if let Some((m, _)) = v {
+            for (name, v) in strains.named() {
+                if let Some(m) = v {
+                    q.add(
+                        &format!("{pre}.{prefix}_{name}_pct"),
+                        "%",
+                        100.0 * m.strain,
+                        &format!("{name}: {what}"),
+                        Tolerance::SOLVER,
+                    );
+                }
+            }
+        }
+        if let Some(m) = p.window.three_d {
+            for (state, n) in [("relaxed", m.n_relaxed), ("contracted", m.n_contracted)] {
                 q.add(
-                    &format!("{pre}.{key}"),
-                    "%",
-                    100.0 * m,
-                    "mean fascicle strain (Eq. 6) at the optimal location",
-                    Tolerance::SOLVER,
+                    &format!("{pre}.n_in_fov_{state}"),
+                    "fascicles",
+                    n as f64,
+                    &format!("filtered fascicles in the {state} FOV (the 3D strain's set)"),
+                    Tolerance::EXACT,
                 );
             }
         }
     }
 }
 
-/// Figure 4.11's numbers as a table (one row per modulus).
+/// Figure 4.11's numbers as a table (one row per modulus): the text's strains, the fascicles
+/// behind them, and the tracked strains beside them.
 pub fn table(sweep: &[SweepPoint]) -> crate::report::Table {
     use crate::report::{Cell, Table};
     let mut t = Table::new(
         "ch4.stiffness",
         "Aponeurosis stiffness and mean fascicle strain at [15, 5] (§4.3.7, §4.4.5, Figure 4.11)",
-        "Mean strain ε = (L_contracted − L_relaxed)/L_relaxed over the fascicles in the relaxed FOV, 50 % activation, on the muscle the contracted states come from (the labelled calibration when table ch4.fe shows one). The original modulus's row is the model's own run (to t = 1); each swept run stops at the evaluation activation, so 0.5 means complete. Not run when the base contraction does not reach 50 % activation.",
-        &["Young's modulus (MPa)", "FE time reached", "3D (%)", "2D curved (%)", "linearized (%)"],
+        "The text's strain (§4.5): ε = L̄_contracted / L̄_relaxed − 1, each mean over the fascicles of ≤ 75 mm relaxed length (§4.3.6) in that state's FOV, which are not the same fascicles (window tracking; no fascicle is ≥ 75 % present in both states here, §4.4.5); the linearized means over those of them that could be linearized. Beyond the text, \"tracked\": the mean of each relaxed in-FOV fascicle's own strain, followed into the contracted image. 50 % activation, on the muscle the contracted states come from (the labelled calibration when table ch4.fe shows one). The original modulus's row is the model's own run (to t = 1); each swept run stops at the evaluation activation, so 0.5 means complete. Not run when the base contraction does not reach 50 % activation.",
+        &[
+            "Young's modulus (MPa)",
+            "FE time reached",
+            "fascicles in FOV, relaxed / contracted",
+            "3D (%)",
+            "2D curved (%)",
+            "linearized (%)",
+            "tracked 3D (%)",
+            "tracked 2D curved (%)",
+            "tracked linearized (%)",
+        ],
     );
     if sweep.is_empty() {
-        t.row(
-            "not run",
-            vec![
-                Cell::text("the base contraction did not reach 50 % activation"),
-                Cell::text(""),
-                Cell::text(""),
-                Cell::text(""),
-            ],
-        );
+        let mut cells = vec![Cell::text(
+            "the base contraction did not reach 50 % activation",
+        )];
+        cells.extend((0..7).map(|_| Cell::text("")));
+        t.row("not run", cells);
     }
     for p in sweep {
         let pre = format!("ch4.stiffness.e{}", p.youngs_modulus_mpa);
-        let cell = |key: &str, v: Option<(f64, usize)>| match v {
-            Some(_) => Cell::value(format!("{pre}.{key}"), 2),
+        let counts = match p.window.three_d {
+            Some(m) => Cell::text(format!("{} / {}", m.n_relaxed, m.n_contracted)),
             None => Cell::text("—"),
         };
-        t.row(
-            &format!("{}", p.youngs_modulus_mpa),
-            vec![
-                Cell::value(format!("{pre}.reached_time"), 3),
-                cell("strain_3d_pct", p.strain_3d),
-                cell("strain_curved_pct", p.strain_curved),
-                cell("strain_linearized_pct", p.strain_linearized),
-            ],
-        );
+        let mut cells = vec![Cell::value(format!("{pre}.reached_time"), 3), counts];
+        for (prefix, strains) in [("strain", &p.window), ("tracked_strain", &p.tracked)] {
+            for (name, v) in strains.named() {
+                cells.push(match v {
+                    Some(_) => Cell::value(format!("{pre}.{prefix}_{name}_pct"), 2),
+                    None => Cell::text("—"),
+                });
+            }
+        }
+        t.row(&format!("{}", p.youngs_modulus_mpa), cells);
     }
     t.command = super::COMMAND.into();
     t.inputs = vec![super::INPUTS.into(), super::MODEL_INPUTS.into()];
     t
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_texts_strain_is_a_ratio_of_each_states_own_mean() {
+        // Relaxed set of three, contracted set of two other fascicles (window tracking).
+        let m = window_strain(&[50.0, 60.0, 70.0], &[45.0, 51.0]).unwrap();
+        assert!((m.strain - (48.0 / 60.0 - 1.0)).abs() < 1e-15);
+        assert_eq!((m.n_relaxed, m.n_contracted), (3, 2));
+        assert!(window_strain(&[], &[45.0]).is_none());
+        assert!(window_strain(&[45.0], &[]).is_none());
+    }
+
+    #[test]
+    fn the_tracked_strain_averages_each_fascicles_own_strain() {
+        // One short fascicle that lengthens ninefold dominates the mean of ratios; the text's
+        // ratio of means is much less sensitive to it.
+        let pairs = [(60.0, 54.0), (10.0, 90.0)];
+        let t = tracked_strain(&pairs).unwrap();
+        assert!((t.strain - 0.5 * (-0.1 + 8.0)).abs() < 1e-15);
+        assert_eq!((t.n_relaxed, t.n_contracted), (2, 2));
+        let w = window_strain(&[60.0, 10.0], &[54.0, 90.0]).unwrap();
+        assert!((w.strain - (72.0 / 35.0 - 1.0)).abs() < 1e-15);
+        assert!(tracked_strain(&[]).is_none());
+    }
 }

@@ -236,6 +236,7 @@ mod tests {
             }),
             why: None,
             same_as: None,
+            sd_printed_first: false,
             sd_quantity: None,
         }
     }

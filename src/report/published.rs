@@ -76,6 +76,11 @@ pub struct PublishedNumber {
     /// shown with its grade, and counted once, where it is first printed.
     #[serde(default)]
     pub same_as: Option<String>,
+    /// On a repeat whose first printing has no SD (Table 5 prints "± 0.00" beside single-fascicle
+    /// means that Table 4.3 prints bare): the SD is printed first here, so its graded number
+    /// (`sd_quantity`) is counted here, not as a repeat.
+    #[serde(default)]
+    pub sd_printed_first: bool,
 }
 
 impl PublishedNumber {
@@ -93,13 +98,17 @@ impl PublishedNumber {
     /// by the same rules, an SD against an SD, within half the printed SD (the spread of a few
     /// fascicles in a reconstructed geometry), capped at the printed magnitude as every band is.
     /// A printed SD of zero (one fascicle, or identical ones) is said so, and matches only a
-    /// reproduced zero. A repeat's SD repeats the first one's SD.
+    /// reproduced zero. A repeat's SD repeats the first one's SD, unless the first printing has
+    /// none (`sd_printed_first`). Graded at the SD's printed precision (the larger of its own
+    /// decimals and the mean's: [`PublishedNumber::printed_sd`]).
     pub fn sd_number(&self) -> Option<PublishedNumber> {
         let (sd, quantity) = (self.sd?, self.sd_quantity.clone()?);
+        let printed = self.printed_sd()?;
+        let decimals = printed.split_once('.').map_or(0, |(_, f)| f.len()) as u32;
         Some(PublishedNumber {
             id: format!("{}.sd", self.id),
-            printed: format!("{sd:.*}", self.decimals as usize),
-            decimals: self.decimals,
+            printed,
+            decimals,
             sd: None,
             n: None,
             unit: self.unit.clone(),
@@ -117,7 +126,12 @@ impl PublishedNumber {
             why: (sd == 0.0).then(|| {
                 "a printed SD of 0 is the spread of one fascicle (or of identical ones): only a reproduced 0 matches it".into()
             }),
-            same_as: self.same_as.as_ref().map(|first| format!("{first}.sd")),
+            same_as: self
+                .same_as
+                .as_ref()
+                .filter(|_| !self.sd_printed_first)
+                .map(|first| format!("{first}.sd")),
+            sd_printed_first: false,
         })
     }
 
@@ -197,6 +211,13 @@ impl Published {
             }
             if n.role != Role::Context && n.value().is_none() {
                 return Err(InputError::new(file, key("printed"), "a number"));
+            }
+            if n.sd_printed_first && (n.same_as.is_none() || n.sd_quantity.is_none()) {
+                return Err(InputError::new(
+                    file,
+                    key("sd_printed_first"),
+                    "only on a repeat (`same_as`) whose SD is graded (`sd_quantity`)",
+                ));
             }
             if n.sd_quantity.is_some() && (n.sd.is_none() || n.role != Role::Result) {
                 return Err(InputError::new(
@@ -296,5 +317,28 @@ mod tests {
         assert_eq!(graded.len(), 2);
         assert_eq!(graded[1].id, "a.b.sd");
         assert_eq!(graded[1].quantity.as_deref(), Some("q_sd"));
+    }
+
+    #[test]
+    fn a_graded_sd_keeps_its_printed_precision_and_says_where_it_is_first_printed() {
+        let file = Path::new("published.toml");
+        // An SD printed with more decimals than its mean is graded at its own precision.
+        let text = format!("{ONE}sd = 3.972017\nsd_quantity = \"q_sd\"\n")
+            .replace("decimals = 0", "decimals = 5");
+        let sd = &Published::parse(file, &text).unwrap().graded()[1];
+        assert_eq!((sd.printed.as_str(), sd.decimals), ("3.972017", 6));
+        // A repeat's SD repeats the first printing's, unless it is printed first here.
+        let repeat = format!("{ONE}sd = 0.0\nsd_quantity = \"q_sd\"\nsame_as = \"x.y\"\n");
+        let sd = &Published::parse(file, &repeat).unwrap().graded()[1];
+        assert_eq!(sd.same_as.as_deref(), Some("x.y.sd"));
+        let first = format!("{repeat}sd_printed_first = true\n");
+        let sd = &Published::parse(file, &first).unwrap().graded()[1];
+        assert_eq!((sd.same_as.as_deref(), sd.printed.as_str()), (None, "0"));
+        let bad = format!("{ONE}sd_printed_first = true\n");
+        let e = Published::parse(file, &bad).unwrap_err().to_string();
+        assert!(
+            e.contains("sd_printed_first") && e.contains("same_as"),
+            "{e}"
+        );
     }
 }
