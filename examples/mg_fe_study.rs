@@ -22,6 +22,8 @@
 //! - diagnostics beyond Table 4.2 B, labelled when used: `g=G` (G1 = G2 = G), `p1=P1`, `act=s` and
 //!   `disp=s` (activation and displacement scaled; 0 switches one off), `straight=1` (every muscle
 //!   fibre the block's mean direction);
+//! - `end=T` the end of the ramp (default 1);
+//! - `apo_e=E` the aponeurosis Young's modulus in MPa (§4.3.7's sweep; default Table 4.2 B's);
 //! - `tracts=1` also carries the complete tracts and prints their mean length change.
 //!
 //! Measured on 2 shared cores (chapter mesh: 4,322 nodes, 3,300 HEX8), see the branch report.
@@ -160,9 +162,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let spec = FeSpec {
         run: run_spec(&inputs, boundary, cell, tcells),
         fe,
-        aponeurosis_e_mpa: inputs.fe.aponeurosis.youngs_modulus_mpa,
+        aponeurosis_e_mpa: arg(&args, "apo_e", inputs.fe.aponeurosis.youngs_modulus_mpa),
         dtmax,
-        end_time: 1.0,
+        end_time: arg(&args, "end", 1.0),
     };
     let t0 = Instant::now();
     let built = build(&spec)?;

@@ -382,7 +382,7 @@ impl<'m> Problem<'m> {
             },
         };
         if n_eq > 0 {
-            let mut entries = Vec::new();
+            let mut entries = Vec::with_capacity(p.layout.element_entries() + n_eq);
             for e in &p.elems {
                 let eqs = p.element_eqs(e);
                 let eqs = &eqs[..3 * e.nodes.len()];
@@ -500,10 +500,18 @@ impl<'m> Problem<'m> {
     /// `K x = R`; after an indefinite stiffness (an accepted `LBLᵀ`) the next is expected to be
     /// indefinite too, and `LBLᵀ` is tried before Cholesky ([`SparseSystem::solve_with`]).
     fn linear_solve(&mut self, values: &[f64], rhs: &[f64]) -> Result<Vec<f64>, Failure> {
+        if let Some(sys) = self.system.as_mut() {
+            sys.fill_values(values).map_err(Failure::Diverged)?;
+        }
+        self.linear_solve_filled(rhs)
+    }
+
+    /// [`Problem::linear_solve`] of the stiffness last filled into the system.
+    fn linear_solve_filled(&mut self, rhs: &[f64]) -> Result<Vec<f64>, Failure> {
         let indefinite_first = self.last_factorisation == Factorisation::Lblt;
         match self.system.as_mut() {
             Some(sys) => sys
-                .solve_with(values, rhs, indefinite_first)
+                .solve_with_filled(rhs, indefinite_first)
                 .map(|(x, f)| {
                     self.last_factorisation = f;
                     x

@@ -26,7 +26,7 @@ use faer::sparse::linalg::cholesky::{
     SymbolicCholeskyRaw,
 };
 use faer::sparse::linalg::solvers::{Lu, SymbolicLu};
-use faer::sparse::{Pair, SparseColMat, SymbolicSparseColMat};
+use faer::sparse::{SparseColMat, SymbolicSparseColMat};
 use faer::{Conj, Mat, Par, Side};
 use rayon::prelude::*;
 
@@ -101,6 +101,13 @@ fn matvec(k: &SparseColMat<usize, f64>, x: &[f64]) -> Vec<f64> {
     y
 }
 
+/// `rhs` as a column, solved in place by `solve`, back as a vector.
+fn solve_column(rhs: &[f64], solve: impl FnOnce(faer::MatMut<'_, f64>)) -> Vec<f64> {
+    let mut x = Mat::from_fn(rhs.len(), 1, |i, _| rhs[i]);
+    solve(x.as_mut());
+    (0..rhs.len()).map(|i| x[(i, 0)]).collect()
+}
+
 /// The order in which faer's `SparseColMat::new_from_argsort` sums the values of the pattern
 /// `entries` (faer 0.24 `try_new_from_indices`: a counting sort by column in entry order, then
 /// each column's entries sorted by `(row, column)` with the standard library's unstable sort on
@@ -147,26 +154,26 @@ fn summation_order(n: usize, entries: &[(usize, usize)]) -> Result<(Vec<u32>, Ve
 }
 
 impl SparseSystem {
-    /// Pattern from the (row, column) list, in the order values will be supplied.
+    /// Pattern from the (row, column) list, in the order values will be supplied. The stored
+    /// pattern (one entry per distinct position, columns ascending, rows ascending within a
+    /// column: faer's) is built from the summation order itself, so that setting it up holds no
+    /// more than the entry list and that order (on the TET4 slab the faer route's pairs, argsort
+    /// and zero values were the run's peak memory).
     pub fn new(n: usize, entries: &[(usize, usize)]) -> Result<Self, String> {
-        let pairs: Vec<Pair<usize, usize>> = entries
-            .iter()
-            .map(|&(row, col)| Pair { row, col })
-            .collect();
-        let (symbolic, argsort) = SymbolicSparseColMat::try_new_from_indices(n, n, &pairs)
-            .map_err(|e| format!("{e:?}"))?;
-        let zeros = vec![0.0; entries.len()];
-        let matrix = SparseColMat::new_from_argsort(symbolic, &argsort, &zeros)
-            .map_err(|e| format!("{e:?}"))?;
-        drop(argsort);
         let (order, starts) = summation_order(n, entries)?;
-        if starts.len() != matrix.val().len() + 1 {
-            return Err(format!(
-                "{} stored entries summed, {} in the pattern",
-                starts.len() - 1,
-                matrix.val().len()
-            ));
+        let stored = starts.len() - 1;
+        let mut col_ptr = vec![0usize; n + 1];
+        let mut row_idx = Vec::with_capacity(stored);
+        for &start in &starts[..stored] {
+            let (r, c) = entries[order[start as usize] as usize];
+            col_ptr[c + 1] += 1;
+            row_idx.push(r);
         }
+        for c in 0..n {
+            col_ptr[c + 1] += col_ptr[c];
+        }
+        let symbolic = SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx);
+        let matrix = SparseColMat::new(symbolic, vec![0.0; stored]);
         Ok(SparseSystem {
             n,
             order,
@@ -189,6 +196,12 @@ impl SparseSystem {
     /// Stored nonzeros of the assembled matrix.
     pub fn nnz(&self) -> usize {
         self.matrix.symbolic().compute_nnz()
+    }
+
+    /// Sums the values, given in the order of the pattern's entries, into the matrix (for the
+    /// `*_filled` solves; it forgets any factors held).
+    pub fn fill_values(&mut self, values: &[f64]) -> Result<(), String> {
+        self.fill(values)
     }
 
     /// Sums the values, given in the order of the pattern's entries, into the matrix.
@@ -237,6 +250,13 @@ impl SparseSystem {
         rhs: &[f64],
     ) -> Result<Option<(Vec<f64>, usize)>, String> {
         self.fill(values)?;
+        self.solve_ldlt_filled(rhs)
+    }
+
+    /// [`SparseSystem::solve_ldlt`] of the matrix [`SparseSystem::fill_values`] last filled (so
+    /// that a caller can free the element values before the factorisation's own memory is
+    /// taken).
+    pub fn solve_ldlt_filled(&mut self, rhs: &[f64]) -> Result<Option<(Vec<f64>, usize)>, String> {
         self.prepare()?;
         let (sym, work) = match (&self.cholesky, &mut self.work) {
             (Some(s), Some(w)) => (s, w),
@@ -255,9 +275,9 @@ impl SparseSystem {
         ) else {
             return Ok(None);
         };
-        let mut x = Mat::from_fn(self.n, 1, |i, _| rhs[i]);
-        ldlt.solve_in_place_with_conj(Conj::No, x.as_mut(), par, MemStack::new(&mut work.scratch));
-        let out: Vec<f64> = (0..self.n).map(|i| x[(i, 0)]).collect();
+        let out = solve_column(rhs, |x| {
+            ldlt.solve_in_place_with_conj(Conj::No, x, par, MemStack::new(&mut work.scratch))
+        });
         if !(out.iter().all(|v| v.is_finite()) && self.accurate(&out, rhs)) {
             return Ok(None);
         }
@@ -308,6 +328,15 @@ impl SparseSystem {
         indefinite_first: bool,
     ) -> Result<(Vec<f64>, Factorisation), String> {
         self.fill(values)?;
+        self.solve_with_filled(rhs, indefinite_first)
+    }
+
+    /// [`SparseSystem::solve_with`] of the matrix [`SparseSystem::fill_values`] last filled.
+    pub fn solve_with_filled(
+        &mut self,
+        rhs: &[f64],
+        indefinite_first: bool,
+    ) -> Result<(Vec<f64>, Factorisation), String> {
         let mut lblt_accurate = true;
         if indefinite_first {
             match self.solve_lblt(rhs)? {
@@ -332,9 +361,7 @@ impl SparseSystem {
         let sym = self.lu.clone().expect("symbolic LU present");
         let lu = Lu::try_new_with_symbolic(sym, k.as_ref())
             .map_err(|e| format!("singular stiffness: {e:?}"))?;
-        let mut x = Mat::from_fn(self.n, 1, |i, _| rhs[i]);
-        lu.solve_in_place_with_conj(Conj::No, x.as_mut());
-        let out: Vec<f64> = (0..self.n).map(|i| x[(i, 0)]).collect();
+        let out = solve_column(rhs, |x| lu.solve_in_place_with_conj(Conj::No, x));
         if out.iter().any(|v| !v.is_finite()) {
             self.held = Held::None;
             return Err("singular stiffness: LU solution not finite".into());
@@ -434,10 +461,11 @@ impl SparseSystem {
         ) else {
             return Ok(None);
         };
-        let mut x = Mat::from_fn(self.n, 1, |i, _| rhs[i]);
-        llt.solve_in_place_with_conj(Conj::No, x.as_mut(), par, MemStack::new(&mut work.scratch));
+        let out = solve_column(rhs, |x| {
+            llt.solve_in_place_with_conj(Conj::No, x, par, MemStack::new(&mut work.scratch))
+        });
         self.held = Held::Llt;
-        Ok(Some((0..self.n).map(|i| x[(i, 0)]).collect()))
+        Ok(Some(out))
     }
 
     /// The `LBLᵀ` factors of the matrix into the workspace (held for [`Self::resolve_modified`]).
@@ -474,9 +502,9 @@ impl SparseSystem {
         let par = Par::Seq;
         let perm = PermRef::new_checked(&work.perm_fwd, &work.perm_inv, self.n);
         let lblt = IntranodeLbltRef::new(sym, &work.l_values, &work.subdiag, perm);
-        let mut x = Mat::from_fn(self.n, 1, |i, _| rhs[i]);
-        lblt.solve_in_place_with_conj(Conj::No, x.as_mut(), par, MemStack::new(&mut work.scratch));
-        let out: Vec<f64> = (0..self.n).map(|i| x[(i, 0)]).collect();
+        let out = solve_column(rhs, |x| {
+            lblt.solve_in_place_with_conj(Conj::No, x, par, MemStack::new(&mut work.scratch))
+        });
         // Pivoting only within supernodes can lose accuracy: accept the answer only if its
         // relative residual is small.
         if !(out.iter().all(|v| v.is_finite()) && self.accurate(&out, rhs)) {
@@ -578,14 +606,9 @@ impl SparseSystem {
         }
         let perm = PermRef::new_checked(&work.perm_fwd, &work.perm_inv, self.n);
         let factor = IntranodeLbltRef::new(sym, &work.l_values, &work.subdiag, perm);
-        let mut x = Mat::from_fn(self.n, 1, |i, _| rhs[i]);
-        factor.solve_in_place_with_conj(
-            Conj::No,
-            x.as_mut(),
-            Par::Seq,
-            MemStack::new(&mut work.scratch),
-        );
-        let out: Vec<f64> = (0..self.n).map(|i| x[(i, 0)]).collect();
+        let out = solve_column(rhs, |x| {
+            factor.solve_in_place_with_conj(Conj::No, x, Par::Seq, MemStack::new(&mut work.scratch))
+        });
         out.iter().all(|v| v.is_finite()).then_some((out, negative))
     }
 }
@@ -617,6 +640,7 @@ fn diagonal_positions(sym: &SymbolicCholesky<usize>) -> Vec<usize> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use faer::sparse::Pair;
 
     /// A symmetric tridiagonal-plus-coupling matrix with the given diagonal, as pattern entries
     /// (both triangles) and values.

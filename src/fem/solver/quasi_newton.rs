@@ -124,7 +124,7 @@ impl Problem<'_> {
         // the stiffness was reformed).
         let (f_ext, up_new, mut r0, mut fresh) = if reform {
             let p = self.predictor(u, t)?;
-            let du = self.reform(&p.a0.values, &p.r0, &mut reformations, q)?;
+            let du = self.reform(p.a0.values, &p.r0, &mut reformations, q)?;
             (p.f_ext, p.up_new, p.r0, Some(du))
         } else {
             let f_ext = self.external(t);
@@ -215,8 +215,8 @@ impl Problem<'_> {
                         self.worst_place(&r1, &a1)
                     )));
                 }
-                let a1 = self.with_stiffness(u, a1, t)?;
-                fresh = Some(self.reform(&a1.values, &r1, &mut reformations, q)?);
+                let values = self.with_stiffness(u, a1, t)?.values;
+                fresh = Some(self.reform(values, &r1, &mut reformations, q)?);
                 bfgs.updates = 0;
             }
             r0 = r1;
@@ -226,10 +226,12 @@ impl Problem<'_> {
 
     /// FEBio's `ReformStiffness`: refused beyond `max_refs` reformations of the attempt, else the
     /// stiffness is factorised and `K⁻¹ rhs` returned (the first solve after a reformation has no
-    /// BFGS update).
+    /// BFGS update). The element values are freed once they are summed into the matrix, before
+    /// the factorisation takes its memory (the peak of a run: 17 MB of values beside 24 MB of
+    /// factor on the TET4 slab).
     fn reform(
         &mut self,
-        values: &[f64],
+        values: Vec<f64>,
         rhs: &[f64],
         reformations: &mut usize,
         q: &QuasiNewton,
@@ -240,23 +242,27 @@ impl Problem<'_> {
                 q.max_refs
             )));
         }
-        let du = self.febio_linear_solve(values, rhs)?;
+        if let Some(sys) = self.system.as_mut() {
+            sys.fill_values(&values).map_err(Failure::Diverged)?;
+        }
+        drop(values);
+        let du = self.febio_linear_solve_filled(rhs)?;
         *reformations += 1;
         Ok(du)
     }
 
-    /// `K⁻¹ rhs` as FEBio's skyline solver computes it, by `LDLᵀ` without pivoting; where that
-    /// meets a zero pivot or loses accuracy (FEBio would stop) by the robust path's
-    /// factorisations ([`Problem::linear_solve`]).
-    fn febio_linear_solve(&mut self, values: &[f64], rhs: &[f64]) -> Result<Vec<f64>, Failure> {
+    /// `K⁻¹ rhs` for the stiffness last filled, as FEBio's skyline solver computes it, by `LDLᵀ`
+    /// without pivoting; where that meets a zero pivot or loses accuracy (FEBio would stop) by
+    /// the robust path's factorisations ([`Problem::linear_solve`]).
+    fn febio_linear_solve_filled(&mut self, rhs: &[f64]) -> Result<Vec<f64>, Failure> {
         if let Some(sys) = self.system.as_mut() {
-            if let Some((x, negative)) = sys.solve_ldlt(values, rhs).map_err(Failure::Diverged)? {
+            if let Some((x, negative)) = sys.solve_ldlt_filled(rhs).map_err(Failure::Diverged)? {
                 self.last_factorisation = super::Factorisation::Ldlt;
                 self.last_negative_pivots = negative;
                 return Ok(x);
             }
         }
-        self.linear_solve(values, rhs)
+        self.linear_solve_filled(rhs)
     }
 
     /// `Δu = H b` with the held factors and BFGS updates (FEBio's `BFGSSolver::SolveEquations`).
