@@ -325,7 +325,7 @@ fn the_sweep_by_continuation_matches_the_full_ramp() {
     );
     // 100 MPa, the first link of the softer chain, continued directly from the base state. (On the
     // Table 4.2 B TET4 model the next link, 50 MPa, stops at s = 0.89 of the continuation; the
-    // sweep's table reports it as not reached.)
+    // sweep then solves that modulus over the whole ramp.)
     let e = 100.0;
     let mut ramp_spec = model.contraction_spec(e);
     ramp_spec.end_time = model.inputs.fe.evaluation_time();

@@ -19,7 +19,8 @@
 //! - `ramp`: the contraction solved again from t = 0 to the evaluation activation per modulus, as
 //!   the text reran FEBio.
 //!
-//! A complete run reaches t = 0.5 either way.
+//! A modulus the continuation cannot reach (on the Table 4.2 B model, 50 MPa from 100 MPa) is
+//! solved by the ramp instead, and the table says so. A complete run reaches t = 0.5 either way.
 
 use super::inputs::{StiffnessSweep, SweepPath};
 use crate::chapter::{ChapterError, Context};
@@ -57,10 +58,35 @@ impl Strains {
     }
 }
 
+/// How a modulus's state at the evaluation activation was reached.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Route {
+    /// The model's own run (the original modulus).
+    Model,
+    /// Continued in the modulus from its neighbour's state (`path = "continuation"`).
+    Continuation,
+    /// The whole ramp to the evaluation activation (`path = "ramp"`, the text's way).
+    Ramp,
+    /// The whole ramp, because the continuation stopped short of this modulus.
+    RampAfterContinuation,
+}
+
+impl Route {
+    pub fn describe(self) -> &'static str {
+        match self {
+            Route::Model => "the model's run",
+            Route::Continuation => "continuation",
+            Route::Ramp => "ramp",
+            Route::RampAfterContinuation => "ramp (the continuation stopped short)",
+        }
+    }
+}
+
 /// One modulus of the sweep.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SweepPoint {
     pub youngs_modulus_mpa: f64,
+    pub route: Route,
     pub reached_time: f64,
     /// The text's strains (§4.5): each state's mean length over its own FOV set.
     pub window: Strains,
@@ -214,7 +240,7 @@ fn continue_chain_from(
             min_step: settings.continuation_min_step,
         };
         let fe = cached_continuation(ctx, "ch4/fe_stiffness_continued", &spec, &from, relaxed)?;
-        if fe.failure.is_none() && (fe.reached_time - half).abs() < 1e-9 {
+        if reached(&fe, half) {
             from = fe.clone();
         } else {
             path.pop();
@@ -243,8 +269,35 @@ pub fn prefetch(
     chains(base.aponeurosis_e_mpa, &settings.youngs_moduli_mpa)
         .par_iter()
         .for_each(|chain| {
-            let _ = continue_chain_from(ctx, base, so_far, relaxed, chain, settings);
+            let Ok(continued) = continue_chain_from(ctx, base, so_far, relaxed, chain, settings)
+            else {
+                return;
+            };
+            let half = base.fe.evaluation_time();
+            for (e, fe) in continued {
+                if !reached(&fe, half) {
+                    let spec = ramp_spec(FeSpec {
+                        aponeurosis_e_mpa: e,
+                        ..base.clone()
+                    });
+                    let _ = cached_contraction(ctx, RAMP_STEP, &spec, relaxed);
+                }
+            }
         });
+}
+
+/// The cached step of a swept modulus solved over the whole ramp.
+const RAMP_STEP: &str = "ch4/fe_stiffness";
+
+/// Whether a swept run reached the evaluation activation `half` without failing.
+fn reached(fe: &FeResult, half: f64) -> bool {
+    fe.failure.is_none() && (fe.reached_time - half).abs() < 1e-9
+}
+
+/// The contraction `spec` stopped at the evaluation activation, where the strains are read.
+fn ramp_spec(mut spec: FeSpec) -> FeSpec {
+    spec.end_time = spec.fe.evaluation_time();
+    spec
 }
 
 /// Runs the sweep (the original modulus first) when the base model contracted.
@@ -259,17 +312,34 @@ pub fn sweep(
         return Ok(Vec::new());
     }
     let original = model.inputs.fe.aponeurosis.youngs_modulus_mpa;
-    let point = |e: f64, p: &Placement, reached: f64| {
+    let point = |e: f64, route: Route, p: &Placement, reached: f64| {
         let (window, tracked) = strains(p);
         SweepPoint {
             youngs_modulus_mpa: e,
+            route,
             reached_time: reached,
             window,
             tracked,
         }
     };
-    let mut out = vec![point(original, base, model.contraction().reached_time)];
-    let runs: Vec<Result<FeResult, ChapterError>> = match settings.path {
+    let mut out = vec![point(
+        original,
+        Route::Model,
+        base,
+        model.contraction().reached_time,
+    )];
+    let half = model.inputs.fe.evaluation_time();
+    // A modulus solved over the whole ramp (the text's way).
+    let ramp = |e: f64| {
+        cached_contraction(
+            ctx,
+            RAMP_STEP,
+            &ramp_spec(model.contraction_spec(e)),
+            &model.relaxed,
+        )
+        .map_err(ChapterError::from)
+    };
+    let runs: Vec<Result<(FeResult, Route), ChapterError>> = match settings.path {
         SweepPath::Continuation => {
             // The two chains (below and above the original modulus) are independent: solved
             // side by side (each is deterministic), the results used in the order of `moduli`.
@@ -282,16 +352,23 @@ pub fn sweep(
             for chain in solved {
                 by_modulus.extend(chain?);
             }
+            // A modulus the continuation cannot reach is solved over the whole ramp (started
+            // by `prefetch` when the base contraction was solved in this build).
             moduli
                 .iter()
                 .map(|&e| {
-                    by_modulus
+                    let fe = by_modulus
                         .iter()
                         .find(|(m, _)| *m == e)
                         .map(|(_, fe)| fe.clone())
                         .ok_or_else(|| {
                             ChapterError::compute("ch4/stiffness", "a modulus not swept")
-                        })
+                        })?;
+                    if reached(&fe, half) {
+                        Ok((fe, Route::Continuation))
+                    } else {
+                        Ok((ramp(e)?, Route::RampAfterContinuation))
+                    }
                 })
                 .collect()
         }
@@ -299,17 +376,11 @@ pub fn sweep(
         // results are used in the order of `moduli`).
         SweepPath::Ramp => moduli
             .par_iter()
-            .map(|&e| {
-                // The strains are read at the evaluation activation: the ramp stops there.
-                let mut spec = model.contraction_spec(e);
-                spec.end_time = model.inputs.fe.evaluation_time();
-                cached_contraction(ctx, "ch4/fe_stiffness", &spec, &model.relaxed)
-                    .map_err(ChapterError::from)
-            })
+            .map(|&e| Ok((ramp(e)?, Route::Ramp)))
             .collect(),
     };
-    for (&e, fe) in moduli.iter().zip(runs) {
-        let fe = fe?;
+    for (&e, run) in moduli.iter().zip(runs) {
+        let (fe, route) = run?;
         let reached = fe.reached_time;
         let swept = model.with_contraction(fe, model.is_calibrated());
         let placed = swept
@@ -317,10 +388,11 @@ pub fn sweep(
             .map_err(|err| ChapterError::compute("ch4/stiffness", err))?;
         let p = &placed[0];
         out.push(if p.contracted {
-            point(e, p, reached)
+            point(e, route, p, reached)
         } else {
             SweepPoint {
                 youngs_modulus_mpa: e,
+                route,
                 reached_time: reached,
                 window: Strains::default(),
                 tracked: Strains::default(),
@@ -360,6 +432,16 @@ pub fn add_quantities(
             "FE time reached",
             Tolerance::SOLVER,
         );
+        q.add(
+            &format!("{pre}.by_ramp"),
+            "1",
+            f64::from(u8::from(matches!(
+                p.route,
+                Route::Ramp | Route::RampAfterContinuation
+            ))),
+            "1 when this modulus's state comes from the whole load ramp (the text's way)",
+            Tolerance::EXACT,
+        );
         for (prefix, strains, what) in [
             ("strain", &p.window, "the text's mean fascicle strain (Eq. 6 on each state's mean length over its own FOV set) at the optimal location"),
             ("tracked_strain", &p.tracked, "mean of the per-fascicle strains of the relaxed FOV set followed into the contracted image (beyond the text) at the optimal location"),
@@ -397,9 +479,10 @@ pub fn table(sweep: &[SweepPoint]) -> crate::report::Table {
     let mut t = Table::new(
         "ch4.stiffness",
         "Aponeurosis stiffness and mean fascicle strain at [15, 5] (§4.3.7, §4.4.5, Figure 4.11)",
-        "The text's strain (§4.5): ε = L̄_contracted / L̄_relaxed − 1, each mean over the fascicles of ≤ 75 mm relaxed length (§4.3.6) in that state's FOV, which are not the same fascicles (window tracking; no fascicle is ≥ 75 % present in both states here, §4.4.5); the linearized means over those of them that could be linearized. Beyond the text, \"tracked\": the mean of each relaxed in-FOV fascicle's own strain, followed into the contracted image. 50 % activation, on the muscle the contracted states come from (the labelled calibration when table ch4.fe shows one). The original modulus's row is the model's own run (to t = 1); each swept run stops at the evaluation activation, so 0.5 means complete. Not run when the base contraction does not reach 50 % activation.",
+        "The text's strain (§4.5): ε = L̄_contracted / L̄_relaxed − 1, each mean over the fascicles of ≤ 75 mm relaxed length (§4.3.6) in that state's FOV, which are not the same fascicles (window tracking; no fascicle is ≥ 75 % present in both states here, §4.4.5); the linearized means over those of them that could be linearized. Beyond the text, \"tracked\": the mean of each relaxed in-FOV fascicle's own strain, followed into the contracted image. 50 % activation, on the muscle the contracted states come from (the labelled calibration when table ch4.fe shows one). The original modulus's row is the model's own run (to t = 1); each swept run stops at the evaluation activation, so 0.5 means complete. Reached by: the continuation in the modulus from its neighbour's state, or, where that stops short, the whole load ramp to 50 % activation, as the text reran FEBio. Not run when the base contraction does not reach 50 % activation.",
         &[
             "Young's modulus (MPa)",
+            "reached by",
             "FE time reached",
             "fascicles in FOV, relaxed / contracted",
             "3D (%)",
@@ -414,7 +497,7 @@ pub fn table(sweep: &[SweepPoint]) -> crate::report::Table {
         let mut cells = vec![Cell::text(
             "the base contraction did not reach 50 % activation",
         )];
-        cells.extend((0..7).map(|_| Cell::text("")));
+        cells.extend((0..8).map(|_| Cell::text("")));
         t.row("not run", cells);
     }
     for p in sweep {
@@ -423,7 +506,11 @@ pub fn table(sweep: &[SweepPoint]) -> crate::report::Table {
             Some(m) => Cell::text(format!("{} / {}", m.n_relaxed, m.n_contracted)),
             None => Cell::text("—"),
         };
-        let mut cells = vec![Cell::value(format!("{pre}.reached_time"), 3), counts];
+        let mut cells = vec![
+            Cell::text(p.route.describe()),
+            Cell::value(format!("{pre}.reached_time"), 3),
+            counts,
+        ];
         for (prefix, strains) in [("strain", &p.window), ("tracked_strain", &p.tracked)] {
             for (name, v) in strains.named() {
                 cells.push(match v {
