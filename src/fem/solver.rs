@@ -500,10 +500,16 @@ impl<'m> Problem<'m> {
     /// `K x = R`; after an indefinite stiffness (an accepted `LBLᵀ`) the next is expected to be
     /// indefinite too, and `LBLᵀ` is tried before Cholesky ([`SparseSystem::solve_with`]).
     fn linear_solve(&mut self, values: &[f64], rhs: &[f64]) -> Result<Vec<f64>, Failure> {
-        if let Some(sys) = self.system.as_mut() {
-            sys.fill_values(values).map_err(Failure::Diverged)?;
-        }
+        self.fill(values)?;
         self.linear_solve_filled(rhs)
+    }
+
+    /// The stiffness `values` (pattern order) summed into the system's matrix.
+    fn fill(&mut self, values: &[f64]) -> Result<(), Failure> {
+        match self.system.as_mut() {
+            Some(sys) => sys.fill_values(values).map_err(Failure::Diverged),
+            None => Ok(()),
+        }
     }
 
     /// [`Problem::linear_solve`] of the stiffness last filled into the system.

@@ -26,7 +26,7 @@ use faer::sparse::linalg::cholesky::{
     SymbolicCholeskyRaw,
 };
 use faer::sparse::linalg::solvers::{Lu, SymbolicLu};
-use faer::sparse::{SparseColMat, SymbolicSparseColMat};
+use faer::sparse::{SparseColMat, SparseColMatRef, SymbolicSparseColMat};
 use faer::{Conj, Mat, Par, Side};
 use rayon::prelude::*;
 
@@ -51,6 +51,13 @@ struct Workspace {
     perm_inv: Vec<usize>,
     scratch: MemBuffer,
 }
+
+/// What a factorisation works on: the symbolic structure, the numeric workspace, the matrix.
+type FactorParts<'a> = (
+    &'a SymbolicCholesky<usize>,
+    &'a mut Workspace,
+    SparseColMatRef<'a, usize, f64>,
+);
 
 /// A fixed sparsity pattern with its argsort, the matrix refilled on it, and reusable
 /// factorisations with their numeric workspace.
@@ -239,34 +246,20 @@ impl SparseSystem {
         self.solve_llt(rhs)
     }
 
-    /// Solves `K x = b` by `LDLᵀ` without pivoting (FEBio's skyline solver factorises so, with
-    /// the same cost as Cholesky whether or not `K` is positive definite): the answer and the
-    /// number of negative pivots (by Sylvester's law of inertia, `K`'s negative eigenvalues), or
-    /// `None` at a zero pivot, a non-finite answer, or a relative residual above 1e-8 (no
-    /// pivoting can lose accuracy on an indefinite matrix).
-    pub fn solve_ldlt(
-        &mut self,
-        values: &[f64],
-        rhs: &[f64],
-    ) -> Result<Option<(Vec<f64>, usize)>, String> {
-        self.fill(values)?;
-        self.solve_ldlt_filled(rhs)
-    }
-
-    /// [`SparseSystem::solve_ldlt`] of the matrix [`SparseSystem::fill_values`] last filled (so
-    /// that a caller can free the element values before the factorisation's own memory is
-    /// taken).
+    /// Solves `K x = b`, for the matrix [`SparseSystem::fill_values`] last filled (so that a
+    /// caller can free the element values before the factorisation's own memory is taken), by
+    /// `LDLᵀ` without pivoting (FEBio's skyline solver factorises so, with the same cost as
+    /// Cholesky whether or not `K` is positive definite): the answer and the number of negative
+    /// pivots (by Sylvester's law of inertia, `K`'s negative eigenvalues), or `None` at a zero
+    /// pivot, a non-finite answer, or a relative residual above 1e-8 (no pivoting can lose
+    /// accuracy on an indefinite matrix).
     pub fn solve_ldlt_filled(&mut self, rhs: &[f64]) -> Result<Option<(Vec<f64>, usize)>, String> {
-        self.prepare()?;
-        let (sym, work) = match (&self.cholesky, &mut self.work) {
-            (Some(s), Some(w)) => (s, w),
-            _ => unreachable!("prepared above"),
-        };
+        let (sym, work, matrix) = self.factor_parts()?;
         let par = Par::Seq;
         // (`fill` forgot the held factors: a failure below leaves none.)
         let Ok(ldlt) = sym.factorize_numeric_ldlt(
             &mut work.l_values,
-            self.matrix.as_ref(),
+            matrix,
             Side::Lower,
             Default::default(),
             par,
@@ -439,20 +432,26 @@ impl SparseSystem {
         Ok(())
     }
 
+    /// The symbolic structure and the numeric workspace ([`Self::prepare`]d on first use), with
+    /// the filled matrix, for a factorisation.
+    fn factor_parts(&mut self) -> Result<FactorParts<'_>, String> {
+        self.prepare()?;
+        match (&self.cholesky, &mut self.work) {
+            (Some(s), Some(w)) => Ok((s, w, self.matrix.as_ref())),
+            _ => unreachable!("prepared above"),
+        }
+    }
+
     /// Cholesky solve, sequential (the same bytes for any thread count); `None` if `K` is not
     /// positive definite.
     fn solve_llt(&mut self, rhs: &[f64]) -> Result<Option<Vec<f64>>, String> {
-        self.prepare()?;
-        let (sym, work) = match (&self.cholesky, &mut self.work) {
-            (Some(s), Some(w)) => (s, w),
-            _ => unreachable!("prepared above"),
-        };
-        let par = Par::Seq;
         self.lblt_held = false;
         self.held = Held::None;
+        let (sym, work, matrix) = self.factor_parts()?;
+        let par = Par::Seq;
         let Ok(llt) = sym.factorize_numeric_llt(
             &mut work.l_values,
-            self.matrix.as_ref(),
+            matrix,
             Side::Lower,
             Default::default(),
             par,
@@ -470,17 +469,13 @@ impl SparseSystem {
 
     /// The `LBLᵀ` factors of the matrix into the workspace (held for [`Self::resolve_modified`]).
     fn factorize_lblt(&mut self) -> Result<(), String> {
-        self.prepare()?;
-        let (sym, work) = match (&self.cholesky, &mut self.work) {
-            (Some(s), Some(w)) => (s, w),
-            _ => unreachable!("prepared above"),
-        };
+        let (sym, work, matrix) = self.factor_parts()?;
         let _ = sym.factorize_numeric_intranode_lblt(
             &mut work.l_values,
             &mut work.subdiag,
             &mut work.perm_fwd,
             &mut work.perm_inv,
-            self.matrix.as_ref(),
+            matrix,
             Side::Lower,
             Par::Seq,
             MemStack::new(&mut work.scratch),

@@ -242,9 +242,7 @@ impl Problem<'_> {
                 q.max_refs
             )));
         }
-        if let Some(sys) = self.system.as_mut() {
-            sys.fill_values(&values).map_err(Failure::Diverged)?;
-        }
+        self.fill(&values)?;
         drop(values);
         let du = self.febio_linear_solve_filled(rhs)?;
         *reformations += 1;
