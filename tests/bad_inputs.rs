@@ -458,6 +458,16 @@ fn every_malformed_chapter_folder_exits_2_naming_file_and_key() {
             &["published.toml"],
         ),
         (
+            "an SD printed first on a number that repeats none",
+            "ch3",
+            "ch3_ex_vivo",
+            "published.toml",
+            Box::new(|s: String| {
+                s + "\n[[number]]\nid = \"x.sd_first\"\nprinted = \"1.0\"\ndecimals = 1\nsd = 0.5\nunit = \"mm\"\nsource = \"s\"\ndescription = \"d\"\nrole = \"result\"\nquantity = \"q\"\nsd_quantity = \"q_sd\"\nsd_printed_first = true\n"
+            }),
+            &["published.toml", "sd_printed_first", "same_as"],
+        ),
+        (
             "MG model key, caught before chapter 4 computes",
             "ch4",
             "mg_model",

@@ -19,7 +19,7 @@ fn scratch(name: &str) -> PathBuf {
 }
 
 /// FEBio logfile: time (as printed) → rows of (id, values).
-fn parse_log(text: &str) -> BTreeMap<String, Vec<(usize, Vec<f64>)>> {
+fn parse_log(text: &str) -> Log {
     let mut out = BTreeMap::new();
     let mut time = String::new();
     for line in text.lines() {
@@ -160,6 +160,49 @@ fn testsuite_te01_norm() {
     gold("te01", 0.44268188785);
 }
 
+/// A logfile by time: per time, each (id, values) row.
+type Log = BTreeMap<String, Vec<(usize, Vec<f64>)>>;
+
+/// FEBio's logfile `theirs` against fascicle's `ours`: both end at the same time (within
+/// `end_tol`), and at every time both logged each value agrees within `tol` of the largest |value|
+/// FEBio logged. Returns both logs and the number of shared times.
+fn compare_logs(theirs: &Path, ours: &Path, tol: f64, end_tol: f64) -> (Log, Log, usize) {
+    let file = theirs.file_name().unwrap().to_string_lossy().into_owned();
+    let theirs = parse_log(&std::fs::read_to_string(theirs).unwrap());
+    let ours = parse_log(&std::fs::read_to_string(ours).unwrap());
+    let scale = theirs
+        .values()
+        .flatten()
+        .flat_map(|(_, v)| v.iter())
+        .fold(0.0f64, |m, v| m.max(v.abs()));
+    let last = |log: &Log| {
+        log.keys()
+            .map(|t| t.parse::<f64>().unwrap())
+            .fold(0.0, f64::max)
+    };
+    assert!(
+        (last(&theirs) - last(&ours)).abs() < end_tol,
+        "{file}: FEBio ends at {}, fascicle at {}",
+        last(&theirs),
+        last(&ours)
+    );
+    let mut shared = 0;
+    for (time, rows) in &theirs {
+        let Some(mine) = ours.get(time) else { continue };
+        shared += 1;
+        for ((id, a), (id2, b)) in rows.iter().zip(mine) {
+            assert_eq!(id, id2);
+            for (x, y) in a.iter().zip(b) {
+                assert!(
+                    (x - y).abs() <= tol * scale,
+                    "{file} t={time} node {id}: FEBio {x:e}, fascicle {y:e}"
+                );
+            }
+        }
+    }
+    (theirs, ours, shared)
+}
+
 /// The stretch-then-activate cases of `tests/reference/febio-stretch` (its `make_cases.py` says
 /// what they are; FEBio 4's logfiles beside them), run by FEBio's algorithm: every state both
 /// logged agrees to 1e-4 in the reactions (relative to the largest) and 1e-4 in the displacements
@@ -178,45 +221,14 @@ fn stretch_case(name: &str, common: usize, stops: bool) {
     let mut shared = 0;
     for (suffix, tol) in [("Rx1", 1e-4), ("u1", 1e-4)] {
         let file = format!("{name}_{suffix}.txt");
-        let theirs = parse_log(&std::fs::read_to_string(dir.join(&file)).unwrap());
-        let ours = parse_log(&std::fs::read_to_string(out.join(&file)).unwrap());
-        let scale = theirs
-            .values()
-            .flatten()
-            .flat_map(|(_, v)| v.iter())
-            .fold(0.0f64, |m, v| m.max(v.abs()));
-        let last = |log: &BTreeMap<String, Vec<(usize, Vec<f64>)>>| {
-            log.keys()
-                .map(|t| t.parse::<f64>().unwrap())
-                .fold(0.0, f64::max)
-        };
-        assert!(
-            (last(&theirs) - last(&ours)).abs() < 1e-6,
-            "{file}: FEBio ends at {}, fascicle at {}",
-            last(&theirs),
-            last(&ours)
-        );
-        let mut matched = 0;
-        for (time, rows) in &theirs {
-            let Some(mine) = ours.get(time) else { continue };
-            matched += 1;
-            for ((id, a), (id2, b)) in rows.iter().zip(mine) {
-                assert_eq!(id, id2);
-                for (x, y) in a.iter().zip(b) {
-                    assert!(
-                        (x - y).abs() <= tol * scale,
-                        "{file} t={time} node {id}: FEBio {x:e}, fascicle {y:e}"
-                    );
-                }
-            }
-        }
+        let (theirs, ours, matched) = compare_logs(&dir.join(&file), &out.join(&file), tol, 1e-6);
         assert!(
             matched >= common,
             "{file}: {matched} of FEBio's {} logged times are fascicle's (expected {common})",
             theirs.len()
         );
         if suffix == "Rx1" {
-            let end = |log: &BTreeMap<String, Vec<(usize, Vec<f64>)>>| -> f64 {
+            let end = |log: &Log| -> f64 {
                 let (_, rows) = log.iter().last().unwrap();
                 rows.iter().map(|(_, v)| v[0]).sum()
             };
@@ -280,38 +292,12 @@ fn activated_hex8_slab_takes_febios_steps_and_stops_where_febio_stops() {
         run.is_err(),
         "FEBio stops at t = 0.904; fascicle ran on: {run:?}"
     );
-    let theirs = parse_log(&std::fs::read_to_string(dir.join("R_distal.txt")).unwrap());
-    let ours = parse_log(&std::fs::read_to_string(out.join("R_distal.txt")).unwrap());
-    let last = |log: &BTreeMap<String, Vec<(usize, Vec<f64>)>>| {
-        log.keys()
-            .map(|t| t.parse::<f64>().unwrap())
-            .fold(0.0, f64::max)
-    };
-    assert!(
-        (last(&theirs) - last(&ours)).abs() < 1e-9,
-        "FEBio stops after t = {}, fascicle after t = {}",
-        last(&theirs),
-        last(&ours)
+    let (theirs, _, shared) = compare_logs(
+        &dir.join("R_distal.txt"),
+        &out.join("R_distal.txt"),
+        1e-4,
+        1e-9,
     );
-    let scale = theirs
-        .values()
-        .flatten()
-        .flat_map(|(_, v)| v.iter())
-        .fold(0.0f64, |m, v| m.max(v.abs()));
-    let mut shared = 0;
-    for (time, rows) in &theirs {
-        let Some(mine) = ours.get(time) else { continue };
-        shared += 1;
-        for ((id, a), (id2, b)) in rows.iter().zip(mine) {
-            assert_eq!(id, id2);
-            for (x, y) in a.iter().zip(b) {
-                assert!(
-                    (x - y).abs() <= 1e-4 * scale,
-                    "t={time} node {id}: FEBio {x:e}, fascicle {y:e}"
-                );
-            }
-        }
-    }
     eprintln!("{shared} of FEBio's {} logged states shared", theirs.len());
     assert!(shared >= 150, "{shared} of {} states shared", theirs.len());
     let _ = std::fs::remove_dir_all(&out);
